@@ -1,0 +1,110 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The rotomill command-line program. Maps every outcome to an exit code (errors.h) and never lets
+// an exception escape.
+#include "rotomill/errors.h"
+#include "rotomill/io.h"
+#include "rotomill/pipeline.h"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <new>
+
+namespace {
+
+using namespace rotomill;
+
+void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::string& output, bool& quiet,
+                      double& model_length, bool& no_scale) {
+  plan.add_option("mesh", input, "Input mesh (OBJ, STL, PLY, OFF)")->required();
+  plan.add_option("-o,--output", output, "Output directory (created if missing)")->required();
+  plan.add_flag("-q,--quiet", quiet, "No progress output on stderr");
+  plan.add_flag("--repair", o.validation.repair, "Fill holes and fix orientation of open or inconsistent meshes");
+  plan.add_flag("--largest-component", o.validation.largest_component,
+                "Keep only the largest connected component instead of rejecting the mesh");
+  plan.add_option("--stock-diameter", o.stock.diameter, "Stock cylinder diameter [mm]")->capture_default_str()->check(CLI::PositiveNumber);
+  plan.add_option("--stock-length", o.stock.length, "Stock cylinder length along the rotation axis [mm]")->capture_default_str()->check(CLI::PositiveNumber);
+  plan.add_option("--stock-margin", o.stock.margin, "Clearance between model and stock surface and ends [mm]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  auto* length = plan.add_option("--model-length", model_length,
+                                 "Scale the model so its extent along the chosen axis is this [mm] (default: largest that fits)")
+                     ->check(CLI::PositiveNumber);
+  plan.add_flag("--no-scale", no_scale, "Keep the input units as millimetres")->excludes(length);
+  plan.add_option("--smooth-iterations", o.prefilter.smooth_iterations,
+                  "Taubin prefilter iterations (0 disables) [count]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--remesh-edge", o.prefilter.remesh_edge,
+                  "Isotropic remeshing target edge length, 0 = off [mm]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--axis-candidates", o.axis.candidates,
+                  "Rotation-axis candidates on the hemisphere [count]")->capture_default_str()->check(CLI::Range(1, 1000000));
+  plan.add_option("--visibility-angle", o.axis.visibility.min_angle_deg,
+                  "Faces steeper than this to the milling direction count as not visible [deg]")
+      ->capture_default_str()->check(CLI::Range(0.0, 89.0));
+  plan.add_flag("--visibility-corners", o.axis.visibility.corner_samples,
+                "Also require rays from points near each face's corners to be free");
+  plan.add_flag("--segment-only", o.segment_only, "Stop before the fabrication sequence");
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"RotoMill: automatic 4-axis milling plans from triangle meshes"};
+  app.require_subcommand(1);
+  auto* plan = app.add_subcommand("plan", "Plan the milling of MESH into DIR (plan.json, segmentation.ply)");
+  PlanOptions options;
+  std::string input, output;
+  bool quiet = false, no_scale = false;
+  double model_length = 0.0;
+  add_plan_options(*plan, options, input, output, quiet, model_length, no_scale);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return static_cast<int>(ExitCode::usage);
+  }
+  if (model_length > 0.0) {
+    options.scale.mode = ScaleMode::model_length;
+    options.scale.model_length = model_length;
+  } else if (no_scale) {
+    options.scale.mode = ScaleMode::none;
+  }
+
+  const std::filesystem::path input_path(input), output_dir(output);
+  std::error_code ec;
+  if (std::filesystem::exists(output_dir, ec) && !std::filesystem::is_directory(output_dir, ec))
+    throw UsageError(output + ": output path exists and is not a directory");
+  protect_input_file(input_path);
+
+  Progress progress(quiet);
+  const PlanResult result = run_plan(input_path, options, progress);
+  progress.stage("write");
+  write_plan(result, options, output_dir);
+  progress.finish_stage();
+  if (!quiet) {
+    const Vec3& a = result.axis_input;
+    std::fprintf(stderr, "[rotomill] axis (input frame) %.4f %.4f %.4f, scale %.4f, top %zu faces, bottom %zu faces\n",
+                 a.x(), a.y(), a.z(), result.placement.scale, result.regions.top.size(), result.regions.bottom.size());
+    std::fprintf(stderr, "[rotomill] wrote %s\n", (output_dir / "plan.json").string().c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const rotomill::Error& e) {
+    std::fprintf(stderr, "rotomill: error: %s\n", e.what());
+    return static_cast<int>(e.exit_code());
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "rotomill: error: out of memory\n");
+    return static_cast<int>(rotomill::ExitCode::internal);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "rotomill: internal error: %s\n", e.what());
+    return static_cast<int>(rotomill::ExitCode::internal);
+  } catch (...) {
+    std::fprintf(stderr, "rotomill: internal error: unknown exception\n");
+    return static_cast<int>(rotomill::ExitCode::internal);
+  }
+}

@@ -1,0 +1,4 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+add_executable(rotomill_bench bench_stages.cpp)
+target_link_libraries(rotomill_bench PRIVATE rotomill::rotomill)
+target_compile_definitions(rotomill_bench PRIVATE ROTOMILL_SHARED_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models")

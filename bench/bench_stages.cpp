@@ -1,0 +1,116 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Stage benchmark: runs each stage on the shared models and prints one parsable line per model
+// and stage: "<model> <faces> <stage> <median seconds>" (median of --runs runs, default 3).
+// With --brute-force it also times the exhaustive axis search and prints the angle between the
+// two best axes ("<model> <faces> axis_agreement_deg <angle>") and the speed ratio.
+//
+// Usage: rotomill_bench [--runs N] [--brute-force] [model.obj ...]   (default: ../shared/models)
+#include "rotomill/axis.h"
+#include "rotomill/io.h"
+#include "rotomill/mesh.h"
+#include "rotomill/placement.h"
+#include "rotomill/prefilter.h"
+#include "rotomill/visibility.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace rotomill;
+
+double seconds_of(const std::function<void()>& work) {
+  const auto start = std::chrono::steady_clock::now();
+  work();
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+struct Row {
+  std::string stage;
+  std::vector<double> seconds;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int runs = 3;
+  bool brute_force = false;
+  std::vector<std::filesystem::path> models;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--brute-force")) brute_force = true;
+    else models.emplace_back(argv[i]);
+  }
+  if (models.empty()) {
+    const std::filesystem::path dir(ROTOMILL_SHARED_MODELS_DIR);
+    for (const char* name : {"kitten", "moai", "3holes", "david", "BU"})
+      if (std::filesystem::exists(dir / (std::string(name) + ".obj"))) models.push_back(dir / (std::string(name) + ".obj"));
+  }
+  std::printf("# model faces stage seconds (median of %d runs)\n", runs);
+  for (const auto& path : models) {
+    const std::string name = path.stem().string();
+    std::vector<Row> rows{{"read", {}}, {"validate", {}}, {"prefilter", {}}, {"visibility_120", {}},
+                          {"axis_search", {}}, {"placement", {}}};
+    Row brute{"axis_brute_force", {}};
+    int faces = 0;
+    double agreement = 0.0;
+    Vec3 fast_axis, slow_axis;
+    try {
+      for (int run = 0; run < runs; ++run) {
+        Mesh mesh;
+        rows[0].seconds.push_back(seconds_of([&] { mesh = read_mesh(path); }));
+        std::vector<std::string> warnings;
+        rows[1].seconds.push_back(seconds_of([&] { validate_solid(mesh, path.string(), {}, warnings); }));
+        faces = mesh.num_faces();
+        Mesh smoothed;
+        rows[2].seconds.push_back(seconds_of([&] { smoothed = taubin_smooth(mesh, {}); }));
+        const VisibilityScene scene(smoothed);
+        // 120 directions orthogonal to the X axis, as the segmentation will query them.
+        std::vector<Vec3> directions;
+        for (int k = 0; k < 120; ++k) {
+          const double a = 2.0 * std::numbers::pi * k / 120;
+          directions.emplace_back(0.0, -std::sin(a), std::cos(a));
+        }
+        rows[3].seconds.push_back(seconds_of([&] { (void)scene.visible_faces(directions); }));
+        AxisResult fast;
+        rows[4].seconds.push_back(seconds_of([&] { fast = search_rotation_axis(smoothed, scene, {}); }));
+        fast_axis = fast.best.direction;
+        rows[5].seconds.push_back(seconds_of([&] {
+          const StockFitter fitter(mesh, {}, {});
+          (void)fitter.place(fast.best.direction);
+        }));
+        if (brute_force && run == 0) {
+          AxisResult slow;
+          brute.seconds.push_back(seconds_of([&] { slow = search_rotation_axis_brute_force(smoothed, scene, {}); }));
+          slow_axis = slow.best.direction;
+          agreement = std::acos(std::min(1.0, std::abs(fast_axis.dot(slow_axis)))) * 180.0 / std::numbers::pi;
+        }
+      }
+    } catch (const std::exception& e) {
+      std::printf("%s error %s\n", name.c_str(), e.what());
+      continue;
+    }
+    for (const Row& row : rows) std::printf("%s %d %s %.4f\n", name.c_str(), faces, row.stage.c_str(), median(row.seconds));
+    std::printf("%s %d axis %.4f %.4f %.4f\n", name.c_str(), faces, fast_axis.x(), fast_axis.y(), fast_axis.z());
+    if (brute_force) {
+      std::printf("%s %d %s %.4f\n", name.c_str(), faces, brute.stage.c_str(), median(brute.seconds));
+      std::printf("%s %d axis_agreement_deg %.4f\n", name.c_str(), faces, agreement);
+      std::printf("%s %d axis_speedup_vs_brute_force %.2f\n", name.c_str(), faces, median(brute.seconds) / median(rows[4].seconds));
+    }
+    std::fflush(stdout);
+  }
+  return 0;
+}

@@ -1,0 +1,54 @@
+// RotoMill stage "io": reading and writing triangle meshes.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/types.h"
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace rotomill {
+
+// Reads OBJ, STL (ASCII or binary), PLY (ASCII or binary little/big endian) or OFF, chosen by the
+// file's contents and extension. Polygons are fan-triangulated; STL triangle soups and any
+// exactly coincident vertices are welded. No validation beyond parsing (see mesh.h).
+// Throws IoError when the file cannot be opened, InputError (naming the file) when it is empty,
+// truncated, unparsable, has out-of-range indices or non-finite coordinates.
+[[nodiscard]] Mesh read_mesh(const std::filesystem::path& path);
+
+// A named per-face integer property written into PLY files (one value per face).
+struct FaceIntProperty {
+  std::string name;
+  std::vector<int> values;
+};
+
+// Writes a binary little-endian STL. Atomic: written to a temporary name, then renamed.
+// Throws IoError.
+void write_stl(const std::filesystem::path& path, const Mesh& mesh);
+
+// Writes a Wavefront OBJ (positions and faces). Atomic. Throws IoError.
+void write_obj(const std::filesystem::path& path, const Mesh& mesh);
+
+// Writes a binary little-endian PLY with optional per-face int properties and per-face colours
+// (`face_colors` empty or one per face). Atomic. Throws IoError.
+void write_ply(const std::filesystem::path& path, const Mesh& mesh,
+               const std::vector<FaceIntProperty>& face_properties = {},
+               const std::vector<Rgb>& face_colors = {});
+
+// Reads one named per-face int property back from a PLY written by write_ply (for tests and
+// tools). Throws InputError when absent.
+[[nodiscard]] std::vector<int> read_ply_face_int_property(const std::filesystem::path& path,
+                                                          const std::string& name);
+
+// Writes a file atomically: `write` fills a stream opened on a temporary sibling of `path`,
+// which is then renamed onto `path`. Refuses to write onto any path in `protected_inputs`.
+// Throws IoError; on failure no file is left at `path` or at the temporary name.
+void write_file_atomically(const std::filesystem::path& path,
+                           const std::function<void(std::ostream&)>& write);
+
+// Registers an input file that no writer may overwrite (the CLI registers its inputs).
+void protect_input_file(const std::filesystem::path& path);
+
+}  // namespace rotomill

@@ -1,0 +1,102 @@
+// RotoMill stage "mesh": geometric queries, topology and validation of triangle meshes.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/types.h"
+
+#include <string>
+#include <vector>
+
+namespace rotomill {
+
+// ---- Geometry ------------------------------------------------------------------------------
+
+[[nodiscard]] BoundingBox bounding_box(const Mesh& mesh);
+// Unit normal of each face (zero vector for a degenerate face). #F.
+[[nodiscard]] std::vector<Vec3> face_normals(const Mesh& mesh);
+// Area of each face. #F.
+[[nodiscard]] std::vector<double> face_areas(const Mesh& mesh);
+// Centroid of each face. #F.
+[[nodiscard]] std::vector<Vec3> face_centroids(const Mesh& mesh);
+[[nodiscard]] double surface_area(const Mesh& mesh);
+// Signed enclosed volume (positive for an outward-oriented closed mesh).
+[[nodiscard]] double signed_volume(const Mesh& mesh);
+// Mean edge length over all face edges (each interior edge counted twice).
+[[nodiscard]] double mean_edge_length(const Mesh& mesh);
+
+// Applies an affine 4x4 transform to every vertex.
+[[nodiscard]] Mesh transformed(const Mesh& mesh, const Mat4& transform);
+
+// ---- Topology ------------------------------------------------------------------------------
+
+// Face-face adjacency across edges: for face f, entry [f][i] is the face sharing edge
+// (v_i, v_{i+1}), or -1 when the edge is a boundary edge or non-manifold. #F.
+[[nodiscard]] std::vector<std::array<int, 3>> face_adjacency(const Mesh& mesh);
+
+// Vertex one-rings (unique neighbouring vertex ids, sorted). #V.
+[[nodiscard]] std::vector<std::vector<int>> vertex_neighbors(const Mesh& mesh);
+
+// Connected components over shared edges: one id per face in [0, count), ordered by first face.
+struct Components {
+  std::vector<int> face_component;
+  int count = 0;
+};
+[[nodiscard]] Components connected_components(const Mesh& mesh);
+
+// ---- Validation and clean-up ---------------------------------------------------------------
+
+struct MeshReport {
+  int num_vertices = 0;
+  int num_faces = 0;
+  int degenerate_faces = 0;       // zero-area or repeated-index faces
+  int boundary_edges = 0;         // edges used by one face
+  int non_manifold_edges = 0;     // edges used by three or more faces
+  int inconsistent_edges = 0;     // interior edges traversed in the same direction by both faces
+  int components = 0;
+  int non_finite_vertices = 0;
+  double signed_volume = 0.0;
+  [[nodiscard]] bool closed() const { return boundary_edges == 0; }
+  [[nodiscard]] bool manifold() const { return non_manifold_edges == 0; }
+  [[nodiscard]] bool oriented() const { return inconsistent_edges == 0; }
+};
+[[nodiscard]] MeshReport inspect_mesh(const Mesh& mesh);
+
+// Removes faces with repeated indices or area below `min_area`; drops unreferenced vertices.
+// Returns the number of faces removed.
+int remove_degenerate_faces(Mesh& mesh, double min_area = 0.0);
+
+// Drops vertices no face references, renumbering faces.
+void remove_unreferenced_vertices(Mesh& mesh);
+
+// Merges vertices closer than `tolerance` (exact duplicates with 0). Returns vertices merged.
+int weld_vertices(Mesh& mesh, double tolerance = 0.0);
+
+// Keeps only the component with the largest surface area.
+void keep_largest_component(Mesh& mesh);
+
+// Reverses the orientation of every face.
+void flip_orientation(Mesh& mesh);
+
+// Reorients faces so that each component is consistently oriented (BFS over manifold edges).
+// Returns false if some component is non-orientable.
+bool orient_consistently(Mesh& mesh);
+
+// Fills boundary holes with CGAL's triangulate-refine-fair (for --repair). Returns holes filled.
+int fill_holes(Mesh& mesh);
+
+// Options for turning an arbitrary loaded mesh into a valid closed solid.
+struct ValidationOptions {
+  bool repair = false;              // fill holes and fix orientation instead of rejecting (--repair)
+  bool largest_component = false;   // keep the largest component instead of rejecting (--largest-component)
+};
+
+// Validates `mesh` (loaded from `source`, used in messages) and cleans it in place: removes
+// degenerate faces, flips a negatively oriented solid, and with the options repairs holes or keeps
+// the largest component. Warnings (one line each) are appended to `warnings`.
+// Throws InputError naming `source` for: no faces, non-finite coordinates, open boundary (unless
+// repair), non-manifold edges, inconsistent orientation (unless repair), several components
+// (unless largest_component).
+void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptions& options,
+                    std::vector<std::string>& warnings);
+
+}  // namespace rotomill

@@ -1,0 +1,63 @@
+// RotoMill: the planning pipeline as the paper's Figure 1 chains it, one stage after another, with
+// plain data between the stages.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/axis.h"
+#include "rotomill/mesh.h"
+#include "rotomill/placement.h"
+#include "rotomill/prefilter.h"
+#include "rotomill/progress.h"
+#include "rotomill/types.h"
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace rotomill {
+
+struct PlanOptions {
+  ValidationOptions validation;  // --repair, --largest-component
+  PrefilterOptions prefilter;    // --smooth-iterations, --remesh-edge (mm)
+  AxisOptions axis;              // --axis-candidates
+  StockOptions stock;            // --stock-diameter, --stock-length, --stock-margin
+  ScaleOptions scale;            // --model-length, --no-scale
+  bool segment_only = false;     // stop before the fabrication sequence (--segment-only)
+};
+
+// Face kinds of the coarse three-region partition (paper 3.2.1).
+enum class RegionKind : int { top = 0, bottom = 1, side = 2 };
+
+// Everything the pipeline computed, in the machine frame unless said otherwise.
+struct PlanResult {
+  std::filesystem::path input_path;
+  int input_vertices = 0;
+  int input_faces = 0;
+  std::vector<std::string> warnings;
+
+  Mesh model;    // validated input, scaled into the machine frame (mm)
+  Mesh working;  // prefiltered working copy in the machine frame (mm); decisions are taken on it
+
+  Vec3 axis_input = Vec3::UnitX();  // chosen rotation axis in input coordinates (unit)
+  AxisResult axis;                  // search result (directions in input coordinates)
+  Placement placement;              // input -> machine frame
+  double max_model_length = 0.0;    // mm, largest model length along the chosen axis that would fit
+
+  EndRegions regions;               // on `working`, machine frame: top along +X, bottom along -X
+  std::vector<int> face_region;     // RegionKind per face of `working`
+
+  std::vector<std::pair<std::string, double>> timings;  // stage name -> seconds, in order
+};
+
+// Runs the pipeline as far as it exists on the mesh file `input`.
+// Throws InputError/IoError for bad input, InfeasibleError when no plan exists.
+[[nodiscard]] PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& options, Progress& progress);
+
+// Writes DIR/plan.json and DIR/segmentation.ply (creating DIR). Atomic per file.
+void write_plan(const PlanResult& result, const PlanOptions& options, const std::filesystem::path& directory);
+
+// The plan.json document as a string (for tests and tools).
+[[nodiscard]] std::string plan_json(const PlanResult& result, const PlanOptions& options);
+
+}  // namespace rotomill

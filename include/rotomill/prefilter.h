@@ -1,0 +1,32 @@
+// RotoMill stage "prefilter" (paper section 3.1): a regularised working copy of the model on which
+// the axis search and the segmentation take their decisions.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/types.h"
+
+namespace rotomill {
+
+struct PrefilterOptions {
+  int smooth_iterations = 500;  // Taubin lambda|mu iteration pairs; 0 disables smoothing (--smooth-iterations)
+  // Taubin (1995) weights with uniform Laplacian. lambda = 0.5, mu = -0.53 give the pass-band
+  // frequency k_PB = 1/lambda + 1/mu = 0.113 > 0, so low frequencies are kept (no shrinkage of the
+  // overall shape) while high frequencies are damped; the residual volume drift is removed by
+  // preserve_volume.
+  double lambda = 0.5;         // positive (shrinking) step weight
+  double mu = -0.53;           // negative (inflating) step weight, |mu| > lambda
+  bool preserve_volume = true; // rescale about the centroid so the enclosed volume is unchanged
+  double remesh_edge = 0.0;    // target edge length of CGAL isotropic remeshing in mesh units; 0 = off (--remesh-edge)
+};
+
+// Taubin lambda|mu smoothing of the vertex positions; connectivity unchanged.
+[[nodiscard]] Mesh taubin_smooth(const Mesh& mesh, const PrefilterOptions& options);
+
+// CGAL isotropic remeshing to `target_edge` (mesh units), 3 iterations, surface features kept.
+// Requires a closed, manifold mesh; returns a new closed mesh.
+[[nodiscard]] Mesh isotropic_remesh(const Mesh& mesh, double target_edge);
+
+// The prefilter: optional remeshing (when options.remesh_edge > 0), then Taubin smoothing.
+[[nodiscard]] Mesh prefilter(const Mesh& mesh, const PrefilterOptions& options);
+
+}  // namespace rotomill

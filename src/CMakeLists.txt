@@ -1,0 +1,35 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# Light translation units (no CGAL): compile fast.
+add_library(rotomill
+  io/read_mesh.cpp
+  io/write_mesh.cpp
+  io/atomic_file.cpp
+  mesh/geometry.cpp
+  mesh/topology.cpp
+  mesh/validate.cpp
+  prefilter/taubin.cpp
+  visibility/visibility.cpp
+  axis/axis_search.cpp
+  axis/end_regions.cpp
+  placement/placement.cpp
+  pipeline/progress.cpp
+  pipeline/pipeline.cpp
+  pipeline/plan_json.cpp
+)
+# CGAL-heavy translation units live in their own library so CGAL headers stay out of the rest.
+add_library(rotomill_cgal OBJECT
+  mesh/fill_holes_cgal.cpp
+  prefilter/remesh_cgal.cpp
+  placement/convex_hull_cgal.cpp
+)
+target_include_directories(rotomill_cgal PRIVATE ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(rotomill_cgal PRIVATE CGAL::CGAL Eigen3::Eigen)
+set_target_properties(rotomill_cgal PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+target_sources(rotomill PRIVATE $<TARGET_OBJECTS:rotomill_cgal>)
+add_library(rotomill::rotomill ALIAS rotomill)
+target_include_directories(rotomill PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(rotomill
+  PUBLIC Eigen3::Eigen
+  PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW nlohmann_json::nlohmann_json)
+target_compile_options(rotomill PRIVATE -Wall -Wextra -Wpedantic)

@@ -1,0 +1,139 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Rotation-axis search (paper 3.2.2): argmax over Fibonacci candidates of eqs. 2-3.
+//
+// Speed: the side term needs no rays, and the end regions are grown lazily, ray-testing only the
+// faces that the growth reaches (a few percent of the mesh), in packets. Each candidate gives the
+// same regions as full visibility would, so the result equals the brute force exactly.
+#include "rotomill/axis.h"
+
+#include "rotomill/errors.h"
+#include "rotomill/mesh.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+
+namespace rotomill {
+
+std::vector<Vec3> fibonacci_hemisphere(int count) {
+  std::vector<Vec3> directions;
+  directions.reserve(std::max(count, 0));
+  const double golden = std::numbers::pi * (3.0 - std::sqrt(5.0));
+  for (int i = 0; i < count; ++i) {
+    const double z = 1.0 - (i + 0.5) / count;
+    const double r = std::sqrt(std::max(0.0, 1.0 - z * z));
+    const double phi = golden * i;
+    directions.emplace_back(r * std::cos(phi), r * std::sin(phi), z);
+  }
+  return directions;
+}
+
+namespace {
+
+// Scores the candidates with `regions_of(d)` in parallel (coarse to fine unless stride is 1) and
+// picks the best deterministically: results never depend on the thread count.
+template <class RegionsOf>
+AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFitTest& fits, Progress* progress,
+                      RegionsOf regions_of) {
+  if (options.candidates <= 0) throw InputError("--axis-candidates must be positive");
+  const std::vector<Vec3> directions = fibonacci_hemisphere(options.candidates);
+  const std::vector<Vec3> normals = face_normals(mesh);
+  const std::vector<double> areas = face_areas(mesh);
+  const int num = static_cast<int>(directions.size());
+  const int stride = std::max(1, options.coarse_stride);
+
+  std::vector<std::optional<AxisCandidate>> scored(num);
+  std::vector<std::uint8_t> evaluated(num, 0);
+  std::vector<std::uint8_t> fit(num, 1);
+  auto evaluate = [&](const std::vector<int>& indices) {
+    tbb::parallel_for(std::size_t{0}, indices.size(), [&](std::size_t k) {
+      const int i = indices[k];
+      const Vec3& d = directions[i];
+      if (progress) progress->advance();
+      if (fits && !fits(d)) {
+        fit[i] = 0;
+        return;
+      }
+      const EndRegions regions = regions_of(d);
+      AxisCandidate c;
+      c.direction = d;
+      c.score = score_axis(normals, areas, d, regions);
+      c.top_faces = static_cast<int>(regions.top.size());
+      c.bottom_faces = static_cast<int>(regions.bottom.size());
+      scored[i] = c;
+    });
+    for (int i : indices) evaluated[i] = 1;
+  };
+  auto ranked = [&]() {
+    std::vector<int> order;
+    for (int i = 0; i < num; ++i)
+      if (scored[i]) order.push_back(i);
+    // Best score first; equal scores keep the lower candidate index (stable sort).
+    std::stable_sort(order.begin(), order.end(),
+                     [&](int a, int b) { return scored[a]->score.total() > scored[b]->score.total(); });
+    return order;
+  };
+
+  std::vector<int> coarse;
+  for (int i = 0; i < num; i += stride) coarse.push_back(i);
+  if (progress) progress->start_bar(stride == 1 ? num : static_cast<long>(coarse.size()) * 2);
+  evaluate(coarse);
+  if (stride > 1) {
+    // Refine around the best coarse candidates. Spacing of n points on the hemisphere (area 2 pi):
+    // about sqrt(2 pi / n) radians.
+    const double spacing = std::sqrt(2.0 * std::numbers::pi / static_cast<double>(coarse.size()));
+    const double cos_radius = std::cos(std::min(std::numbers::pi / 2, options.refine_radius * spacing));
+    const std::vector<int> order = ranked();
+    std::vector<int> refine;
+    for (int i = 0; i < num; ++i) {
+      if (evaluated[i]) continue;
+      for (int k = 0; k < std::min<int>(options.refine_seeds, static_cast<int>(order.size())); ++k)
+        // Axes are lines: d and -d are the same axis (top and bottom swap).
+        if (std::abs(directions[i].dot(directions[order[k]])) >= cos_radius) {
+          refine.push_back(i);
+          break;
+        }
+    }
+    evaluate(refine);
+  }
+
+  AxisResult result;
+  const std::vector<int> order = ranked();
+  for (int i = 0; i < num; ++i)
+    if (evaluated[i] && !fit[i]) ++result.rejected_by_fit;
+  result.evaluated = static_cast<int>(order.size());
+  if (order.empty()) throw InfeasibleError("no rotation axis candidate lets the model fit the stock");
+  for (int k = 0; k < std::min<int>(options.report_count, static_cast<int>(order.size())); ++k)
+    result.ranking.push_back(*scored[order[k]]);
+  result.best = *scored[order.front()];
+  result.regions = regions_of(result.best.direction);
+  return result;
+}
+
+}  // namespace
+
+AxisResult search_rotation_axis(const Mesh& mesh, const VisibilityScene& scene, const AxisOptions& options,
+                                const AxisFitTest& fits, Progress* progress) {
+  const auto adjacency = face_adjacency(mesh);
+  return run_search(mesh, options, fits, progress, [&](const Vec3& d) {
+    return grow_end_regions(mesh, adjacency, scene, d, options.visibility);
+  });
+}
+
+AxisResult search_rotation_axis_brute_force(const Mesh& mesh, const VisibilityScene& scene,
+                                            const AxisOptions& options, const AxisFitTest& fits,
+                                            Progress* progress) {
+  const auto adjacency = face_adjacency(mesh);
+  AxisOptions exhaustive = options;
+  exhaustive.coarse_stride = 1;
+  return run_search(mesh, exhaustive, fits, progress, [&](const Vec3& d) {
+    const FaceBitset plus = scene.visible_faces(d, options.visibility);
+    const FaceBitset minus = scene.visible_faces(Vec3(-d), options.visibility);
+    return grow_end_regions(mesh, adjacency, scene, d, plus, minus, options.visibility);
+  });
+}
+
+}  // namespace rotomill

@@ -1,0 +1,85 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "rotomill/mesh.h"
+
+#include <limits>
+
+namespace rotomill {
+
+BoundingBox bounding_box(const Mesh& mesh) {
+  BoundingBox box;
+  if (mesh.vertices.empty()) return box;
+  box.min = Vec3::Constant(std::numeric_limits<double>::infinity());
+  box.max = Vec3::Constant(-std::numeric_limits<double>::infinity());
+  for (const Vec3& p : mesh.vertices) {
+    box.min = box.min.cwiseMin(p);
+    box.max = box.max.cwiseMax(p);
+  }
+  return box;
+}
+
+std::vector<Vec3> face_normals(const Mesh& mesh) {
+  std::vector<Vec3> normals(mesh.faces.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Face& t = mesh.faces[f];
+    const Vec3 n = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]);
+    const double len = n.norm();
+    normals[f] = len > 0.0 ? Vec3(n / len) : Vec3::Zero();
+  }
+  return normals;
+}
+
+std::vector<double> face_areas(const Mesh& mesh) {
+  std::vector<double> areas(mesh.faces.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Face& t = mesh.faces[f];
+    areas[f] = 0.5 * (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]).norm();
+  }
+  return areas;
+}
+
+std::vector<Vec3> face_centroids(const Mesh& mesh) {
+  std::vector<Vec3> centroids(mesh.faces.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Face& t = mesh.faces[f];
+    centroids[f] = (mesh.vertices[t[0]] + mesh.vertices[t[1]] + mesh.vertices[t[2]]) / 3.0;
+  }
+  return centroids;
+}
+
+double surface_area(const Mesh& mesh) {
+  double total = 0.0;
+  for (double a : face_areas(mesh)) total += a;
+  return total;
+}
+
+double signed_volume(const Mesh& mesh) {
+  // Divergence theorem: sum of signed tetrahedra against the bounding-box centre (which keeps
+  // the terms small and the sum accurate for meshes far from the origin).
+  const Vec3 c = bounding_box(mesh).center();
+  double six_volume = 0.0;
+  for (const Face& t : mesh.faces) {
+    const Vec3 a = mesh.vertices[t[0]] - c, b = mesh.vertices[t[1]] - c, d = mesh.vertices[t[2]] - c;
+    six_volume += a.dot(b.cross(d));
+  }
+  return six_volume / 6.0;
+}
+
+double mean_edge_length(const Mesh& mesh) {
+  if (mesh.faces.empty()) return 0.0;
+  double total = 0.0;
+  for (const Face& t : mesh.faces)
+    for (int i = 0; i < 3; ++i) total += (mesh.vertices[t[(i + 1) % 3]] - mesh.vertices[t[i]]).norm();
+  return total / (3.0 * static_cast<double>(mesh.faces.size()));
+}
+
+Mesh transformed(const Mesh& mesh, const Mat4& transform) {
+  Mesh out = mesh;
+  const Mat3 linear = transform.topLeftCorner<3, 3>();
+  const Vec3 shift = transform.topRightCorner<3, 1>();
+  for (Vec3& p : out.vertices) p = linear * p + shift;
+  if (linear.determinant() < 0.0)
+    for (Face& t : out.faces) std::swap(t[1], t[2]);  // keep outward orientation under reflection
+  return out;
+}
+
+}  // namespace rotomill

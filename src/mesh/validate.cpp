@@ -1,0 +1,143 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Clean-up and validation of loaded meshes into closed, outward-oriented solids.
+#include "rotomill/errors.h"
+#include "rotomill/mesh.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <unordered_map>
+
+namespace rotomill {
+
+void remove_unreferenced_vertices(Mesh& mesh) {
+  std::vector<int> remap(mesh.vertices.size(), -1);
+  std::vector<Vec3> kept;
+  kept.reserve(mesh.vertices.size());
+  for (Face& t : mesh.faces)
+    for (int& v : t) {
+      if (remap[v] < 0) {
+        remap[v] = static_cast<int>(kept.size());
+        kept.push_back(mesh.vertices[v]);
+      }
+      v = remap[v];
+    }
+  mesh.vertices = std::move(kept);
+}
+
+int remove_degenerate_faces(Mesh& mesh, double min_area) {
+  const std::vector<double> areas = face_areas(mesh);
+  std::vector<Face> kept;
+  kept.reserve(mesh.faces.size());
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
+    const Face& t = mesh.faces[f];
+    const bool repeated = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+    if (!repeated && areas[f] > min_area) kept.push_back(t);
+  }
+  const int removed = static_cast<int>(mesh.faces.size() - kept.size());
+  mesh.faces = std::move(kept);
+  if (removed > 0) remove_unreferenced_vertices(mesh);
+  return removed;
+}
+
+int weld_vertices(Mesh& mesh, double tolerance) {
+  // Sort vertex ids lexicographically by (quantised) position; equal keys merge.
+  const double cell = tolerance > 0.0 ? tolerance : 0.0;
+  auto key = [&](const Vec3& p) -> std::array<double, 3> {
+    if (cell == 0.0) return {p.x(), p.y(), p.z()};
+    return {std::floor(p.x() / cell), std::floor(p.y() / cell), std::floor(p.z() / cell)};
+  };
+  std::vector<int> order(mesh.vertices.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const auto ka = key(mesh.vertices[a]), kb = key(mesh.vertices[b]);
+    return ka != kb ? ka < kb : a < b;
+  });
+  std::vector<int> remap(mesh.vertices.size());
+  int merged = 0;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i > 0 && key(mesh.vertices[order[i]]) == key(mesh.vertices[order[i - 1]])) {
+      remap[order[i]] = remap[order[i - 1]];
+      ++merged;
+    } else {
+      remap[order[i]] = order[i];
+    }
+  }
+  if (merged == 0) return 0;
+  for (Face& t : mesh.faces)
+    for (int& v : t) v = remap[v];
+  remove_unreferenced_vertices(mesh);
+  return merged;
+}
+
+void keep_largest_component(Mesh& mesh) {
+  const Components components = connected_components(mesh);
+  if (components.count <= 1) return;
+  const std::vector<double> areas = face_areas(mesh);
+  std::vector<double> component_area(components.count, 0.0);
+  for (int f = 0; f < mesh.num_faces(); ++f) component_area[components.face_component[f]] += areas[f];
+  const int largest = static_cast<int>(std::max_element(component_area.begin(), component_area.end()) -
+                                       component_area.begin());
+  std::vector<Face> kept;
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    if (components.face_component[f] == largest) kept.push_back(mesh.faces[f]);
+  mesh.faces = std::move(kept);
+  remove_unreferenced_vertices(mesh);
+}
+
+void flip_orientation(Mesh& mesh) {
+  for (Face& t : mesh.faces) std::swap(t[1], t[2]);
+}
+
+void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptions& options,
+                    std::vector<std::string>& warnings) {
+  auto fail = [&](const std::string& what) { throw InputError(source + ": " + what); };
+  if (mesh.faces.empty()) fail("mesh has no faces");
+  for (const Vec3& p : mesh.vertices)
+    if (!p.allFinite()) fail("mesh has non-finite (NaN or Inf) vertex coordinates");
+
+  // Degenerate faces carry no surface; scale the threshold by the model size so that it is unit-free.
+  const double diagonal = bounding_box(mesh).diagonal();
+  if (!(diagonal > 0.0)) fail("mesh has zero extent");
+  const int degenerate = remove_degenerate_faces(mesh, 1e-14 * diagonal * diagonal);
+  if (degenerate > 0)
+    warnings.push_back(source + ": removed " + std::to_string(degenerate) + " degenerate face(s)");
+  if (mesh.faces.empty()) fail("mesh has only degenerate faces");
+
+  MeshReport report = inspect_mesh(mesh);
+  if (report.components > 1) {
+    if (!options.largest_component)
+      fail("mesh has " + std::to_string(report.components) +
+           " separate components (use --largest-component to keep the largest)");
+    keep_largest_component(mesh);
+    warnings.push_back(source + ": kept the largest of " + std::to_string(report.components) + " components");
+    report = inspect_mesh(mesh);
+  }
+  if (!report.manifold())
+    fail("mesh has " + std::to_string(report.non_manifold_edges) + " non-manifold edge(s) (shared by 3+ faces)");
+  if (!report.oriented()) {
+    if (!options.repair)
+      fail("mesh has inconsistent face orientation on " + std::to_string(report.inconsistent_edges) +
+           " edge(s) (use --repair to reorient)");
+    if (!orient_consistently(mesh)) fail("mesh is not orientable");
+    warnings.push_back(source + ": reoriented faces consistently");
+    report = inspect_mesh(mesh);
+  }
+  if (!report.closed()) {
+    if (!options.repair)
+      fail("mesh is open: " + std::to_string(report.boundary_edges) +
+           " boundary edge(s) (use --repair to fill holes)");
+    const int holes = fill_holes(mesh);
+    report = inspect_mesh(mesh);
+    if (!report.closed())
+      fail("mesh is open and hole filling failed: " + std::to_string(report.boundary_edges) +
+           " boundary edge(s) remain");
+    warnings.push_back(source + ": filled " + std::to_string(holes) + " hole(s) (--repair)");
+  }
+  if (report.signed_volume < 0.0) {
+    flip_orientation(mesh);
+    warnings.push_back(source + ": normals pointed inwards (negative volume); flipped all faces");
+  }
+}
+
+}  // namespace rotomill

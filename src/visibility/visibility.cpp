@@ -1,0 +1,202 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Visibility by ray casting with Embree 3: packets of 16 parallel rays (rtcOccluded16), one per
+// face centroid (and optionally per corner sample), back-facing faces skipped before any ray.
+#include "rotomill/visibility.h"
+
+#include "rotomill/errors.h"
+#include "rotomill/mesh.h"
+
+#include <embree3/rtcore.h>
+#include <tbb/parallel_for.h>
+
+#include <bit>
+#include <cmath>
+#include <numbers>
+
+namespace rotomill {
+
+int FaceBitset::count() const {
+  int total = 0;
+  for (std::uint64_t w : words_) total += std::popcount(w);
+  return total;
+}
+
+struct VisibilityScene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  Mesh mesh;
+  std::vector<Vec3> normals;
+  std::vector<Vec3> centroids;
+  double diagonal = 1.0;
+
+  // Casts up to 16 rays; origins[k] is the start point of ray k (count <= 16). free[k] set to
+  // true when the ray from origins[k] along d hits nothing.
+  void cast(const Vec3& d, const Vec3* origins, int count, bool* is_free) const {
+    if (count == 1) {  // a lone ray: the single-ray path is several times cheaper than a packet
+      RTCRay ray;
+      ray.org_x = static_cast<float>(origins[0].x());
+      ray.org_y = static_cast<float>(origins[0].y());
+      ray.org_z = static_cast<float>(origins[0].z());
+      ray.dir_x = static_cast<float>(d.x());
+      ray.dir_y = static_cast<float>(d.y());
+      ray.dir_z = static_cast<float>(d.z());
+      ray.tnear = 0.0f;
+      ray.tfar = std::numeric_limits<float>::infinity();
+      ray.time = 0.0f;
+      ray.mask = 0xFFFFFFFFu;
+      ray.id = 0;
+      ray.flags = 0;
+      RTCIntersectContext context;
+      rtcInitIntersectContext(&context);
+      rtcOccluded1(scene, &context, &ray);
+      is_free[0] = ray.tfar >= 0.0f;
+      return;
+    }
+    alignas(64) RTCRay16 rays;
+    alignas(64) int valid[16];
+    for (int k = 0; k < 16; ++k) {
+      const bool on = k < count;
+      valid[k] = on ? -1 : 0;
+      const Vec3 o = on ? origins[k] : Vec3::Zero();
+      rays.org_x[k] = static_cast<float>(o.x());
+      rays.org_y[k] = static_cast<float>(o.y());
+      rays.org_z[k] = static_cast<float>(o.z());
+      rays.dir_x[k] = static_cast<float>(d.x());
+      rays.dir_y[k] = static_cast<float>(d.y());
+      rays.dir_z[k] = static_cast<float>(d.z());
+      rays.tnear[k] = 0.0f;
+      rays.tfar[k] = std::numeric_limits<float>::infinity();
+      rays.time[k] = 0.0f;
+      rays.mask[k] = 0xFFFFFFFFu;
+      rays.id[k] = static_cast<unsigned>(k);
+      rays.flags[k] = 0;
+    }
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    rtcOccluded16(valid, scene, &context, &rays);
+    for (int k = 0; k < count; ++k) is_free[k] = rays.tfar[k] >= 0.0f;  // occluded rays get tfar = -inf
+  }
+
+  // Ray start points of face f: centroid (and corner samples), pushed off the surface.
+  int sample_points(int f, const VisibilityOptions& options, Vec3* points) const {
+    const Vec3 offset = normals[f] * (options.ray_offset * diagonal);
+    points[0] = centroids[f] + offset;
+    if (!options.corner_samples) return 1;
+    const Face& t = mesh.faces[f];
+    const double w = options.corner_weight, r = 0.5 * (1.0 - w);
+    for (int i = 0; i < 3; ++i)
+      points[1 + i] = w * mesh.vertices[t[i]] + r * (mesh.vertices[t[(i + 1) % 3]] + mesh.vertices[t[(i + 2) % 3]]) + offset;
+    return 4;
+  }
+
+  // Ray-tests `faces` (all assumed front-facing); writes 1 to out[i] when every sample is free.
+  void test(const Vec3& d, std::span<const int> faces, const VisibilityOptions& options, std::uint8_t* out) const {
+    Vec3 points[16];
+    int owner[16];
+    bool is_free[16];
+    int filled = 0;
+    auto flush = [&]() {
+      if (filled == 0) return;
+      cast(d, points, filled, is_free);
+      for (int k = 0; k < filled; ++k)
+        if (!is_free[k]) out[owner[k]] = 0;
+      filled = 0;
+    };
+    for (std::size_t i = 0; i < faces.size(); ++i) {
+      out[i] = 1;
+      Vec3 samples[4];
+      const int n = sample_points(faces[i], options, samples);
+      if (filled + n > 16) flush();
+      for (int s = 0; s < n; ++s) {
+        points[filled] = samples[s];
+        owner[filled] = static_cast<int>(i);
+        ++filled;
+      }
+    }
+    flush();
+  }
+};
+
+VisibilityScene::VisibilityScene(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.mesh = mesh;
+  s.normals = face_normals(mesh);
+  s.centroids = face_centroids(mesh);
+  s.diagonal = std::max(bounding_box(mesh).diagonal(), 1e-12);
+  s.device = rtcNewDevice(nullptr);
+  if (!s.device) throw Error("visibility: cannot create the Embree device");
+  s.scene = rtcNewScene(s.device);
+  rtcSetSceneFlags(s.scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(s.scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geometry = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                               3 * sizeof(float), mesh.vertices.size()));
+  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
+    for (int c = 0; c < 3; ++c) vertices[3 * v + c] = static_cast<float>(mesh.vertices[v][c]);
+  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                 3 * sizeof(unsigned), mesh.faces.size()));
+  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
+    for (int c = 0; c < 3; ++c) indices[3 * f + c] = static_cast<unsigned>(mesh.faces[f][c]);
+  rtcCommitGeometry(geometry);
+  rtcAttachGeometry(s.scene, geometry);
+  rtcReleaseGeometry(geometry);
+  rtcCommitScene(s.scene);
+}
+
+VisibilityScene::~VisibilityScene() {
+  if (impl_->scene) rtcReleaseScene(impl_->scene);
+  if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+int VisibilityScene::num_faces() const { return impl_->mesh.num_faces(); }
+const std::vector<Vec3>& VisibilityScene::normals() const { return impl_->normals; }
+const std::vector<Vec3>& VisibilityScene::centroids() const { return impl_->centroids; }
+
+double facing_threshold(const VisibilityOptions& options) {
+  return std::sin(options.min_angle_deg * std::numbers::pi / 180.0);
+}
+
+bool VisibilityScene::faces_towards(int face, const Vec3& d, const VisibilityOptions& options) const {
+  return impl_->normals[face].dot(d) > facing_threshold(options);
+}
+
+FaceBitset VisibilityScene::visible_faces(const Vec3& d, const VisibilityOptions& options) const {
+  const int num = num_faces();
+  FaceBitset result(num);
+  const double threshold = facing_threshold(options);
+  const std::size_t num_words = result.words().size();
+  // Each task owns whole 64-bit words, so writes never race and the result is thread-count free.
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, num_words, 8), [&](const auto& range) {
+    std::vector<int> front;
+    std::vector<std::uint8_t> free_flags;
+    for (std::size_t w = range.begin(); w != range.end(); ++w) {
+      front.clear();
+      const int begin = static_cast<int>(w * 64), end = std::min(num, begin + 64);
+      for (int f = begin; f < end; ++f)
+        if (impl_->normals[f].dot(d) > threshold) front.push_back(f);
+      free_flags.assign(front.size(), 0);
+      impl_->test(d, front, options, free_flags.data());
+      std::uint64_t bits = 0;
+      for (std::size_t i = 0; i < front.size(); ++i)
+        if (free_flags[i]) bits |= std::uint64_t{1} << (front[i] - begin);
+      result.words()[w] = bits;
+    }
+  });
+  return result;
+}
+
+std::vector<FaceBitset> VisibilityScene::visible_faces(const std::vector<Vec3>& directions,
+                                                       const VisibilityOptions& options) const {
+  std::vector<FaceBitset> result(directions.size());
+  tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) { result[i] = visible_faces(directions[i], options); });
+  return result;
+}
+
+void VisibilityScene::unoccluded(const Vec3& d, std::span<const int> faces, const VisibilityOptions& options,
+                                 std::vector<std::uint8_t>& out) const {
+  out.assign(faces.size(), 0);
+  impl_->test(d, faces, options, out.data());
+}
+
+}  // namespace rotomill

@@ -1,0 +1,26 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+add_library(rotomill_test_support STATIC support/shapes.cpp support/models.cpp)
+target_include_directories(rotomill_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rotomill_test_support PUBLIC rotomill::rotomill GTest::gtest)
+target_compile_definitions(rotomill_test_support PUBLIC
+  ROTOMILL_SHARED_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models"
+  ROTOMILL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
+  ROTOMILL_CLI_PATH="$<TARGET_FILE:rotomill_cli>")
+
+include(GoogleTest)
+# One test program per module: tests/<stage>_test.cpp. LABELS "unit" by default.
+function(rotomill_add_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE rotomill_test_support GTest::gtest_main)
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+rotomill_add_test(io_test)
+rotomill_add_test(mesh_test)
+rotomill_add_test(prefilter_test)
+rotomill_add_test(visibility_test)
+rotomill_add_test(axis_test)
+rotomill_add_test(placement_test)
+rotomill_add_test(cli_test)
+add_dependencies(cli_test rotomill_cli)

@@ -1,0 +1,35 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "support/models.h"
+
+#include <atomic>
+#include <unistd.h>
+
+namespace rotomill::test {
+
+std::filesystem::path shared_models_dir() {
+  const std::filesystem::path dir(ROTOMILL_SHARED_MODELS_DIR);
+  std::error_code ec;
+  return std::filesystem::is_directory(dir, ec) ? dir : std::filesystem::path{};
+}
+
+std::vector<std::string> shared_model_names() {
+  std::vector<std::string> names;
+  const auto dir = shared_models_dir();
+  if (dir.empty()) return names;
+  for (const char* name : {"kitten", "moai", "3holes", "david", "BU"})
+    if (std::filesystem::exists(dir / (std::string(name) + ".obj"))) names.emplace_back(name);
+  return names;
+}
+
+std::filesystem::path bundled_kitten() { return std::filesystem::path(ROTOMILL_DATA_DIR) / "kitten.obj"; }
+
+std::filesystem::path fresh_temp_dir(const std::string& name) {
+  static std::atomic<int> counter{0};
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("rotomill-test-" + std::to_string(getpid()) + "-" + std::to_string(counter++) + "-" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+}  // namespace rotomill::test

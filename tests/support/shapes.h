@@ -1,0 +1,23 @@
+// Tiny shapes made in code, with known answers, for the tests.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/types.h"
+
+namespace rotomill::test {
+
+// Axis-aligned box [min, max], 12 triangles, outward oriented.
+Mesh make_box(const Vec3& min, const Vec3& max);
+// Box with each face split into n x n quads (2 n^2 triangles per side), outward oriented.
+Mesh make_subdivided_box(const Vec3& min, const Vec3& max, int n);
+// Closed cylinder along `axis` (unit), centred at `center`, `segments` around, `rings` along.
+Mesh make_cylinder(const Vec3& center, const Vec3& axis, double radius, double length,
+                   int segments, int rings);
+// Capsule (cylinder with hemispherical caps) along `axis` through the origin.
+Mesh make_capsule(const Vec3& axis, double radius, double length, int segments, int rings);
+// UV sphere, outward oriented.
+Mesh make_sphere(const Vec3& center, double radius, int segments, int rings);
+// Concatenates two meshes (no welding).
+Mesh concatenate(const Mesh& a, const Mesh& b);
+
+}  // namespace rotomill::test

@@ -6,10 +6,12 @@
 #include "rotomill/pipeline.h"
 
 #include <CLI/CLI.hpp>
+#include <tbb/global_control.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <memory>
 #include <new>
 
 namespace {
@@ -53,7 +55,10 @@ int run(int argc, char** argv) {
   std::string input, output;
   bool quiet = false, no_scale = false;
   double model_length = 0.0;
+  int threads = 0;
   add_plan_options(*plan, options, input, output, quiet, model_length, no_scale);
+  plan->add_option("--threads", threads, "Worker threads, 0 = all cores (results do not depend on it)")
+      ->capture_default_str()->check(CLI::Range(0, 1024));
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -74,6 +79,10 @@ int run(int argc, char** argv) {
   if (std::filesystem::exists(output_dir, ec) && !std::filesystem::is_directory(output_dir, ec))
     throw UsageError(output + ": output path exists and is not a directory");
   protect_input_file(input_path);
+
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (threads > 0)
+    thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
 
   Progress progress(quiet);
   const PlanResult result = run_plan(input_path, options, progress);

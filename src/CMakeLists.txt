@@ -12,6 +12,8 @@ add_library(rotomill
   axis/axis_search.cpp
   axis/end_regions.cpp
   placement/placement.cpp
+  saliency/curvature.cpp
+  saliency/saliency.cpp
   pipeline/progress.cpp
   pipeline/pipeline.cpp
   pipeline/plan_json.cpp

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 add_library(rotomill_test_support STATIC support/shapes.cpp support/models.cpp)
 target_include_directories(rotomill_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(rotomill_test_support PUBLIC rotomill::rotomill GTest::gtest)
+target_link_libraries(rotomill_test_support PUBLIC rotomill::rotomill GTest::gtest nlohmann_json::nlohmann_json)
 target_compile_definitions(rotomill_test_support PUBLIC
   ROTOMILL_SHARED_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models"
   ROTOMILL_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
@@ -22,5 +22,7 @@ rotomill_add_test(prefilter_test)
 rotomill_add_test(visibility_test)
 rotomill_add_test(axis_test)
 rotomill_add_test(placement_test)
+rotomill_add_test(saliency_test)
+target_link_libraries(saliency_test PRIVATE TBB::tbb)
 rotomill_add_test(cli_test)
 add_dependencies(cli_test rotomill_cli)

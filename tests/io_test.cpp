@@ -10,15 +10,15 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <bit>
 #include <chrono>
-#include <cmath>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <random>
 #include <set>
-#include <sstream>
 #include <tuple>
 
 namespace rotomill {

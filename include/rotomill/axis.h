@@ -41,6 +41,10 @@ struct AxisOptions {
   int refine_seeds = 8;            // best coarse candidates whose neighbourhoods are refined
   double refine_radius = 2.0;      // neighbourhood radius, in coarse candidate spacings
   VisibilityOptions visibility;    // visibility test used to grow the end regions
+  // End-region faces must satisfy n.d >= end_min_cos (plus visibility). 0.5 is where eq. 2 and
+  // eq. 3 break even: a face with n.d > 0.5 scores more as an end face than as a side face, so
+  // growth past that point would only lower the score and drag the region down steep walls.
+  double end_min_cos = 0.5;        // --end-min-cos
 };
 
 struct AxisResult {
@@ -55,20 +59,36 @@ struct AxisResult {
 // Swinbank & Purser 2006): z_i = 1 - (i + 0.5) / count, azimuth i * pi (3 - sqrt 5).
 [[nodiscard]] std::vector<Vec3> fibonacci_hemisphere(int count);
 
-// Grows the top and bottom regions for axis d (paper 3.2.1). Each starts at the extreme face along
-// +d (-d) that is visible from there and grows across edges, always taking the highest face on its
-// border, while that face is visible from +d (-d), occlusion included; it stops at the first border
-// face that is not. So each region is a connected height field hugging its extremity. Only the
-// faces reached are ray-tested.
-[[nodiscard]] EndRegions grow_end_regions(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
-                                          const VisibilityScene& scene, const Vec3& d,
-                                          const VisibilityOptions& options = {});
+// Topology precomputed once per mesh for repeated region growth.
+struct RegionGrowthContext {
+  std::vector<std::array<int, 3>> adjacency;     // face_adjacency(mesh)
+  std::vector<int> hull_vertices;                // vertex ids on the convex hull
+  std::vector<Vec3> hull_positions;              // their positions
+  std::vector<std::vector<int>> hull_vertex_faces;  // faces around each hull vertex
+};
+[[nodiscard]] RegionGrowthContext make_region_growth_context(const Mesh& mesh);
 
-// Same regions, from precomputed full visibility bitsets of +d and -d (the brute-force path).
-[[nodiscard]] EndRegions grow_end_regions(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
-                                          const VisibilityScene& scene, const Vec3& d,
-                                          const FaceBitset& visible_plus, const FaceBitset& visible_minus,
-                                          const VisibilityOptions& options = {});
+// Grows the top and bottom regions for axis d (paper 3.2.1). Each starts at the extreme face along
+// +d (-d) that is visible from there (a face around the hull vertices furthest along d) and grows
+// across edges, always taking the highest face on its border, while that face is visible from +d
+// (-d), occlusion included; it stops at the first border face that is not. So each region is a
+// connected height field hugging its extremity. Only the faces reached are ray-tested.
+// Returns sorted face lists.
+// `min_cos` is the end-face alignment threshold (AxisOptions::end_min_cos); faces must also face d
+// by more than the visibility options ask.
+[[nodiscard]] EndRegions grow_end_regions(const RegionGrowthContext& context, const VisibilityScene& scene,
+                                          const Vec3& d, double min_cos, const VisibilityOptions& options = {});
+// The same in growth order (cheaper; what the search scores).
+[[nodiscard]] EndRegions grow_end_regions_unsorted(const RegionGrowthContext& context, const VisibilityScene& scene,
+                                                   const Vec3& d, double min_cos,
+                                                   const VisibilityOptions& options = {});
+
+// Same regions, in growth order, from precomputed full visibility bitsets of +d and -d (the
+// brute-force path).
+[[nodiscard]] EndRegions grow_end_regions_unsorted(const RegionGrowthContext& context, const VisibilityScene& scene,
+                                                   const Vec3& d, const FaceBitset& visible_plus,
+                                                   const FaceBitset& visible_minus, double min_cos,
+                                                   const VisibilityOptions& options = {});
 
 // Paper eqs. 2-3 for axis d with the given regions; each face weighs its own area.
 [[nodiscard]] AxisScore score_axis(const std::vector<Vec3>& normals, const std::vector<double>& areas,

@@ -68,6 +68,8 @@ class StockFitter {
 
 // Vertices of the convex hull of `points` (CGAL quickhull).
 [[nodiscard]] std::vector<Vec3> convex_hull_points(const std::vector<Vec3>& points);
+// Indices (ascending) of the points that are vertices of their convex hull.
+[[nodiscard]] std::vector<int> convex_hull_vertex_indices(const std::vector<Vec3>& points);
 
 // Proper rotation taking unit vector d to +X (the minimal rotation; a half turn about Z for -X).
 [[nodiscard]] Mat3 rotation_to_x(const Vec3& d);

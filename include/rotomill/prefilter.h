@@ -9,12 +9,14 @@ namespace rotomill {
 
 struct PrefilterOptions {
   int smooth_iterations = 500;  // Taubin lambda|mu iteration pairs; 0 disables smoothing (--smooth-iterations)
-  // Taubin (1995) weights with uniform Laplacian. lambda = 0.5, mu = -0.53 give the pass-band
-  // frequency k_PB = 1/lambda + 1/mu = 0.113 > 0, so low frequencies are kept (no shrinkage of the
-  // overall shape) while high frequencies are damped; the residual volume drift is removed by
-  // preserve_volume.
+  // Taubin (1995) weights with uniform Laplacian: per iteration a mode of Laplacian eigenvalue k
+  // is scaled by f(k) = (1 - lambda k)(1 - mu k). lambda = 0.5, mu = -0.505 give the pass-band
+  // frequency k_PB = 1/lambda + 1/mu = 0.02: the overall shape (k ~ 0) does not shrink, and the
+  // largest gain in the pass band, 1 + (lambda + mu)^2 / (4 |lambda mu|) = 1 + 2.5e-5, stays below
+  // 1.013 after 500 iterations (mu = -0.53 would inflate low modes by 50%). Modes with k >= 0.1
+  // are damped at least 3x. The residual volume drift is removed by preserve_volume.
   double lambda = 0.5;         // positive (shrinking) step weight
-  double mu = -0.53;           // negative (inflating) step weight, |mu| > lambda
+  double mu = -0.505;          // negative (inflating) step weight, |mu| > lambda
   bool preserve_volume = true; // rescale about the centroid so the enclosed volume is unchanged
   double remesh_edge = 0.0;    // target edge length of CGAL isotropic remeshing in mesh units; 0 = off (--remesh-edge)
 };

@@ -110,6 +110,8 @@ AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFi
     result.ranking.push_back(*scored[order[k]]);
   result.best = *scored[order.front()];
   result.regions = regions_of(result.best.direction);
+  std::sort(result.regions.top.begin(), result.regions.top.end());
+  std::sort(result.regions.bottom.begin(), result.regions.bottom.end());
   return result;
 }
 
@@ -117,22 +119,22 @@ AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFi
 
 AxisResult search_rotation_axis(const Mesh& mesh, const VisibilityScene& scene, const AxisOptions& options,
                                 const AxisFitTest& fits, Progress* progress) {
-  const auto adjacency = face_adjacency(mesh);
+  const RegionGrowthContext context = make_region_growth_context(mesh);
   return run_search(mesh, options, fits, progress, [&](const Vec3& d) {
-    return grow_end_regions(mesh, adjacency, scene, d, options.visibility);
+    return grow_end_regions_unsorted(context, scene, d, options.end_min_cos, options.visibility);
   });
 }
 
 AxisResult search_rotation_axis_brute_force(const Mesh& mesh, const VisibilityScene& scene,
                                             const AxisOptions& options, const AxisFitTest& fits,
                                             Progress* progress) {
-  const auto adjacency = face_adjacency(mesh);
+  const RegionGrowthContext context = make_region_growth_context(mesh);
   AxisOptions exhaustive = options;
   exhaustive.coarse_stride = 1;
   return run_search(mesh, exhaustive, fits, progress, [&](const Vec3& d) {
     const FaceBitset plus = scene.visible_faces(d, options.visibility);
     const FaceBitset minus = scene.visible_faces(Vec3(-d), options.visibility);
-    return grow_end_regions(mesh, adjacency, scene, d, plus, minus, options.visibility);
+    return grow_end_regions_unsorted(context, scene, d, plus, minus, options.end_min_cos, options.visibility);
   });
 }
 

@@ -2,6 +2,7 @@
 // Top and bottom region growth (paper 3.2.1) with occlusion, testing only the faces reached.
 #include "rotomill/axis.h"
 #include "rotomill/mesh.h"
+#include "rotomill/placement.h"
 
 #include <algorithm>
 #include <queue>
@@ -9,33 +10,53 @@
 namespace rotomill {
 namespace {
 
-// Grows from the extreme visible face along d through edge-adjacent faces for which `visible`
-// answers true. `visible(batch, flags)` tests a batch of front-facing faces at once (so the lazy
-// path can fill ray packets). Returns the sorted region.
+// The faces from which a region along d may start: front-facing faces around the convex-hull
+// vertices furthest along d (the extremity of the model), highest centroid first. Falls back to a
+// scan of all faces when none of those faces towards d.
+std::vector<int> seed_candidates(const RegionGrowthContext& context, const VisibilityScene& scene, const Vec3& d,
+                                 double facing) {
+  const auto& centroids = scene.centroids();
+  const auto& normals = scene.normals();
+  constexpr int kExtremeVertices = 4;
+  constexpr std::size_t kSeedCount = 16;
+  std::vector<std::pair<double, int>> top_vertices;  // (height, slot in hull list)
+  for (std::size_t k = 0; k < context.hull_vertices.size(); ++k)
+    top_vertices.push_back({context.hull_positions[k].dot(d), static_cast<int>(k)});
+  const int keep = std::min<int>(kExtremeVertices, static_cast<int>(top_vertices.size()));
+  std::partial_sort(top_vertices.begin(), top_vertices.begin() + keep, top_vertices.end(),
+                    [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+  std::vector<std::pair<double, int>> faces;  // (height, face)
+  for (int k = 0; k < keep; ++k)
+    for (int f : context.hull_vertex_faces[top_vertices[k].second])
+      if (normals[f].dot(d) > facing) faces.push_back({centroids[f].dot(d), f});
+  if (faces.empty())
+    for (int f = 0; f < scene.num_faces(); ++f)
+      if (normals[f].dot(d) > facing) faces.push_back({centroids[f].dot(d), f});
+  std::sort(faces.begin(), faces.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+  faces.erase(std::unique(faces.begin(), faces.end()), faces.end());
+  if (faces.size() > kSeedCount) faces.resize(kSeedCount);
+  std::vector<int> out;
+  for (const auto& [h, f] : faces) out.push_back(f);
+  return out;
+}
+
+// Grows one region from the extremity along d. `test_batch(batch, flags)` tells which faces of a
+// batch of front-facing faces are visible from d (so the lazy path can fill ray packets).
+// Returns the region in growth order.
 template <class TestBatch>
-std::vector<int> grow_one(const std::vector<std::array<int, 3>>& adjacency, const VisibilityScene& scene,
-                          const Vec3& d, const VisibilityOptions& options, TestBatch test_batch) {
+std::vector<int> grow_one(const RegionGrowthContext& context, const VisibilityScene& scene, const Vec3& d,
+                          double min_cos, const VisibilityOptions& options, TestBatch test_batch) {
+  const auto& adjacency = context.adjacency;
   const auto& centroids = scene.centroids();
   const auto& normals = scene.normals();
   const int num = scene.num_faces();
-  const double facing = facing_threshold(options);
+  // A face counts when n.d reaches the alignment threshold; the tiny floor keeps faces parallel to
+  // d (n.d ~ 1e-17 by rounding) out even with min_cos = 0.
+  const double facing = std::max({facing_threshold(options), min_cos, 1e-9});
 
-  // Seeds: the 16 front-facing faces furthest along d (a visible one among them starts the region).
-  constexpr int kSeedCount = 16;
-  std::vector<std::pair<double, int>> best;  // (height, face), kept sorted descending
-  best.reserve(kSeedCount + 1);
-  for (int f = 0; f < num; ++f) {
-    if (!(normals[f].dot(d) > facing)) continue;
-    const double h = centroids[f].dot(d);
-    if (static_cast<int>(best.size()) == kSeedCount && h <= best.back().first) continue;
-    auto pos = std::lower_bound(best.begin(), best.end(), std::make_pair(h, f),
-                                [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
-    best.insert(pos, {h, f});
-    if (static_cast<int>(best.size()) > kSeedCount) best.pop_back();
-  }
-  std::vector<int> batch;
+  std::vector<int> batch = seed_candidates(context, scene, d, facing);
   std::vector<std::uint8_t> flags;
-  for (const auto& [h, f] : best) batch.push_back(f);
   test_batch(batch, flags);
   int seed = -1;
   for (std::size_t i = 0; i < batch.size(); ++i)
@@ -100,28 +121,58 @@ std::vector<int> grow_one(const std::vector<std::array<int, 3>>& adjacency, cons
     verdict[f] = -1;
     queued[f] = 0;
   }
-  std::sort(region.begin(), region.end());
   return region;
 }
 
 }  // namespace
 
-EndRegions grow_end_regions(const Mesh& /*mesh*/, const std::vector<std::array<int, 3>>& adjacency,
-                            const VisibilityScene& scene, const Vec3& d, const VisibilityOptions& options) {
+RegionGrowthContext make_region_growth_context(const Mesh& mesh) {
+  RegionGrowthContext context;
+  context.adjacency = face_adjacency(mesh);
+  context.hull_vertices = convex_hull_vertex_indices(mesh.vertices);
+  std::vector<int> slot(mesh.vertices.size(), -1);
+  for (std::size_t k = 0; k < context.hull_vertices.size(); ++k) {
+    slot[context.hull_vertices[k]] = static_cast<int>(k);
+    context.hull_positions.push_back(mesh.vertices[context.hull_vertices[k]]);
+  }
+  context.hull_vertex_faces.resize(context.hull_vertices.size());
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int v : mesh.faces[f])
+      if (slot[v] >= 0) context.hull_vertex_faces[slot[v]].push_back(f);
+  return context;
+}
+
+namespace {
+
+EndRegions sorted(EndRegions regions) {
+  std::sort(regions.top.begin(), regions.top.end());
+  std::sort(regions.bottom.begin(), regions.bottom.end());
+  return regions;
+}
+
+}  // namespace
+
+EndRegions grow_end_regions_unsorted(const RegionGrowthContext& context, const VisibilityScene& scene, const Vec3& d,
+                                     double min_cos, const VisibilityOptions& options) {
   EndRegions regions;
   for (int side = 0; side < 2; ++side) {
     const Vec3 dir = side == 0 ? Vec3(d) : Vec3(-d);
     auto test = [&](const std::vector<int>& batch, std::vector<std::uint8_t>& flags) {
       scene.unoccluded(dir, batch, options, flags);
     };
-    (side == 0 ? regions.top : regions.bottom) = grow_one(adjacency, scene, dir, options, test);
+    (side == 0 ? regions.top : regions.bottom) = grow_one(context, scene, dir, min_cos, options, test);
   }
   return regions;
 }
 
-EndRegions grow_end_regions(const Mesh& /*mesh*/, const std::vector<std::array<int, 3>>& adjacency,
-                            const VisibilityScene& scene, const Vec3& d, const FaceBitset& visible_plus,
-                            const FaceBitset& visible_minus, const VisibilityOptions& options) {
+EndRegions grow_end_regions(const RegionGrowthContext& context, const VisibilityScene& scene, const Vec3& d,
+                            double min_cos, const VisibilityOptions& options) {
+  return sorted(grow_end_regions_unsorted(context, scene, d, min_cos, options));
+}
+
+EndRegions grow_end_regions_unsorted(const RegionGrowthContext& context, const VisibilityScene& scene, const Vec3& d,
+                                     const FaceBitset& visible_plus, const FaceBitset& visible_minus,
+                                     double min_cos, const VisibilityOptions& options) {
   EndRegions regions;
   for (int side = 0; side < 2; ++side) {
     const Vec3 dir = side == 0 ? Vec3(d) : Vec3(-d);
@@ -130,25 +181,26 @@ EndRegions grow_end_regions(const Mesh& /*mesh*/, const std::vector<std::array<i
       flags.resize(batch.size());
       for (std::size_t i = 0; i < batch.size(); ++i) flags[i] = visible.test(batch[i]) ? 1 : 0;
     };
-    (side == 0 ? regions.top : regions.bottom) = grow_one(adjacency, scene, dir, options, test);
+    (side == 0 ? regions.top : regions.bottom) = grow_one(context, scene, dir, min_cos, options, test);
   }
   return regions;
 }
 
 AxisScore score_axis(const std::vector<Vec3>& normals, const std::vector<double>& areas, const Vec3& d,
                      const EndRegions& regions) {
+  // Side term over all faces, then the end faces' side contributions swapped for their end terms.
   AxisScore score;
-  std::vector<std::uint8_t> in_end(normals.size(), 0);
+  for (std::size_t f = 0; f < normals.size(); ++f) score.side += areas[f] * (1.0 - std::abs(normals[f].dot(d)));
   for (int f : regions.top) {
-    score.top += areas[f] * normals[f].dot(d);
-    in_end[f] = 1;
+    const double c = normals[f].dot(d);
+    score.top += areas[f] * c;
+    score.side -= areas[f] * (1.0 - std::abs(c));
   }
   for (int f : regions.bottom) {
-    score.bottom += areas[f] * -normals[f].dot(d);
-    in_end[f] = 1;
+    const double c = normals[f].dot(d);
+    score.bottom += areas[f] * -c;
+    score.side -= areas[f] * (1.0 - std::abs(c));
   }
-  for (std::size_t f = 0; f < normals.size(); ++f)
-    if (!in_end[f]) score.side += areas[f] * (1.0 - std::abs(normals[f].dot(d)));
   return score;
 }
 

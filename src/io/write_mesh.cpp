@@ -13,6 +13,7 @@
 #include <ostream>
 #include <set>
 #include <string>
+#include <type_traits>
 
 namespace rotomill {
 namespace {

@@ -5,6 +5,9 @@
 #include <CGAL/convex_hull_3.h>
 #include <CGAL/Surface_mesh.h>
 
+#include <algorithm>
+#include <array>
+
 namespace rotomill {
 
 std::vector<Vec3> convex_hull_points(const std::vector<Vec3>& points) {
@@ -23,6 +26,24 @@ std::vector<Vec3> convex_hull_points(const std::vector<Vec3>& points) {
     out.emplace_back(p.x(), p.y(), p.z());
   }
   if (out.empty()) return points;  // degenerate (coplanar) input: every point is a hull candidate
+  return out;
+}
+
+std::vector<int> convex_hull_vertex_indices(const std::vector<Vec3>& points) {
+  // Hull vertices are copies of input points, so an exact coordinate lookup finds their indices.
+  const std::vector<Vec3> hull = convex_hull_points(points);
+  std::vector<std::pair<std::array<double, 3>, int>> keyed(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) keyed[i] = {{points[i].x(), points[i].y(), points[i].z()}, static_cast<int>(i)};
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<int> out;
+  for (const Vec3& p : hull) {
+    const std::array<double, 3> key{p.x(), p.y(), p.z()};
+    auto it = std::lower_bound(keyed.begin(), keyed.end(), std::make_pair(key, -1));
+    // All points at that position (duplicates) count as hull vertices.
+    for (; it != keyed.end() && it->first == key; ++it) out.push_back(it->second);
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
   return out;
 }
 

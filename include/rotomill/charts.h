@@ -1,0 +1,73 @@
+// RotoMill stage "charts" (paper section 3.3.3): charts are the connected components of faces
+// sharing one label; charts below a minimum area are merged into their neighbours.
+// Labels follow segmentation.h: 0..N-1 side directions, N top (+X), N+1 bottom (-X).
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/types.h"
+#include "rotomill/visibility.h"
+
+#include <array>
+#include <vector>
+
+namespace rotomill {
+
+enum class ChartKind : int { top = 0, bottom = 1, side = 2 };
+
+// Kind of the charts carrying `label` (N = side_count is top, N+1 bottom, anything else side).
+[[nodiscard]] ChartKind chart_kind(int label, int side_count);
+
+struct Chart {
+  int id = 0;                    // index in the chart list
+  int label = 0;                 // the label of all its faces
+  ChartKind kind = ChartKind::side;
+  std::vector<int> faces;        // ascending face ids, edge-connected
+  double area = 0.0;             // mesh units squared
+  std::vector<int> neighbors;    // ids of the charts sharing an edge with it, ascending
+};
+
+struct ChartOptions {
+  double min_chart_area = 0.01;  // side charts below this fraction of the total surface area are merged away (--min-chart-area)
+};
+
+// Connected components of same-label faces over shared edges: one chart id per face, ids in
+// [0, count) ordered by the lowest face of each chart. `adjacency` = face_adjacency(mesh);
+// `labels` has #F entries.
+[[nodiscard]] std::vector<int> chart_ids(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
+                                         const std::vector<int>& labels);
+
+// The charts of a labelling, indexed by the ids of chart_ids().
+[[nodiscard]] std::vector<Chart> charts_of(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
+                                           const std::vector<int>& labels, int side_count);
+
+struct CleanupResult {
+  int charts_before = 0;              // charts of the input labelling
+  int charts_after = 0;               // charts of the output labelling
+  int removed_charts = 0;             // small side charts merged away
+  int reassigned_faces = 0;           // faces that changed label
+  int reassigned_hidden_faces = 0;    // of those, faces whose new label does not see them
+  double reassigned_hidden_area = 0.0;  // their area, mesh units squared
+  double threshold_area = 0.0;        // min_chart_area * total area, mesh units squared
+  std::vector<int> kept_small_charts; // ids (in charts_of the output) of side charts still below the
+                                      // threshold: they touch no other side chart
+  int passes = 0;                     // merge passes run
+};
+
+// Removes the side charts smaller than options.min_chart_area of the total area (paper 3.3.3).
+// Each is dissolved from its border inwards: a face takes the label of an adjacent, already
+// reassigned face or neighbouring side chart, preferring a label whose direction sees it
+// (`side_visibility`, N sets as in Segmentation), then the largest n . d, then the lowest label.
+// End-region charts (labels N, N+1) are never removed and never receive faces. Smallest charts
+// first (ties by lowest id), repeated until no side chart below the threshold has a side
+// neighbour. `labels`: #F labels in [0, N+1], updated in place. Deterministic.
+// Throws InputError when min_chart_area is outside [0, 1], Error on size mismatches.
+CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
+                                  std::vector<int>& labels, const ChartOptions& options, int side_count);
+
+// Per chart, the area of its faces not visible from its own label direction (ray test from the
+// face centroids with `options`), mesh units squared. One visibility query per distinct label.
+[[nodiscard]] std::vector<double> chart_hidden_areas(const Mesh& mesh, const VisibilityScene& scene,
+                                                     const std::vector<Chart>& charts, int side_count,
+                                                     const VisibilityOptions& options = {});
+
+}  // namespace rotomill

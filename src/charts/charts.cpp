@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Charts (paper 3.3.3): connected components of same-label faces, and their hidden area.
+#include "rotomill/charts.h"
+
+#include "rotomill/errors.h"
+#include "rotomill/mesh.h"
+#include "rotomill/segmentation.h"
+
+#include <algorithm>
+#include <string>
+
+namespace rotomill {
+
+ChartKind chart_kind(int label, int side_count) {
+  if (label == side_count) return ChartKind::top;
+  if (label == side_count + 1) return ChartKind::bottom;
+  return ChartKind::side;
+}
+
+std::vector<int> chart_ids(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
+                           const std::vector<int>& labels) {
+  const int num = mesh.num_faces();
+  if (static_cast<int>(labels.size()) != num || static_cast<int>(adjacency.size()) != num)
+    throw Error("chart_ids: " + std::to_string(labels.size()) + " labels and " + std::to_string(adjacency.size()) +
+                " adjacency rows for " + std::to_string(num) + " faces");
+  std::vector<int> ids(num, -1);
+  std::vector<int> stack;
+  int next = 0;
+  for (int start = 0; start < num; ++start) {
+    if (ids[start] >= 0) continue;
+    const int label = labels[start];
+    ids[start] = next;
+    stack.push_back(start);
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      for (int g : adjacency[f])
+        if (g >= 0 && ids[g] < 0 && labels[g] == label) {
+          ids[g] = next;
+          stack.push_back(g);
+        }
+    }
+    ++next;
+  }
+  return ids;
+}
+
+std::vector<Chart> charts_of(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
+                             const std::vector<int>& labels, int side_count) {
+  const std::vector<int> ids = chart_ids(mesh, adjacency, labels);
+  const std::vector<double> areas = face_areas(mesh);
+  const int count = ids.empty() ? 0 : *std::max_element(ids.begin(), ids.end()) + 1;
+  std::vector<Chart> charts(count);
+  for (int c = 0; c < count; ++c) charts[c].id = c;
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    Chart& chart = charts[ids[f]];
+    if (chart.faces.empty()) {
+      chart.label = labels[f];
+      chart.kind = chart_kind(labels[f], side_count);
+    }
+    chart.faces.push_back(f);
+    chart.area += areas[f];
+    for (int g : adjacency[f])
+      if (g >= 0 && ids[g] != ids[f]) chart.neighbors.push_back(ids[g]);
+  }
+  for (Chart& chart : charts) {
+    std::sort(chart.neighbors.begin(), chart.neighbors.end());
+    chart.neighbors.erase(std::unique(chart.neighbors.begin(), chart.neighbors.end()), chart.neighbors.end());
+  }
+  return charts;
+}
+
+std::vector<double> chart_hidden_areas(const Mesh& mesh, const VisibilityScene& scene,
+                                       const std::vector<Chart>& charts, int side_count,
+                                       const VisibilityOptions& options) {
+  if (scene.num_faces() != mesh.num_faces())
+    throw Error("chart_hidden_areas: the visibility scene does not match the mesh");
+  const std::vector<Vec3> all_directions = label_directions(side_count);
+  std::vector<int> labels;
+  for (const Chart& chart : charts) {
+    if (chart.label < 0 || chart.label > side_count + 1)
+      throw Error("chart_hidden_areas: chart label " + std::to_string(chart.label) + " out of range");
+    labels.push_back(chart.label);
+  }
+  std::sort(labels.begin(), labels.end());
+  labels.erase(std::unique(labels.begin(), labels.end()), labels.end());
+  std::vector<Vec3> directions;
+  for (int label : labels) directions.push_back(all_directions[label]);
+  const std::vector<FaceBitset> visible = scene.visible_faces(directions, options);
+  const std::vector<double> areas = face_areas(mesh);
+  std::vector<double> hidden(charts.size(), 0.0);
+  for (std::size_t c = 0; c < charts.size(); ++c) {
+    const auto slot = std::lower_bound(labels.begin(), labels.end(), charts[c].label) - labels.begin();
+    for (int f : charts[c].faces)
+      if (!visible[slot].test(f)) hidden[c] += areas[f];
+  }
+  return hidden;
+}
+
+}  // namespace rotomill

@@ -1,0 +1,212 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// End-to-end tests of the rotomill program: exit codes, one-line errors, outputs.
+#include "rotomill/io.h"
+#include "rotomill/mesh.h"
+#include "support/models.h"
+#include "support/shapes.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+using namespace rotomill;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct RunResult {
+  int exit_code = -1;
+  bool signalled = false;
+  std::string err;
+};
+
+RunResult run_cli(const std::string& args, const fs::path& dir) {
+  const fs::path err_file = dir / "stderr.txt";
+  const std::string command = std::string(ROTOMILL_CLI_PATH) + " " + args + " 2> '" + err_file.string() + "' > /dev/null";
+  const int status = std::system(command.c_str());
+  RunResult r;
+  r.signalled = WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) >= 128);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err_file);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  r.err = ss.str();
+  return r;
+}
+
+void write_text(const fs::path& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+}
+
+// Expects exit `code`, no crash, and an error line that names `file`.
+void expect_error(const RunResult& r, int code, const std::string& file, const std::string& fragment) {
+  EXPECT_FALSE(r.signalled) << r.err;
+  EXPECT_EQ(r.exit_code, code) << r.err;
+  const auto pos = r.err.find("error:");
+  ASSERT_NE(pos, std::string::npos) << r.err;
+  const std::string line = r.err.substr(pos, r.err.find('\n', pos) - pos);
+  EXPECT_NE(line.find(file), std::string::npos) << line;
+  EXPECT_NE(line.find(fragment), std::string::npos) << line;
+}
+
+std::string quick() { return " -q --axis-candidates 64 --smooth-iterations 20"; }
+
+}  // namespace
+
+TEST(Cli, BadInputsGiveExitCode3AndNameTheFile) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-bad");
+  write_text(dir / "empty.obj", "");
+  write_text(dir / "garbage.stl", std::string("\x01\x02\xff\xfe garbage \x00\x13", 16));
+  write_text(dir / "nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nv 0 0 1\nf 1 2 3\nf 1 3 4\nf 1 4 2\nf 2 4 3\n");
+  write_text(dir / "truncated.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 ");
+  Mesh open = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 16, 8);
+  open.faces.pop_back();
+  write_obj(dir / "open.obj", open);
+  Mesh fin = rotomill::test::make_box(Vec3(0, 0, 0), Vec3(1, 1, 1));
+  fin.vertices.push_back(Vec3(0.5, -1, -1));
+  fin.faces.push_back({fin.faces[0][0], fin.faces[0][1], fin.num_vertices() - 1});
+  write_obj(dir / "nonmanifold.obj", fin);
+  write_obj(dir / "two.obj", rotomill::test::concatenate(rotomill::test::make_sphere(Vec3::Zero(), 1, 12, 6),
+                                                          rotomill::test::make_sphere(Vec3(4, 0, 0), 1, 12, 6)));
+  const fs::path out = dir / "out";
+  expect_error(run_cli("plan " + (dir / "empty.obj").string() + " -o " + out.string() + quick(), dir), 3, "empty.obj", "empty");
+  expect_error(run_cli("plan " + (dir / "garbage.stl").string() + " -o " + out.string() + quick(), dir), 3, "garbage.stl", "");
+  expect_error(run_cli("plan " + (dir / "nan.obj").string() + " -o " + out.string() + quick(), dir), 3, "nan.obj", "");
+  expect_error(run_cli("plan " + (dir / "truncated.obj").string() + " -o " + out.string() + quick(), dir), 3, "truncated.obj", "");
+  expect_error(run_cli("plan " + (dir / "open.obj").string() + " -o " + out.string() + quick(), dir), 3, "open.obj", "open");
+  expect_error(run_cli("plan " + (dir / "nonmanifold.obj").string() + " -o " + out.string() + quick(), dir), 3, "nonmanifold.obj", "non-manifold");
+  expect_error(run_cli("plan " + (dir / "two.obj").string() + " -o " + out.string() + quick(), dir), 3, "two.obj", "components");
+  expect_error(run_cli("plan " + (dir / "missing.obj").string() + " -o " + out.string() + quick(), dir), 3, "missing.obj", "cannot open");
+  EXPECT_FALSE(fs::exists(out / "plan.json")) << "no output after a failure";
+
+  // --repair and --largest-component turn two of them into plans.
+  EXPECT_EQ(run_cli("plan " + (dir / "open.obj").string() + " -o " + out.string() + quick() + " --repair", dir).exit_code, 0);
+  EXPECT_EQ(run_cli("plan " + (dir / "two.obj").string() + " -o " + (dir / "out2").string() + quick() + " --largest-component", dir).exit_code, 0);
+}
+
+TEST(Cli, InvertedNormalsAreFlippedWithAWarning) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-flip");
+  Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 24, 12);
+  flip_orientation(sphere);
+  write_obj(dir / "inside_out.obj", sphere);
+  const RunResult r = run_cli("plan " + (dir / "inside_out.obj").string() + " -o " + (dir / "out").string() +
+                                  " --axis-candidates 64 --smooth-iterations 20", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("flipped"), std::string::npos) << r.err;
+}
+
+TEST(Cli, UsageErrorsGiveExitCode2) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-usage");
+  EXPECT_EQ(run_cli("", dir).exit_code, 2);
+  EXPECT_EQ(run_cli("plan", dir).exit_code, 2);
+  EXPECT_EQ(run_cli("plan x.obj -o out --stock-diameter -3", dir).exit_code, 2);
+  EXPECT_EQ(run_cli("plan x.obj -o out --no-such-option", dir).exit_code, 2);
+  EXPECT_EQ(run_cli("--help", dir).exit_code, 0);
+  write_text(dir / "file", "x");
+  Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 12, 6);
+  write_obj(dir / "s.obj", sphere);
+  expect_error(run_cli("plan " + (dir / "s.obj").string() + " -o " + (dir / "file").string(), dir), 2, "file", "not a directory");
+}
+
+TEST(Cli, HelpListsEveryOptionWithDefaults) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-help");
+  const std::string command = std::string(ROTOMILL_CLI_PATH) + " plan --help > '" + (dir / "help.txt").string() + "'";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  std::ifstream in(dir / "help.txt");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string help = ss.str();
+  for (const char* option : {"--stock-diameter", "--stock-length", "--stock-margin", "--model-length", "--no-scale",
+                             "--smooth-iterations", "--remesh-edge", "--axis-candidates", "--repair",
+                             "--largest-component", "--segment-only", "--quiet"})
+    EXPECT_NE(help.find(option), std::string::npos) << option;
+  EXPECT_NE(help.find("[mm]"), std::string::npos);
+  EXPECT_NE(help.find("60"), std::string::npos);   // default stock diameter
+  EXPECT_NE(help.find("2000"), std::string::npos); // default axis candidates
+}
+
+TEST(Cli, ModelThatCannotFitGivesExitCode4WithTheLargestLength) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-fit");
+  const RunResult r = run_cli("plan " + rotomill::test::bundled_kitten().string() + " -o " + (dir / "out").string() +
+                                  quick() + " --model-length 500", dir);
+  expect_error(r, 4, "kitten.obj", "largest model length that fits is");
+  const RunResult no_scale = run_cli("plan " + rotomill::test::bundled_kitten().string() + " -o " + (dir / "out").string() +
+                                         quick() + " --no-scale --stock-diameter 10 --stock-length 20", dir);
+  expect_error(no_scale, 4, "kitten.obj", "does not fit");
+  EXPECT_FALSE(fs::exists(dir / "out" / "plan.json"));
+}
+
+TEST(Cli, NeverOverwritesTheInput) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-protect");
+  fs::create_directories(dir / "out");
+  Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 16, 8);
+  write_ply(dir / "out" / "plan.json", sphere);  // an input that sits where an output will go
+  const auto before = fs::file_size(dir / "out" / "plan.json");
+  const RunResult r = run_cli("plan " + (dir / "out" / "plan.json").string() + " -o " + (dir / "out").string() + quick(), dir);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("refusing to overwrite"), std::string::npos) << r.err;
+  EXPECT_EQ(fs::file_size(dir / "out" / "plan.json"), before);
+}
+
+TEST(Cli, PlanOnKittenWritesPlanAndSegmentation) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-kitten");
+  const fs::path out = dir / "out";
+  const RunResult r = run_cli("plan " + rotomill::test::bundled_kitten().string() + " -o " + out.string() +
+                                  " --axis-candidates 200 --model-length 70 --stock-diameter 72 --stock-length 88", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("axis search"), std::string::npos) << "progress on stderr";
+  std::ifstream in(out / "plan.json");
+  const nlohmann::json plan = nlohmann::json::parse(in);
+  EXPECT_EQ(plan["units"], "mm");
+  EXPECT_EQ(plan["input"]["faces"], 37128);
+  EXPECT_EQ(plan["transform"].size(), 4u);
+  EXPECT_NEAR(plan["fit"]["model_length"].get<double>(), 70.0, 1e-6);
+  EXPECT_TRUE(plan["fit"]["fits"].get<bool>());
+  EXPECT_EQ(plan["axis"]["top_candidates"].size(), 5u);
+  for (const char* key : {"read", "validate", "prefilter", "axis search", "total"}) EXPECT_TRUE(plan["timings_s"].contains(key)) << key;
+  // The transform maps the input into the stock.
+  Mesh input = read_mesh(rotomill::test::bundled_kitten());
+  Mat4 t;
+  for (int i = 0; i < 4; ++i)
+    for (int j = 0; j < 4; ++j) t(i, j) = plan["transform"][i][j].get<double>();
+  const Mesh placed = transformed(input, t);
+  for (const Vec3& p : placed.vertices) {
+    EXPECT_LE(std::hypot(p.y(), p.z()), 36.0 - 1.0 + 1e-6);
+    EXPECT_LE(std::abs(p.x()), 44.0 - 1.0 + 1e-6);
+  }
+  // The segmentation carries one label per face, and labels agree with the region counts.
+  const Mesh seg = read_mesh(out / "segmentation.ply");
+  const std::vector<int> labels = read_ply_face_int_property(out / "segmentation.ply", "label");
+  ASSERT_EQ(static_cast<int>(labels.size()), seg.num_faces());
+  std::map<int, int> counts;
+  for (int l : labels) ++counts[l];
+  EXPECT_EQ(counts[0], plan["regions"]["top"]["faces"].get<int>());
+  EXPECT_EQ(counts[1], plan["regions"]["bottom"]["faces"].get<int>());
+  for (const auto& entry : fs::directory_iterator(out))
+    EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << "temporary file left: " << entry.path();
+}
+
+TEST(Cli, SameInputSameOutputWhateverTheThreadCount) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-determinism");
+  const std::string args = "plan " + rotomill::test::bundled_kitten().string() + quick();
+  ASSERT_EQ(run_cli(args + " -o " + (dir / "a").string(), dir).exit_code, 0);
+  ASSERT_EQ(run_cli(args + " --threads 1 -o " + (dir / "b").string(), dir).exit_code, 0);
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  EXPECT_EQ(slurp(dir / "a" / "segmentation.ply"), slurp(dir / "b" / "segmentation.ply"));
+  nlohmann::json a = nlohmann::json::parse(slurp(dir / "a" / "plan.json"));
+  nlohmann::json b = nlohmann::json::parse(slurp(dir / "b" / "plan.json"));
+  a.erase("timings_s");
+  b.erase("timings_s");
+  EXPECT_EQ(a, b);
+}

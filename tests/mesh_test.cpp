@@ -1,0 +1,175 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "rotomill/errors.h"
+#include "rotomill/io.h"
+#include "rotomill/mesh.h"
+#include "support/models.h"
+#include "support/shapes.h"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+using namespace rotomill;
+using rotomill::test::make_box;
+using rotomill::test::make_sphere;
+
+namespace {
+
+void expect_rejected(Mesh mesh, const ValidationOptions& options, const std::string& fragment) {
+  std::vector<std::string> warnings;
+  try {
+    validate_solid(mesh, "shape.obj", options, warnings);
+    FAIL() << "expected an InputError containing '" << fragment << "'";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("shape.obj"), std::string::npos) << what;
+    EXPECT_NE(what.find(fragment), std::string::npos) << what;
+    EXPECT_EQ(what.find('\n'), std::string::npos) << "message must be one line";
+  }
+}
+
+}  // namespace
+
+TEST(MeshGeometry, BoxAreaVolumeAndNormals) {
+  const Mesh box = make_box(Vec3(0, 0, 0), Vec3(1, 2, 3));
+  EXPECT_NEAR(surface_area(box), 2 * (1 * 2 + 2 * 3 + 1 * 3), 1e-12);
+  EXPECT_NEAR(signed_volume(box), 6.0, 1e-12);
+  const auto normals = face_normals(box);
+  const auto centroids = face_centroids(box);
+  const Vec3 center(0.5, 1, 1.5);
+  for (std::size_t f = 0; f < normals.size(); ++f) {
+    EXPECT_NEAR(normals[f].norm(), 1.0, 1e-12);
+    EXPECT_GT(normals[f].dot(centroids[f] - center), 0.0) << "normal must point outward";
+  }
+}
+
+TEST(MeshGeometry, TransformScalesVolumeAndKeepsOrientationUnderReflection) {
+  const Mesh box = make_box(Vec3(0, 0, 0), Vec3(1, 1, 1));
+  Mat4 t = Mat4::Identity();
+  t(0, 0) = -2.0;  // reflection with scale
+  const Mesh out = transformed(box, t);
+  EXPECT_NEAR(signed_volume(out), 2.0, 1e-12);
+}
+
+TEST(MeshTopology, SphereIsClosedManifoldOrientedSingleComponent) {
+  const Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 24, 12);
+  const MeshReport r = inspect_mesh(sphere);
+  EXPECT_TRUE(r.closed());
+  EXPECT_TRUE(r.manifold());
+  EXPECT_TRUE(r.oriented());
+  EXPECT_EQ(r.components, 1);
+  EXPECT_GT(r.signed_volume, 0.0);
+  const auto adjacency = face_adjacency(sphere);
+  for (const auto& a : adjacency)
+    for (int g : a) EXPECT_GE(g, 0);
+}
+
+TEST(MeshTopology, AdjacencyIsSymmetric) {
+  const Mesh box = rotomill::test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 1, 1), 3);
+  const auto adjacency = face_adjacency(box);
+  for (int f = 0; f < box.num_faces(); ++f)
+    for (int g : adjacency[f]) {
+      ASSERT_GE(g, 0);
+      EXPECT_NE(std::find(adjacency[g].begin(), adjacency[g].end(), f), adjacency[g].end());
+    }
+}
+
+TEST(MeshValidation, AcceptsClosedSolidAndFlipsInvertedOne) {
+  Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 16, 8);
+  std::vector<std::string> warnings;
+  validate_solid(sphere, "s.obj", {}, warnings);
+  EXPECT_TRUE(warnings.empty());
+  flip_orientation(sphere);
+  EXPECT_LT(signed_volume(sphere), 0.0);
+  validate_solid(sphere, "s.obj", {}, warnings);
+  EXPECT_GT(signed_volume(sphere), 0.0);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("flipped"), std::string::npos);
+}
+
+TEST(MeshValidation, RejectsEmptyAndNonFinite) {
+  expect_rejected(Mesh{}, {}, "no faces");
+  Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 8, 6);
+  sphere.vertices[3].x() = std::numeric_limits<double>::quiet_NaN();
+  expect_rejected(sphere, {}, "non-finite");
+}
+
+TEST(MeshValidation, OpenMeshRejectedUnlessRepaired) {
+  Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 16, 8);
+  const double closed_volume = signed_volume(sphere);
+  sphere.faces.erase(sphere.faces.begin() + 40);
+  expect_rejected(sphere, {}, "open");
+  std::vector<std::string> warnings;
+  validate_solid(sphere, "shape.obj", {.repair = true}, warnings);
+  EXPECT_TRUE(inspect_mesh(sphere).closed());
+  EXPECT_NEAR(signed_volume(sphere), closed_volume, 0.01 * closed_volume);  // the hole is a small triangle
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_NE(warnings.back().find("filled 1 hole"), std::string::npos);
+}
+
+TEST(MeshValidation, NonManifoldEdgeRejected) {
+  Mesh a = make_box(Vec3(0, 0, 0), Vec3(1, 1, 1));
+  // A fin: one extra triangle on an existing box edge makes that edge shared by three faces.
+  a.vertices.push_back(Vec3(0.5, -1, -1));
+  const Face& first = a.faces[0];
+  a.faces.push_back({first[0], first[1], a.num_vertices() - 1});
+  expect_rejected(a, {}, "non-manifold");
+}
+
+TEST(MeshValidation, InconsistentOrientationRejectedUnlessRepaired) {
+  Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 16, 8);
+  std::swap(sphere.faces[10][1], sphere.faces[10][2]);
+  expect_rejected(sphere, {}, "inconsistent");
+  std::vector<std::string> warnings;
+  validate_solid(sphere, "shape.obj", {.repair = true}, warnings);
+  EXPECT_TRUE(inspect_mesh(sphere).oriented());
+  EXPECT_GT(signed_volume(sphere), 0.0);
+}
+
+TEST(MeshValidation, SeveralComponentsRejectedUnlessLargestKept) {
+  const Mesh big = make_sphere(Vec3::Zero(), 2.0, 16, 8);
+  const Mesh small = make_sphere(Vec3(5, 0, 0), 0.5, 16, 8);
+  expect_rejected(rotomill::test::concatenate(big, small), {}, "2 separate components");
+  Mesh both = rotomill::test::concatenate(small, big);
+  std::vector<std::string> warnings;
+  validate_solid(both, "shape.obj", {.largest_component = true}, warnings);
+  EXPECT_EQ(both.num_faces(), big.num_faces());
+  EXPECT_NEAR(bounding_box(both).center().x(), 0.0, 1e-9);
+}
+
+TEST(MeshValidation, DegenerateFacesRemovedWithWarning) {
+  Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 16, 8);
+  sphere.faces.push_back({0, 0, 1});  // repeated index: no surface, no topology change
+  std::vector<std::string> warnings;
+  validate_solid(sphere, "shape.obj", {}, warnings);
+  ASSERT_FALSE(warnings.empty());
+  EXPECT_NE(warnings[0].find("degenerate"), std::string::npos);
+  EXPECT_EQ(sphere.num_faces(), make_sphere(Vec3::Zero(), 1.0, 16, 8).num_faces());
+}
+
+TEST(MeshValidation, WeldMergesCoincidentVertices) {
+  Mesh soup;
+  const Mesh box = make_box(Vec3(0, 0, 0), Vec3(1, 1, 1));
+  for (const Face& t : box.faces) {
+    const int base = soup.num_vertices();
+    for (int v : t) soup.vertices.push_back(box.vertices[v]);
+    soup.faces.push_back({base, base + 1, base + 2});
+  }
+  EXPECT_EQ(weld_vertices(soup), 36 - 8);
+  EXPECT_EQ(soup.num_vertices(), 8);
+  EXPECT_TRUE(inspect_mesh(soup).closed());
+}
+
+TEST(MeshRealModels, SharedModelsAreValidSolids) {
+  ROTOMILL_REQUIRE_SHARED_MODELS();
+  for (const std::string& name : rotomill::test::shared_model_names()) {
+    const auto path = rotomill::test::shared_models_dir() / (name + ".obj");
+    Mesh mesh = read_mesh(path);
+    std::vector<std::string> warnings;
+    validate_solid(mesh, path.string(), {}, warnings);
+    const MeshReport r = inspect_mesh(mesh);
+    EXPECT_TRUE(r.closed() && r.manifold() && r.oriented()) << name;
+    EXPECT_EQ(r.components, 1) << name;
+    EXPECT_GT(r.signed_volume, 0.0) << name;
+  }
+}

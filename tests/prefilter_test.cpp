@@ -1,0 +1,71 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "rotomill/io.h"
+#include "rotomill/mesh.h"
+#include "rotomill/prefilter.h"
+#include "support/models.h"
+#include "support/shapes.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+using namespace rotomill;
+
+namespace {
+
+// Mean squared deviation of the vertices from the sphere of radius r at the origin.
+double sphere_roughness(const Mesh& mesh, double r) {
+  double sum = 0.0;
+  for (const Vec3& p : mesh.vertices) sum += (p.norm() - r) * (p.norm() - r);
+  return sum / mesh.num_vertices();
+}
+
+}  // namespace
+
+TEST(Prefilter, ZeroIterationsIsIdentity) {
+  const Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 24, 12);
+  const Mesh out = taubin_smooth(sphere, {.smooth_iterations = 0});
+  EXPECT_EQ(out.vertices, sphere.vertices);
+}
+
+TEST(Prefilter, RemovesNoiseWithoutShrinking) {
+  Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 64, 32);
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> noise(-0.03, 0.03);
+  for (Vec3& p : sphere.vertices) p *= 1.0 + noise(random);
+  const double volume = signed_volume(sphere);
+  const Mesh out = taubin_smooth(sphere, {.smooth_iterations = 100});
+  EXPECT_LT(sphere_roughness(out, 1.0), 0.2 * sphere_roughness(sphere, 1.0));
+  EXPECT_NEAR(signed_volume(out), volume, 1e-9 * volume);
+  EXPECT_EQ(out.faces, sphere.faces);
+}
+
+TEST(Prefilter, WithoutVolumeCorrectionTaubinShrinksLittle) {
+  // lambda/mu with a positive pass band barely shrink low frequencies (unlike plain Laplacian).
+  const Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 48, 24);
+  const Mesh taubin = taubin_smooth(sphere, {.smooth_iterations = 200, .preserve_volume = false});
+  const Mesh laplace = taubin_smooth(sphere, {.smooth_iterations = 200, .mu = 0.0, .preserve_volume = false});
+  const double v0 = signed_volume(sphere);
+  EXPECT_GT(signed_volume(taubin), 0.97 * v0);
+  EXPECT_LT(signed_volume(laplace), 0.9 * v0);
+}
+
+TEST(Prefilter, RemeshReachesTargetEdgeAndStaysClosed) {
+  const Mesh box = rotomill::test::make_subdivided_box(Vec3(-10, -10, -10), Vec3(10, 10, 10), 2);
+  const Mesh out = isotropic_remesh(box, 2.0);
+  const MeshReport r = inspect_mesh(out);
+  EXPECT_TRUE(r.closed() && r.manifold() && r.oriented());
+  EXPECT_NEAR(mean_edge_length(out), 2.0, 0.5);
+  EXPECT_NEAR(signed_volume(out), 8000.0, 80.0);  // sharp edges kept
+}
+
+TEST(Prefilter, KittenSmoothedKeepsVolumeAndShape) {
+  const Mesh kitten = read_mesh(rotomill::test::bundled_kitten());
+  const Mesh out = taubin_smooth(kitten, {});
+  EXPECT_NEAR(signed_volume(out), signed_volume(kitten), 1e-6 * signed_volume(kitten));
+  // Low-pass: area drops (bumps removed) but not by much, and the box stays.
+  EXPECT_LT(surface_area(out), surface_area(kitten));
+  EXPECT_GT(surface_area(out), 0.9 * surface_area(kitten));
+  EXPECT_LT((bounding_box(out).extent() - bounding_box(kitten).extent()).norm(), 0.03 * bounding_box(kitten).diagonal());
+}

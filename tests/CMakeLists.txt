@@ -8,12 +8,20 @@ target_compile_definitions(rotomill_test_support PUBLIC
   ROTOMILL_CLI_PATH="$<TARGET_FILE:rotomill_cli>")
 
 include(GoogleTest)
-# One test program per module: tests/<stage>_test.cpp. LABELS "unit" by default.
+# One test program per module: tests/<stage>_test.cpp, ctest label "unit" (the default suite).
 function(rotomill_add_test name)
-  add_executable(${name} ${name}.cpp)
+  set(label unit)
+  if(ARGC GREATER 1)
+    set(label ${ARGV1})
+  endif()
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+    add_executable(${name} ${name}.cpp)
+  else()
+    add_executable(${name} regression/${name}.cpp)
+  endif()
   target_link_libraries(${name} PRIVATE rotomill_test_support GTest::gtest_main)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endfunction()
 
 rotomill_add_test(io_test)
@@ -26,3 +34,5 @@ rotomill_add_test(saliency_test)
 target_link_libraries(saliency_test PRIVATE TBB::tbb)
 rotomill_add_test(cli_test)
 add_dependencies(cli_test rotomill_cli)
+# The long real-model regression (label "regression"), run by `make test` after the unit suite.
+rotomill_add_test(real_models_test regression)

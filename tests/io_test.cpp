@@ -499,17 +499,14 @@ TEST(IoReadErrors, UnparsableNumbersAndBadIndices) {
   EXPECT_NE(expect_input_error(dir / "range.obj").find("out of range"), std::string::npos);
 }
 
-TEST(IoReadKitten, BundledModelReadsQuickly) {
-  const auto start = std::chrono::steady_clock::now();
+// Read speed is measured by bench/ (no timed unit tests); here only the content.
+TEST(IoReadKitten, BundledModelReads) {
   Mesh kitten = read_mesh(test::bundled_kitten());
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  RecordProperty("read_seconds", std::to_string(seconds));
   EXPECT_EQ(kitten.num_faces(), 37128);
   EXPECT_GT(kitten.num_vertices(), 18000);
   EXPECT_LE(kitten.num_vertices(), 18564);  // the file's v lines, possibly welded
   for (const Face& f : kitten.faces)
     for (int idx : f) ASSERT_TRUE(idx >= 0 && idx < kitten.num_vertices());
-  EXPECT_LT(seconds, 2.0) << "generous bound for unoptimised builds; Release takes milliseconds";
 }
 
 TEST(IoAtomicWrite, ReplacesTheTargetAndLeavesNoTemporaryFiles) {

@@ -9,6 +9,9 @@
 #include <maxflow.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -164,6 +167,7 @@ class Expansion {
     return delta;
   }
   [[nodiscard]] int solved() const { return solved_; }
+  long dbg_vars = 0;
   void set_energy_scale(double scale) { tolerance_ = 1e-9 * std::max(1.0, scale); }
 
  private:
@@ -205,6 +209,7 @@ class Expansion {
   // takes alpha (sink side). Applies the move when it lowers the energy.
   double solve(int alpha) {
     const int n = static_cast<int>(variables_.size());
+    dbg_vars += n;
     graph_.reset();
     graph_.add_node(n);
     unary_.assign(n, 0.0);  // cost(x=1) - cost(x=0)
@@ -237,7 +242,9 @@ class Expansion {
       const double d = unary_[i];
       graph_.add_tweights(i, d > 0.0 ? d : 0.0, d < 0.0 ? -d : 0.0);
     }
+    auto dbg_m0 = std::chrono::steady_clock::now();
     graph_.maxflow();
+    double dbg_mt = std::chrono::duration<double>(std::chrono::steady_clock::now()-dbg_m0).count();
 
     switching_.assign(n, 0);
     bool any = false;
@@ -263,6 +270,7 @@ class Expansion {
         delta += (alpha != new_q ? w : 0.0) - (lp != labels_[q] ? w : 0.0);
       }
     }
+    if (std::getenv("SEGDBG2")) { int c=0; for (int i=0;i<n;++i) c+=switching_[i]; std::fprintf(stderr, "  alpha %d: %d vars, %d switch, delta %.1f, maxflow %.2f ms\n", alpha, n, c, delta, dbg_mt*1e3); }
     if (!(delta < -tolerance_)) return 0.0;
     for (int i = 0; i < n; ++i)
       if (switching_[i]) {
@@ -387,6 +395,7 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
     double energy = result.initial_energy;
     if (progress) progress->start_bar(static_cast<long>(result.usable_labels.size()));
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
+      auto dbg_t0 = std::chrono::steady_clock::now(); int dbg_s0 = expansion.solved(); long dbg_v0 = expansion.dbg_vars;
       bool improved = false;
       for (int alpha : result.usable_labels) {
         const double delta = expansion.expand(alpha, last_log[alpha]);
@@ -396,6 +405,7 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
       ++result.cycles;
       energy = energy_of(costs, result.labels).total();  // exact, no drift of the summed deltas
       result.cycle_energy.push_back(energy);
+      if (std::getenv("SEGDBG")) std::fprintf(stderr, "cycle %d: %.3f s, %d solves, %ld vars, E=%.1f\n", cycle, std::chrono::duration<double>(std::chrono::steady_clock::now()-dbg_t0).count(), expansion.solved()-dbg_s0, expansion.dbg_vars-dbg_v0, energy);
       if (!improved) break;
     }
     result.expansions = expansion.solved();

@@ -42,9 +42,11 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
   plan.add_option("--axis-coarse-stride", o.axis.coarse_stride,
                   "Axis search scores every k-th candidate first, then refines around the best; 1 = all [count]")
       ->capture_default_str()->check(CLI::Range(1, 1000));
-  plan.add_option("--end-min-cos", o.axis.end_min_cos,
-                  "End-region faces need n.axis >= this (0.5: where eqs. 2 and 3 break even) [cosine]")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  plan.add_flag("--axis-polish", o.axis.polish,
+                "Refine the best sampled axis by a pattern search off the candidate grid (slower)");
+  plan.add_option("--end-min-angle", o.axis.end_min_angle_deg,
+                  "End-region faces must lean at least this far from parallel to the axis [deg]")
+      ->capture_default_str()->check(CLI::Range(0.0, 89.0));
   plan.add_option("--visibility-angle", o.axis.visibility.min_angle_deg,
                   "Faces within this angle of parallel to the milling direction count as not visible [deg]")
       ->capture_default_str()->check(CLI::Range(0.0, 89.0));

@@ -104,7 +104,7 @@ TEST(AxisSearch, ScoreMatchesEquationsOnABox) {
   // Axis +X of a unit cube: ends are the two x-faces (score a*1 each), sides have n.d = 0 (score a).
   const Mesh cube = rotomill::test::make_subdivided_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 2);
   const VisibilityScene scene(cube);
-  const EndRegions r = grow_end_regions(make_region_growth_context(cube), scene, Vec3::UnitX(), 0.5);
+  const EndRegions r = grow_end_regions(make_region_growth_context(cube), scene, Vec3::UnitX(), 0.05);
   const AxisScore s = score_axis(face_normals(cube), face_areas(cube), Vec3::UnitX(), r);
   EXPECT_NEAR(s.top, 1.0, 1e-12);
   EXPECT_NEAR(s.bottom, 1.0, 1e-12);

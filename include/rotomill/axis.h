@@ -38,22 +38,31 @@ struct AxisOptions {
   // Coarse to fine: every coarse_stride-th candidate is scored first, then every candidate within
   // refine_radius coarse spacings of the refine_seeds best ones. coarse_stride = 1 scores them all.
   int coarse_stride = 4;           // --axis-exhaustive sets 1
-  int refine_seeds = 8;            // best coarse candidates whose neighbourhoods are refined
-  double refine_radius = 2.0;      // neighbourhood radius, in coarse candidate spacings
+  int refine_seeds = 4;            // best coarse candidates whose neighbourhoods are refined
+  double refine_radius = 1.5;      // neighbourhood radius, in coarse candidate spacings
+  bool polish = false;             // pattern-search the best candidate off the sample grid (--axis-polish)
+  double polish_min_step_deg = 0.1;   // pattern search stops below this step, degrees
+  int polish_max_steps = 16;       // pattern search gives up after this many rounds of 8 evaluations
   VisibilityOptions visibility;    // visibility test used to grow the end regions
-  // End-region faces must satisfy n.d >= end_min_cos (plus visibility). 0.5 is where eq. 2 and
-  // eq. 3 break even: a face with n.d > 0.5 scores more as an end face than as a side face, so
-  // growth past that point would only lower the score and drag the region down steep walls.
-  double end_min_cos = 0.5;        // --end-min-cos
+  // End-region faces must lean at least this angle away from parallel to the axis: n.d >
+  // sin(end_min_angle_deg), besides being visible. 0 is the bare height-field condition, but then
+  // a long wall tilted by less than the candidate spacing (a cylinder's side 1 degree off its
+  // axis) floods into the end region and wrecks the score of near-exact axes; walls that steep are
+  // side work anyway.
+  double end_min_angle_deg = 3.0;  // --end-min-angle, degrees
 };
 
 struct AxisResult {
-  AxisCandidate best;
+  AxisCandidate best;                  // the chosen axis (after polishing, when enabled)
+  AxisCandidate best_candidate;        // the best of the sampled candidates
   std::vector<AxisCandidate> ranking;  // best first, options.report_count entries at most
   EndRegions regions;                  // end regions of the best axis
   int evaluated = 0;                   // candidates scored
   int rejected_by_fit = 0;             // candidates for which the model does not fit the stock
 };
+
+// sin(options.end_min_angle_deg): the n.d threshold of end-region faces.
+[[nodiscard]] double end_min_cos(const AxisOptions& options);
 
 // `count` unit directions spread uniformly over the hemisphere z >= 0 (golden-angle spiral,
 // Swinbank & Purser 2006): z_i = 1 - (i + 0.5) / count, azimuth i * pi (3 - sqrt 5).
@@ -74,7 +83,7 @@ struct RegionGrowthContext {
 // (-d), occlusion included; it stops at the first border face that is not. So each region is a
 // connected height field hugging its extremity. Only the faces reached are ray-tested.
 // Returns sorted face lists.
-// `min_cos` is the end-face alignment threshold (AxisOptions::end_min_cos); faces must also face d
+// `min_cos` is the end-face alignment threshold, sin(AxisOptions::end_min_angle_deg); faces must also face d
 // by more than the visibility options ask.
 [[nodiscard]] EndRegions grow_end_regions(const RegionGrowthContext& context, const VisibilityScene& scene,
                                           const Vec3& d, double min_cos, const VisibilityOptions& options = {});

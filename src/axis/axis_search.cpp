@@ -18,6 +18,8 @@
 
 namespace rotomill {
 
+double end_min_cos(const AxisOptions& options) { return std::sin(options.end_min_angle_deg * std::numbers::pi / 180.0); }
+
 std::vector<Vec3> fibonacci_hemisphere(int count) {
   std::vector<Vec3> directions;
   directions.reserve(std::max(count, 0));
@@ -48,6 +50,15 @@ AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFi
   std::vector<std::optional<AxisCandidate>> scored(num);
   std::vector<std::uint8_t> evaluated(num, 0);
   std::vector<std::uint8_t> fit(num, 1);
+  auto score_of = [&](const Vec3& d) {
+    const EndRegions regions = regions_of(d);
+    AxisCandidate c;
+    c.direction = d;
+    c.score = score_axis(normals, areas, d, regions);
+    c.top_faces = static_cast<int>(regions.top.size());
+    c.bottom_faces = static_cast<int>(regions.bottom.size());
+    return c;
+  };
   auto evaluate = [&](const std::vector<int>& indices) {
     tbb::parallel_for(std::size_t{0}, indices.size(), [&](std::size_t k) {
       const int i = indices[k];
@@ -57,13 +68,7 @@ AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFi
         fit[i] = 0;
         return;
       }
-      const EndRegions regions = regions_of(d);
-      AxisCandidate c;
-      c.direction = d;
-      c.score = score_axis(normals, areas, d, regions);
-      c.top_faces = static_cast<int>(regions.top.size());
-      c.bottom_faces = static_cast<int>(regions.bottom.size());
-      scored[i] = c;
+      scored[i] = score_of(d);
     });
     for (int i : indices) evaluated[i] = 1;
   };
@@ -108,7 +113,35 @@ AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFi
   if (order.empty()) throw InfeasibleError("no rotation axis candidate lets the model fit the stock");
   for (int k = 0; k < std::min<int>(options.report_count, static_cast<int>(order.size())); ++k)
     result.ranking.push_back(*scored[order[k]]);
-  result.best = *scored[order.front()];
+  result.best_candidate = *scored[order.front()];
+  result.best = result.best_candidate;
+  if (options.polish) {
+    // Pattern search off the candidate grid (the paper's "continuous methods" remark, 3.2.2):
+    // 8 directions around the current axis at a step of half the candidate spacing, moving to the
+    // best strict improvement, halving the step otherwise. Recovers exact alignments (a cylinder's
+    // axis) that no sample hits; candidates whose model does not fit are skipped.
+    const double spacing = std::sqrt(2.0 * std::numbers::pi / static_cast<double>(num));
+    double step = 0.5 * spacing;
+    const double min_step = options.polish_min_step_deg * std::numbers::pi / 180.0;
+    for (int iteration = 0; iteration < options.polish_max_steps && step > min_step; ++iteration) {
+      const Vec3 d = result.best.direction;
+      const Vec3 u = d.unitOrthogonal(), v = d.cross(u);
+      std::vector<std::optional<AxisCandidate>> around(8);
+      tbb::parallel_for(0, 8, [&](int k) {
+        const double a = k * std::numbers::pi / 4.0;
+        Vec3 e = (d + std::tan(step) * (std::cos(a) * u + std::sin(a) * v)).normalized();
+        if (e.z() < 0.0) e = -e;  // same axis; keep the hemisphere convention
+        if (fits && !fits(e)) return;
+        around[k] = score_of(e);
+      });
+      int pick = -1;
+      for (int k = 0; k < 8; ++k)
+        if (around[k] && around[k]->score.total() > (pick < 0 ? result.best.score.total() : around[pick]->score.total()))
+          pick = k;
+      if (pick >= 0) result.best = *around[pick];
+      else step *= 0.5;
+    }
+  }
   result.regions = regions_of(result.best.direction);
   std::sort(result.regions.top.begin(), result.regions.top.end());
   std::sort(result.regions.bottom.begin(), result.regions.bottom.end());
@@ -121,7 +154,7 @@ AxisResult search_rotation_axis(const Mesh& mesh, const VisibilityScene& scene, 
                                 const AxisFitTest& fits, Progress* progress) {
   const RegionGrowthContext context = make_region_growth_context(mesh);
   return run_search(mesh, options, fits, progress, [&](const Vec3& d) {
-    return grow_end_regions_unsorted(context, scene, d, options.end_min_cos, options.visibility);
+    return grow_end_regions_unsorted(context, scene, d, end_min_cos(options), options.visibility);
   });
 }
 
@@ -134,7 +167,7 @@ AxisResult search_rotation_axis_brute_force(const Mesh& mesh, const VisibilitySc
   return run_search(mesh, exhaustive, fits, progress, [&](const Vec3& d) {
     const FaceBitset plus = scene.visible_faces(d, options.visibility);
     const FaceBitset minus = scene.visible_faces(Vec3(-d), options.visibility);
-    return grow_end_regions_unsorted(context, scene, d, plus, minus, options.end_min_cos, options.visibility);
+    return grow_end_regions_unsorted(context, scene, d, plus, minus, end_min_cos(options), options.visibility);
   });
 }
 

@@ -86,7 +86,7 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     timed("end regions", [&] {
       const VisibilityScene scene(result.working);
       result.regions = grow_end_regions(make_region_growth_context(result.working), scene, Vec3::UnitX(),
-                                        options.axis.end_min_cos, options.axis.visibility);
+                                        end_min_cos(options.axis), options.axis.visibility);
     });
   } else {
     // Same faces as scored by the search: the similarity transform does not change visibility.

@@ -87,6 +87,8 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                  {"evaluated", r.axis.evaluated},
                  {"rejected_by_fit", r.axis.rejected_by_fit},
                  {"best", candidate_json(r.axis.best, input_area)},
+                 {"best_sampled", candidate_json(r.axis.best_candidate, input_area)},
+                 {"polished", o.axis.polish},
                  {"top_candidates", ranking}};
   doc["labels"] = ordered_json::array({
       {{"id", static_cast<int>(RegionKind::top)}, {"kind", "top"}, {"direction", vec(Vec3::UnitX())}},
@@ -117,7 +119,7 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
       {"axis_coarse_stride", o.axis.coarse_stride},
       {"axis_refine_seeds", o.axis.refine_seeds},
       {"axis_refine_radius", o.axis.refine_radius},
-      {"end_min_cos", o.axis.end_min_cos},
+      {"end_min_angle_deg", o.axis.end_min_angle_deg},
       {"visibility_min_angle_deg", o.axis.visibility.min_angle_deg},
       {"visibility_corner_samples", o.axis.visibility.corner_samples},
       {"stock_diameter_mm", o.stock.diameter},

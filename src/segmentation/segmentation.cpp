@@ -9,6 +9,7 @@
 #include <maxflow.h>
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -61,6 +62,7 @@ struct Costs {
   std::vector<std::array<double, 3>> weight;        // eq. 5 scaled by edge length / mean edge length
   std::vector<int> fixed;                           // end label or -1
   std::vector<std::uint8_t> unseen;                 // free face visible from no side direction
+  std::vector<std::uint64_t> free_words, unseen_words;  // the same as bitsets: free faces, unseen faces
   const std::vector<FaceBitset>* visibility = nullptr;
 
   [[nodiscard]] double data(int f, int k) const { return 1.0 - (ny[f] * sin_k[k] + nz[f] * cos_k[k]); }
@@ -115,6 +117,12 @@ Costs make_costs(const Mesh& mesh, const EndRegions& ends, const std::vector<dou
     for (int k = 0; k < n && !seen; ++k) seen = visibility[k].test(f);
     costs.unseen[f] = seen ? 0 : 1;
   }
+  costs.free_words.assign((static_cast<std::size_t>(num) + 63) / 64, 0);
+  costs.unseen_words.assign(costs.free_words.size(), 0);
+  for (int f = 0; f < num; ++f) {
+    if (costs.fixed[f] < 0) costs.free_words[f >> 6] |= std::uint64_t{1} << (f & 63);
+    if (costs.unseen[f]) costs.unseen_words[f >> 6] |= std::uint64_t{1} << (f & 63);
+  }
   return costs;
 }
 
@@ -142,80 +150,95 @@ SegmentationEnergy energy_of(const Costs& costs, const std::vector<int>& labels)
   throw std::runtime_error(std::string("segmentation: max-flow failed: ") + message);
 }
 
-// Alpha expansion over the free faces. Only the faces that can take alpha (they see it, or they
-// are unseen) and do not carry it yet are variables of the expansion for alpha; every other face
-// is a constant whose pairwise terms with the variables become unary terms. After the first
-// cycle only the connected components of variables that touch a face changed since the last
-// expansion for alpha are solved: an untouched component poses the same subproblem as last time,
-// whose optimum was "no change" (see docs/segmentation.md).
-class Expansion {
+// One alpha-expansion move solver with its own max-flow graph and scratch memory. It reads the
+// shared labelling and change log and computes a move without applying it, so two solvers can run
+// at once. Only the faces that can take alpha (they see it, or they are unseen) and do not carry
+// it yet are variables; every other face is a constant whose pairwise terms with the variables
+// become unary terms. With `since` >= 0 only the connected components of variables that contain
+// or touch a face changed since log position `since` (the last expansion for alpha) are solved:
+// an untouched component poses the same subproblem as last time, whose optimum was "no change"
+// (see docs/segmentation.md).
+class MoveSolver {
  public:
-  Expansion(const Costs& costs, std::vector<int>& labels)
-      : costs_(costs), labels_(labels), node_of_(labels.size(), -1),
-        graph_(static_cast<int>(labels.size()) / 2 + 16, static_cast<int>(labels.size()) + 16, maxflow_error) {}
+  MoveSolver(const Costs& costs, int num_faces)
+      : costs_(costs), node_of_(num_faces, -1), graph_(num_faces / 2 + 16, num_faces + 16, maxflow_error) {}
 
-  // Runs the expansion for alpha; returns the (negative) energy change applied, or 0.
-  double expand(int alpha, int& last_log_position) {
-    collect_variables(alpha, last_log_position);
-    double delta = 0.0;
+  void compute(int alpha, const std::vector<int>& labels, const std::vector<int>& log, int since) {
+    alpha_ = alpha;
+    switched_.clear();
+    delta_ = 0.0;
+    collect_variables(labels, log, since);
     if (!variables_.empty()) {
       ++solved_;
-      delta = solve(alpha);
+      solve(labels);
     }
-    for (int f : variables_) node_of_[f] = -1;
-    last_log_position = static_cast<int>(log_.size());
-    return delta;
   }
+  // Forgets the variables of the last compute().
+  void clear() {
+    for (int f : variables_) node_of_[f] = -1;
+    variables_.clear();
+  }
+  [[nodiscard]] int alpha() const { return alpha_; }
+  [[nodiscard]] double delta() const { return delta_; }                    // exact energy change of the move
+  [[nodiscard]] const std::vector<int>& switched() const { return switched_; }  // faces that take alpha
   [[nodiscard]] int solved() const { return solved_; }
-  long dbg_vars = 0;
-  void set_energy_scale(double scale) { tolerance_ = 1e-9 * std::max(1.0, scale); }
+  [[nodiscard]] long variables_solved() const { return variables_solved_; }
+  // Is face f a variable candidate of the expansion for alpha under `labels`?
+  [[nodiscard]] bool candidate(int f, int alpha, const std::vector<int>& labels) const {
+    return costs_.fixed[f] < 0 && labels[f] != alpha && costs_.feasible(f, alpha);
+  }
 
  private:
-  [[nodiscard]] bool candidate(int f, int alpha) const {
-    return costs_.fixed[f] < 0 && labels_[f] != alpha && costs_.feasible(f, alpha);
-  }
-
   void add_variable(int f) {
     node_of_[f] = static_cast<int>(variables_.size());
     variables_.push_back(f);
   }
 
-  void collect_variables(int alpha, int last_log_position) {
+  void collect_variables(const std::vector<int>& labels, const std::vector<int>& log, int since) {
     variables_.clear();
-    const int num = static_cast<int>(labels_.size());
-    if (last_log_position < 0) {
-      for (int f = 0; f < num; ++f)
-        if (candidate(f, alpha)) add_variable(f);
+    const int num = static_cast<int>(labels.size());
+    if (since < 0) {
+      // Every candidate, in face order: words of (visible from alpha or unseen) and free.
+      const auto& visible = (*costs_.visibility)[alpha_].words();
+      for (std::size_t w = 0; w < visible.size(); ++w) {
+        std::uint64_t bits = (visible[w] | costs_.unseen_words[w]) & costs_.free_words[w];
+        while (bits) {
+          const int f = static_cast<int>(w * 64) + std::countr_zero(bits);
+          bits &= bits - 1;
+          if (labels[f] != alpha_) add_variable(f);
+        }
+      }
+      (void)num;
       return;
     }
-    // Components of the candidate faces touching a change since the last expansion for alpha.
-    for (std::size_t e = static_cast<std::size_t>(last_log_position); e < log_.size(); ++e) {
-      const int g = log_[e];
+    for (std::size_t e = static_cast<std::size_t>(since); e < log.size(); ++e) {
+      const int g = log[e];
       for (int s = -1; s < 3; ++s) {
         const int seed = s < 0 ? g : costs_.adjacency[g][s];
-        if (seed < 0 || node_of_[seed] >= 0 || !candidate(seed, alpha)) continue;
+        if (seed < 0 || node_of_[seed] >= 0 || !candidate(seed, alpha_, labels)) continue;
         std::size_t head = variables_.size();
         add_variable(seed);
         while (head < variables_.size()) {
           const int p = variables_[head++];
           for (int q : costs_.adjacency[p])
-            if (q >= 0 && node_of_[q] < 0 && candidate(q, alpha)) add_variable(q);
+            if (q >= 0 && node_of_[q] < 0 && candidate(q, alpha_, labels)) add_variable(q);
         }
       }
     }
   }
 
-  // Builds and solves the binary move problem: x_p = 0 keeps labels_[p] (source side), x_p = 1
-  // takes alpha (sink side). Applies the move when it lowers the energy.
-  double solve(int alpha) {
+  // The binary move problem: x_p = 0 keeps labels[p] (source side), x_p = 1 takes alpha (sink
+  // side).
+  void solve(const std::vector<int>& labels) {
+    const int alpha = alpha_;
     const int n = static_cast<int>(variables_.size());
-    dbg_vars += n;
+    variables_solved_ += n;
     graph_.reset();
     graph_.add_node(n);
     unary_.assign(n, 0.0);  // cost(x=1) - cost(x=0)
     for (int i = 0; i < n; ++i) {
       const int p = variables_[i];
-      const int lp = labels_[p];
+      const int lp = labels[p];
       unary_[i] += costs_.data(p, alpha) - costs_.data(p, lp);
       for (int s = 0; s < 3; ++s) {
         const int q = costs_.adjacency[p][s];
@@ -224,13 +247,13 @@ class Expansion {
         const int j = node_of_[q];
         if (j < 0) {
           // Constant neighbour: E(x_p) = w [lp != lq] for x_p = 0, w [alpha != lq] for x_p = 1.
-          const int lq = labels_[q];
+          const int lq = labels[q];
           unary_[i] += (alpha != lq ? w : 0.0) - (lp != lq ? w : 0.0);
         } else if (q > p) {
           // Both variables (Potts, neither is alpha now): E00 = w [lp != lq], E01 = E10 = w,
           // E11 = 0. Decomposition E = E00 + (E10 - E00) x_p + (E11 - E10) x_q
           //   + (E01 + E10 - E00 - E11) (1 - x_p) x_q, the last a p -> q arc (submodular: >= w).
-          const double e00 = lp != labels_[q] ? w : 0.0;
+          const double e00 = lp != labels[q] ? w : 0.0;
           unary_[i] += w - e00;
           unary_[j] -= w;
           graph_.add_edge(i, j, 2.0 * w - e00, 0.0);
@@ -238,26 +261,22 @@ class Expansion {
       }
     }
     for (int i = 0; i < n; ++i) {
-      // Source arc is cut when x = 1, sink arc when x = 0: only the difference matters.
+      // The source arc is cut when x = 1, the sink arc when x = 0: only the difference matters.
       const double d = unary_[i];
       graph_.add_tweights(i, d > 0.0 ? d : 0.0, d < 0.0 ? -d : 0.0);
     }
-    auto dbg_m0 = std::chrono::steady_clock::now();
     graph_.maxflow();
-    double dbg_mt = std::chrono::duration<double>(std::chrono::steady_clock::now()-dbg_m0).count();
 
     switching_.assign(n, 0);
-    bool any = false;
     for (int i = 0; i < n; ++i)
-      if (graph_.what_segment(i, Graph::SOURCE) == Graph::SINK) switching_[i] = 1, any = true;
-    if (!any) return 0.0;
-
-    // Exact energy change of the move, before applying it.
+      if (graph_.what_segment(i, Graph::SOURCE) == Graph::SINK) {
+        switching_[i] = 1;
+        switched_.push_back(variables_[i]);
+      }
+    // Exact energy change of the move.
     double delta = 0.0;
-    for (int i = 0; i < n; ++i) {
-      if (!switching_[i]) continue;
-      const int p = variables_[i];
-      const int lp = labels_[p];
+    for (int p : switched_) {
+      const int lp = labels[p];
       delta += costs_.data(p, alpha) - costs_.data(p, lp);
       for (int s = 0; s < 3; ++s) {
         const int q = costs_.adjacency[p][s];
@@ -266,32 +285,72 @@ class Expansion {
         const bool q_switches = j >= 0 && switching_[j];
         if (q_switches && q < p) continue;  // counted once, from the lower face
         const double w = costs_.weight[p][s];
-        const int new_q = q_switches ? alpha : labels_[q];
-        delta += (alpha != new_q ? w : 0.0) - (lp != labels_[q] ? w : 0.0);
+        const int new_q = q_switches ? alpha : labels[q];
+        delta += (alpha != new_q ? w : 0.0) - (lp != labels[q] ? w : 0.0);
       }
     }
-    if (std::getenv("SEGDBG2")) { int c=0; for (int i=0;i<n;++i) c+=switching_[i]; std::fprintf(stderr, "  alpha %d: %d vars, %d switch, delta %.1f, maxflow %.2f ms\n", alpha, n, c, delta, dbg_mt*1e3); }
-    if (!(delta < -tolerance_)) return 0.0;
-    for (int i = 0; i < n; ++i)
-      if (switching_[i]) {
-        labels_[variables_[i]] = alpha;
-        log_.push_back(variables_[i]);
-      }
-    return delta;
+    delta_ = delta;
   }
 
   using Graph = maxflow::Graph_DDD;
   const Costs& costs_;
-  std::vector<int>& labels_;
-  std::vector<int> node_of_;     // face -> node of the current expansion, or -1
+  std::vector<int> node_of_;     // face -> node of the current move, or -1
   std::vector<int> variables_;   // node -> face
   std::vector<double> unary_;
   std::vector<std::uint8_t> switching_;
-  std::vector<int> log_;         // faces changed, in order of change
+  std::vector<int> switched_;
   Graph graph_;
+  int alpha_ = -1;
+  double delta_ = 0.0;
   int solved_ = 0;
-  double tolerance_ = 1e-9;
+  long variables_solved_ = 0;
 };
+
+// The expansion loop: one solver, labels in a fixed order, each move applied when it lowers the
+// energy by more than `tolerance`.
+class ExpansionLoop {
+ public:
+  ExpansionLoop(const Costs& costs, std::vector<int>& labels, double tolerance)
+      : labels_(labels), solver_(costs, static_cast<int>(labels.size())), since_(costs.side_count, -1),
+        tolerance_(tolerance) {}
+
+  // One cycle over `order`. Returns true if some move was applied.
+  bool cycle(const std::vector<int>& order, Progress* progress) {
+    bool improved = false;
+    for (int alpha : order) {
+      solver_.compute(alpha, labels_, log_, since_[alpha]);
+      if (solver_.delta() < -tolerance_) {
+        for (int f : solver_.switched()) {
+          labels_[f] = alpha;
+          log_.push_back(f);
+        }
+        improved = true;
+      }
+      // After an optimal alpha-move the labelling is optimal among its own alpha-moves, so the
+      // move's own changes need not be revisited by the next expansion for alpha.
+      since_[alpha] = static_cast<int>(log_.size());
+      solver_.clear();
+      if (progress) progress->advance();
+    }
+    return improved;
+  }
+  [[nodiscard]] int solved() const { return solver_.solved(); }
+  [[nodiscard]] long variables_solved() const { return solver_.variables_solved(); }
+
+ private:
+  std::vector<int>& labels_;
+  MoveSolver solver_;
+  std::vector<int> log_;     // faces changed, in order of change
+  std::vector<int> since_;   // per label: log position after its last expansion, -1 before the first
+  double tolerance_;
+};
+
+// Bit-reversal of the low `bits` bits of k: the van der Corput order 0, 1/2, 1/4, 3/4, ...
+unsigned reversed_bits(unsigned k, int bits) {
+  unsigned r = 0;
+  for (int b = 0; b < bits; ++b) r |= ((k >> b) & 1U) << (bits - 1 - b);
+  return r;
+}
 
 }  // namespace
 
@@ -389,26 +448,25 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
   result.initial_energy = energy_of(costs, result.labels).total();
 
   if (any_free) {
-    Expansion expansion(costs, result.labels);
-    expansion.set_energy_scale(result.initial_energy);
-    std::vector<int> last_log(n, -1);
-    double energy = result.initial_energy;
+    // Visiting order: bit-reversed label index (van der Corput), so that consecutive expansions
+    // are spread around the axis: 0, N/2, N/4, 3N/4, ... for N a power of two.
+    int bits = 0;
+    while ((1 << bits) < n) ++bits;
+    std::vector<int> order = result.usable_labels;
+    if (!std::getenv("SEGPLAIN"))
+    std::sort(order.begin(), order.end(),
+              [&](int a, int b) { return reversed_bits(a, bits) < reversed_bits(b, bits); });
+    const double dbg_tol = std::getenv("SEGTOL") ? std::atof(std::getenv("SEGTOL")) : 1e-9;
+    ExpansionLoop loop(costs, result.labels, dbg_tol * std::max(1.0, result.initial_energy));
     if (progress) progress->start_bar(static_cast<long>(result.usable_labels.size()));
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
-      auto dbg_t0 = std::chrono::steady_clock::now(); int dbg_s0 = expansion.solved(); long dbg_v0 = expansion.dbg_vars;
-      bool improved = false;
-      for (int alpha : result.usable_labels) {
-        const double delta = expansion.expand(alpha, last_log[alpha]);
-        if (delta < 0.0) energy += delta, improved = true;
-        if (progress && cycle == 0) progress->advance();
-      }
+      const bool improved = loop.cycle(order, cycle == 0 ? progress : nullptr);
       ++result.cycles;
-      energy = energy_of(costs, result.labels).total();  // exact, no drift of the summed deltas
-      result.cycle_energy.push_back(energy);
-      if (std::getenv("SEGDBG")) std::fprintf(stderr, "cycle %d: %.3f s, %d solves, %ld vars, E=%.1f\n", cycle, std::chrono::duration<double>(std::chrono::steady_clock::now()-dbg_t0).count(), expansion.solved()-dbg_s0, expansion.dbg_vars-dbg_v0, energy);
+      result.cycle_energy.push_back(energy_of(costs, result.labels).total());
+      if (std::getenv("SEGDBG")) std::fprintf(stderr, "cycle %d: solves %d vars %ld E=%.1f\n", cycle, loop.solved(), loop.variables_solved(), result.cycle_energy.back());
       if (!improved) break;
     }
-    result.expansions = expansion.solved();
+    result.expansions = loop.solved();
   }
 
   const SegmentationEnergy final_energy = energy_of(costs, result.labels);

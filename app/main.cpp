@@ -101,6 +101,12 @@ int run(int argc, char** argv) {
     const Vec3& a = result.axis_input;
     std::fprintf(stderr, "[rotomill] axis (input frame) %.4f %.4f %.4f, scale %.4f, top %zu faces, bottom %zu faces\n",
                  a.x(), a.y(), a.z(), result.placement.scale, result.regions.top.size(), result.regions.bottom.size());
+    for (std::size_t k = 0; k < result.axis.ranking.size(); ++k) {
+      const AxisCandidate& c = result.axis.ranking[k];
+      std::fprintf(stderr, "[rotomill]   candidate %zu: axis %.4f %.4f %.4f score %.6g (top %.4g, bottom %.4g, side %.4g)\n", k + 1,
+                   c.direction.x(), c.direction.y(), c.direction.z(), c.score.total(), c.score.top, c.score.bottom,
+                   c.score.side);
+    }
     std::fprintf(stderr, "[rotomill] wrote %s\n", (output_dir / "plan.json").string().c_str());
   }
   return 0;

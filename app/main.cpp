@@ -52,6 +52,20 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
       ->capture_default_str()->check(CLI::Range(0.0, 89.0));
   plan.add_flag("--visibility-corners", o.axis.visibility.corner_samples,
                 "Also require rays from points near each face's corners to be free");
+  plan.add_option("--saliency", o.user_saliency,
+                  "User saliency for the input mesh: PLY with a 'saliency' property or text, one value per face or vertex, in [0,1]");
+  plan.add_flag("--no-auto-saliency", [&o](std::int64_t) { o.auto_saliency = false; },
+                "Use only the --saliency field (no automatic saliency)");
+  plan.add_option("--side-directions", o.segmentation.side_directions,
+                  "Side milling directions around the axis (labels) [count]")->capture_default_str()->check(CLI::Range(2, 3600));
+  plan.add_option("--compactness", o.segmentation.compactness,
+                  "Graph-cut boundary cost c per mean edge length (paper eq. 5)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--saliency-factor", o.segmentation.saliency_factor,
+                  "Extra boundary cost at saliency 1 (paper eq. 5, d)")->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--min-chart-area", o.charts.min_chart_area,
+                  "Side charts smaller than this fraction of the surface are merged [fraction]")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  plan.add_flag("--no-boundary-smoothing", [&o](std::int64_t) { o.smooth_boundaries = false; },
+                "Keep the graph-cut chart boundaries (no smoothing and refinement)");
   plan.add_flag("--segment-only", o.segment_only, "Stop before the fabrication sequence");
 }
 

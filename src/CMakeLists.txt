@@ -14,6 +14,13 @@ add_library(rotomill
   placement/placement.cpp
   saliency/curvature.cpp
   saliency/saliency.cpp
+  segmentation/segmentation.cpp
+  charts/charts.cpp
+  charts/chart_cleanup.cpp
+  charts/boundary_smoothing.cpp
+  charts/boundary_field.cpp
+  charts/boundary_cut.cpp
+  charts/boundary_topology.cpp
   pipeline/progress.cpp
   pipeline/pipeline.cpp
   pipeline/plan_json.cpp

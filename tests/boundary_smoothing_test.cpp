@@ -18,6 +18,8 @@
 #include <cstdint>
 #include <deque>
 #include <iostream>
+#include <limits>
+#include <string>
 #include <map>
 #include <numbers>
 #include <numeric>
@@ -396,12 +398,12 @@ TEST(BoundarySmoothing, BoundaryLoopTouchingItselfOnATorusStaysTouching) {
 }
 
 TEST(BoundarySmoothing, NarrowChartIsKeptByTheRepair) {
-  // A band two face rows wide around the equator: narrower than the smoothing radius, so the
+  // A band one face row wide just above the equator: narrower than the smoothing radius, so the
   // diffused scores alone would erase it; the repair freezes it back.
   const Mesh sphere = test::make_sphere(Vec3::Zero(), 1.0, 64, 32);
   std::vector<int> chart(sphere.faces.size());
   const std::vector<Vec3> c = face_centroids(sphere);
-  for (int f = 0; f < sphere.num_faces(); ++f) chart[f] = std::abs(c[f].z()) < 0.1 ? 1 : (c[f].z() > 0 ? 0 : 2);
+  for (int f = 0; f < sphere.num_faces(); ++f) chart[f] = c[f].z() > 0.0 && c[f].z() < 0.09 ? 1 : (c[f].z() > 0 ? 0 : 2);
   ASSERT_EQ(chart_component_counts(sphere, chart), (std::map<int, int>{{0, 1}, {1, 1}, {2, 1}}));
   const SmoothedCharts out = smooth_chart_boundaries(sphere, chart);
   expect_valid(sphere, chart, out);
@@ -426,6 +428,48 @@ TEST(BoundarySmoothing, QualityBoundHoldsWithoutSnapThreshold) {
     const SmoothedCharts out = smooth_chart_boundaries(sphere, chart, options);
     expect_valid(sphere, chart, out, options);
   }
+}
+
+// Noisy Voronoi charts around `count` seed faces (by centroid distance plus per-face noise).
+std::vector<int> voronoi_charts(const Mesh& mesh, int count, int salt, double noise_fraction) {
+  const std::vector<Vec3> c = face_centroids(mesh);
+  const double diagonal = bounding_box(mesh).diagonal();
+  std::vector<Vec3> seeds;
+  for (int i = 0; i < count; ++i)
+    seeds.push_back(c[static_cast<std::size_t>((noise(i, salt) + 1.0) * 0.5 * (mesh.num_faces() - 1))]);
+  std::vector<int> label(mesh.faces.size(), 0);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < count; ++i) {
+      const double d = (c[f] - seeds[i]).norm() + noise_fraction * diagonal * noise(f, salt * 31 + i);
+      if (d < best) {
+        best = d;
+        label[f] = i;
+      }
+    }
+  }
+  return connect_charts(mesh, label);
+}
+
+TEST(BoundarySmoothing, RandomChartsAndOptionsKeepEveryGuarantee) {
+  const std::vector<Mesh> shapes = {test::make_sphere(Vec3::Zero(), 1.0, 64, 32),
+                                    test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 2, 1), 10),
+                                    test::make_cylinder(Vec3::Zero(), Vec3(1, 0, 0), 1.0, 3.0, 48, 24),
+                                    make_torus(2.0, 0.7, 48, 24)};
+  for (std::size_t s = 0; s < shapes.size(); ++s)
+    for (int trial = 0; trial < 4; ++trial) {
+      const int salt = static_cast<int>(s) * 10 + trial + 1;
+      const std::vector<int> chart = voronoi_charts(shapes[s], 3 + 2 * trial, salt, 0.01 + 0.01 * trial);
+      BoundarySmoothingOptions options;
+      options.iterations = 3 + 7 * trial;
+      options.step = 0.4 + 0.2 * trial;
+      options.snap_threshold = 0.05 * trial;
+      options.min_angle_deg = 5.0 * trial;
+      SCOPED_TRACE("shape " + std::to_string(s) + " trial " + std::to_string(trial));
+      const SmoothedCharts out = smooth_chart_boundaries(shapes[s], chart, options);
+      expect_valid(shapes[s], chart, out, options);
+      EXPECT_LT(out.stats.boundary_length_after, out.stats.boundary_length_before);
+    }
 }
 
 TEST(BoundarySmoothing, IsDeterministic) {

@@ -180,14 +180,26 @@ TEST(Cli, PlanOnKittenWritesPlanAndSegmentation) {
     EXPECT_LE(std::hypot(p.y(), p.z()), 36.0 - 1.0 + 1e-6);
     EXPECT_LE(std::abs(p.x()), 44.0 - 1.0 + 1e-6);
   }
-  // The segmentation carries one label per face, and labels agree with the region counts.
+  // The segmentation carries one label and one chart per face, consistent with plan.json.
   const Mesh seg = read_mesh(out / "segmentation.ply");
   const std::vector<int> labels = read_ply_face_int_property(out / "segmentation.ply", "label");
+  const std::vector<int> charts = read_ply_face_int_property(out / "segmentation.ply", "chart");
   ASSERT_EQ(static_cast<int>(labels.size()), seg.num_faces());
-  std::map<int, int> counts;
-  for (int l : labels) ++counts[l];
-  EXPECT_EQ(counts[0], plan["regions"]["top"]["faces"].get<int>());
-  EXPECT_EQ(counts[1], plan["regions"]["bottom"]["faces"].get<int>());
+  ASSERT_EQ(static_cast<int>(charts.size()), seg.num_faces());
+  const int side_count = plan["segmentation"]["side_directions"].get<int>();
+  EXPECT_EQ(plan["directions"].size(), static_cast<std::size_t>(side_count + 2));
+  std::map<int, double> chart_area;
+  for (const auto& c : plan["charts"]) chart_area[c["id"].get<int>()] = c["area_mm2"].get<double>();
+  const auto areas = face_areas(seg);
+  std::map<int, double> measured;
+  for (int f = 0; f < seg.num_faces(); ++f) {
+    ASSERT_GE(labels[f], 0);
+    ASSERT_LE(labels[f], side_count + 1);
+    ASSERT_TRUE(chart_area.count(charts[f])) << "face chart missing from plan.json";
+    EXPECT_EQ(plan["charts"][charts[f]]["label"].get<int>(), labels[f]);
+    measured[charts[f]] += areas[f];
+  }
+  for (const auto& [id, area] : chart_area) EXPECT_NEAR(measured[id], area, 1e-6 * area);
   for (const auto& entry : fs::directory_iterator(out))
     EXPECT_EQ(entry.path().string().find(".tmp-"), std::string::npos) << "temporary file left: " << entry.path();
 }

@@ -41,22 +41,23 @@ struct ChartOptions {
                                            const std::vector<int>& labels, int side_count);
 
 struct CleanupResult {
-  int charts_before = 0;              // charts of the input labelling
-  int charts_after = 0;               // charts of the output labelling
-  int removed_charts = 0;             // small side charts merged away
-  int reassigned_faces = 0;           // faces that changed label
-  int reassigned_hidden_faces = 0;    // of those, faces whose new label does not see them
-  double reassigned_hidden_area = 0.0;  // their area, mesh units squared
-  double threshold_area = 0.0;        // min_chart_area * total area, mesh units squared
-  std::vector<int> kept_small_charts; // ids (in charts_of the output) of side charts still below the
-                                      // threshold: they touch no other side chart
-  int passes = 0;                     // merge passes run
+  int charts_before = 0;                // charts of the input labelling
+  int charts_after = 0;                 // charts of the output labelling
+  int removed_charts = 0;               // small side charts dissolved
+  int reassigned_faces = 0;             // faces whose label changed
+  int lost_visibility_faces = 0;        // of those, faces their old label saw and their new label does not
+  double lost_visibility_area = 0.0;    // their area, mesh units squared
+  double threshold_area = 0.0;          // min_chart_area * total area, mesh units squared
+  std::vector<int> kept_small_charts;   // ids (in charts_of the output) of side charts still below the
+                                        // threshold: they touch no other side chart
+  int passes = 0;                       // merge passes run
 };
 
 // Removes the side charts smaller than options.min_chart_area of the total area (paper 3.3.3).
 // Each is dissolved from its border inwards: a face takes the label of an adjacent, already
 // reassigned face or neighbouring side chart, preferring a label whose direction sees it
-// (`side_visibility`, N sets as in Segmentation), then the largest n . d, then the lowest label.
+// (`side_visibility`, N sets as in Segmentation): first a flood with seeing labels only, then a
+// sweep of the faces left with the largest n . d (ties: lowest label).
 // End-region charts (labels N, N+1) are never removed and never receive faces. Smallest charts
 // first (ties by lowest id), repeated until no side chart below the threshold has a side
 // neighbour. `labels`: #F labels in [0, N+1], updated in place. Deterministic.

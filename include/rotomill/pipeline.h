@@ -4,10 +4,14 @@
 #pragma once
 
 #include "rotomill/axis.h"
+#include "rotomill/boundary_smoothing.h"
+#include "rotomill/charts.h"
 #include "rotomill/mesh.h"
 #include "rotomill/placement.h"
 #include "rotomill/prefilter.h"
 #include "rotomill/progress.h"
+#include "rotomill/saliency.h"
+#include "rotomill/segmentation.h"
 #include "rotomill/types.h"
 
 #include <filesystem>
@@ -23,10 +27,17 @@ struct PlanOptions {
   AxisOptions axis;              // --axis-candidates
   StockOptions stock;            // --stock-diameter, --stock-length, --stock-margin
   ScaleOptions scale;            // --model-length, --no-scale
+  SaliencyOptions saliency;      // automatic saliency (Lee et al. 2005)
+  bool auto_saliency = true;     // compute the automatic field (--no-auto-saliency turns it off)
+  std::filesystem::path user_saliency;  // per-face or per-vertex values for the input mesh (--saliency FILE)
+  SegmentationOptions segmentation;     // --side-directions, --compactness, --saliency-factor
+  ChartOptions charts;                  // --min-chart-area
+  bool smooth_boundaries = true;        // --no-boundary-smoothing turns it off
+  BoundarySmoothingOptions boundary;    // boundary smoothing (paper 3.3.3)
   bool segment_only = false;     // stop before the fabrication sequence (--segment-only)
 };
 
-// Face kinds of the coarse three-region partition (paper 3.2.1).
+// Face kinds of the coarse three-region partition (paper 3.2.1), as reported in plan.json.
 enum class RegionKind : int { top = 0, bottom = 1, side = 2 };
 
 // Everything the pipeline computed, in the machine frame unless said otherwise.
@@ -46,6 +57,18 @@ struct PlanResult {
 
   EndRegions regions;               // on `working`, machine frame: top along +X, bottom along -X
   std::vector<int> face_region;     // RegionKind per face of `working`
+
+  std::vector<double> face_saliency;  // per face of `working`, in [0,1] (automatic max user)
+  bool user_saliency_used = false;
+  Segmentation segmentation;          // graph-cut labels on `working` (before chart clean-up)
+  CleanupResult cleanup;              // small-chart removal
+
+  // The final segmentation: `working` refined along the smoothed chart boundaries (or `working`
+  // itself without boundary smoothing), one label and one chart per face.
+  SmoothedCharts charted;
+  std::vector<int> face_label;        // label per face of charted.mesh (segmentation.h labels)
+  std::vector<Chart> charts;          // charts of charted.mesh, ids as in charted.face_chart
+  std::vector<double> chart_hidden_area;  // per chart, area not visible from its own direction (mm2)
 
   std::vector<std::pair<std::string, double>> timings;  // stage name -> seconds, in order
 };

@@ -81,8 +81,8 @@ struct SegmentationEnergy {
 //   (compactness + saliency_factor * (sal_p + sal_q) / 2) * |shared edge| / mean_edge_length(working),
 // so the boundary cost is a length measured in mean edges, independent of local tessellation.
 // `face_saliency`: #F values in [0,1], or empty for zeros. Deterministic.
-// Throws InputError for an option out of range, Error when face_saliency, the scene or the end
-// regions do not match the mesh.
+// Throws InputError for an option out of range, Error when face_saliency (size or a value outside
+// [0,1]), the scene or the end regions do not match the mesh.
 [[nodiscard]] Segmentation segment(const Mesh& working, const VisibilityScene& scene, const EndRegions& ends,
                                    const std::vector<double>& face_saliency, const SegmentationOptions& options,
                                    Progress* progress = nullptr);

@@ -189,7 +189,8 @@ class Cutter {
   [[nodiscard]] bool acceptable(int f, const FacePieces& fp) const {
     if (fp.whole) return true;
     const double angle_bound = std::min(options_.min_angle_deg, in_.face_min_angle[f]) - 1e-9;
-    const double area_bound = options_.min_area_fraction * in_.face_area[f] * (1.0 - 1e-12);
+    // The area floor of 1e-9 of the parent holds even when the caller sets the fraction to 0.
+    const double area_bound = std::max(options_.min_area_fraction, 1e-9) * in_.face_area[f] * (1.0 - 1e-12);
     for (int i = 0; i < fp.count; ++i) {
       const Vec3 a = position(fp.piece[i].key[0]), b = position(fp.piece[i].key[1]), c = position(fp.piece[i].key[2]);
       if (min_angle_deg(a, b, c) < angle_bound) return false;

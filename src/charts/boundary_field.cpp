@@ -32,13 +32,24 @@ ScoreField diffuse_scores(const InputModel& in, const std::vector<char>& pinned,
 
   // A chart reaches a free vertex after at most `iterations` steps when it is in the support of
   // a vertex at most that many rings away: dilate the supports once per step.
+  // True when v and its whole one-ring carry exactly one and the same chart (nothing to merge,
+  // and the score stays exactly 1).
+  auto same_single_chart = [&](int v) {
+    if (offset[v + 1] - offset[v] != 1) return false;
+    const int c = charts[offset[v]];
+    for (int k = ring.begin(v); k < ring.end(v); ++k) {
+      const int u = ring.items[k];
+      if (offset[u + 1] - offset[u] != 1 || charts[offset[u]] != c) return false;
+    }
+    return true;
+  };
   for (int it = 0; it < iterations; ++it) {
     std::vector<int> next_offset(nv + 1, 0), next_charts;
     next_charts.reserve(charts.size() + charts.size() / 4);
     bool grew = false;
     for (int v = 0; v < nv; ++v) {
       scratch.assign(charts.begin() + offset[v], charts.begin() + offset[v + 1]);
-      if (!pinned[v]) {
+      if (!pinned[v] && !same_single_chart(v)) {
         const std::size_t own = scratch.size();
         for (int k = ring.begin(v); k < ring.end(v); ++k) {
           const int u = ring.items[k];
@@ -87,16 +98,17 @@ ScoreField diffuse_scores(const InputModel& in, const std::vector<char>& pinned,
     }
   }
 
-  // Jacobi iterations of s <- (1 - step) s + step * mean(one-ring s); pinned vertices fixed.
-  std::vector<double> next(field.value.size());
+  // Jacobi iterations of s <- (1 - step) s + step * mean(one-ring s); pinned vertices fixed, and
+  // so are vertices whose one-ring has only their own single chart (their score stays 1: a
+  // neighbour's score of chart c can only become non-zero after c is in its final support).
+  std::vector<int> active;
+  for (int v = 0; v < nv; ++v)
+    if (!pinned[v] && ring.size(v) > 0 && !same_single_chart(v)) active.push_back(v);
+  std::vector<double> next = field.value;
   for (int it = 0; it < iterations; ++it) {
-    for (int v = 0; v < nv; ++v) {
+    for (int v : active) {
       const int n = ring.size(v);
       for (int j = offset[v]; j < offset[v + 1]; ++j) {
-        if (pinned[v] || n == 0) {
-          next[j] = field.value[j];
-          continue;
-        }
         const int c = charts[j];
         double sum = 0.0;
         for (int k = ring.begin(v); k < ring.end(v); ++k) sum += field.get(ring.items[k], c);

@@ -322,7 +322,6 @@ SmoothedCharts smooth_chart_boundaries(const Mesh& mesh, const std::vector<int>&
 
   SmoothedCharts result;
   bool done = false;
-  std::vector<int> new_vertex_edge;
   if (in.num_charts > 1 && options.iterations > 0) {
     std::vector<char> frozen(nv, 0);
     for (int round = 0; round <= options.max_repair_rounds && !done; ++round) {

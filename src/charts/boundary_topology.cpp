@@ -26,21 +26,33 @@ double min_angle_deg(const Vec3& a, const Vec3& b, const Vec3& c) {
 
 bool build_edge_table(const std::vector<Face>& faces, int num_vertices, EdgeTable& table) {
   struct Half {
-    int lo, hi, face, slot;
+    int hi, face, slot;
   };
-  std::vector<Half> halves;
-  halves.reserve(faces.size() * 3);
-  for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+  // Bucket the half-edges by their lower vertex (counting sort), then sort each small bucket.
+  std::vector<int> start(static_cast<std::size_t>(num_vertices) + 1, 0);
+  for (const Face& t : faces)
     for (int i = 0; i < 3; ++i) {
-      const int a = faces[f][i], b = faces[f][(i + 1) % 3];
+      const int a = t[i], b = t[(i + 1) % 3];
       if (a < 0 || b < 0 || a >= num_vertices || b >= num_vertices || a == b) return false;
-      halves.push_back({std::min(a, b), std::max(a, b), f, i});
+      ++start[std::min(a, b) + 1];
     }
-  std::sort(halves.begin(), halves.end(), [](const Half& x, const Half& y) {
-    if (x.lo != y.lo) return x.lo < y.lo;
-    if (x.hi != y.hi) return x.hi < y.hi;
-    return x.face < y.face;
-  });
+  for (int v = 0; v < num_vertices; ++v) start[v + 1] += start[v];
+  std::vector<Half> halves(faces.size() * 3);
+  std::vector<int> lo_of(faces.size() * 3);
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int f = 0; f < static_cast<int>(faces.size()); ++f)
+      for (int i = 0; i < 3; ++i) {
+        const int a = faces[f][i], b = faces[f][(i + 1) % 3];
+        const int k = fill[std::min(a, b)]++;
+        halves[k] = {std::max(a, b), f, i};
+        lo_of[k] = std::min(a, b);
+      }
+  }
+  for (int v = 0; v < num_vertices; ++v)
+    std::sort(halves.begin() + start[v], halves.begin() + start[v + 1], [](const Half& x, const Half& y) {
+      return x.hi != y.hi ? x.hi < y.hi : x.face < y.face;
+    });
   table.ends.clear();
   table.sides.clear();
   table.face_edge.assign(faces.size(), {-1, -1, -1});
@@ -50,13 +62,14 @@ bool build_edge_table(const std::vector<Face>& faces, int num_vertices, EdgeTabl
     if (k + 1 >= halves.size()) return false;
     const Half& x = halves[k];
     const Half& y = halves[k + 1];
-    if (x.lo != y.lo || x.hi != y.hi) return false;                                          // boundary edge
-    if (k + 2 < halves.size() && halves[k + 2].lo == x.lo && halves[k + 2].hi == x.hi) return false;  // non-manifold
-    const bool x_forward = faces[x.face][x.slot] == x.lo;
-    const bool y_forward = faces[y.face][y.slot] == y.lo;
+    const int lo = lo_of[k];
+    if (lo_of[k + 1] != lo || x.hi != y.hi) return false;                                    // boundary edge
+    if (k + 2 < halves.size() && lo_of[k + 2] == lo && halves[k + 2].hi == x.hi) return false;  // non-manifold
+    const bool x_forward = faces[x.face][x.slot] == lo;
+    const bool y_forward = faces[y.face][y.slot] == lo;
     if (x_forward == y_forward) return false;  // inconsistent orientation
     const int e = static_cast<int>(table.ends.size());
-    table.ends.push_back({x.lo, x.hi});
+    table.ends.push_back({lo, x.hi});
     table.sides.push_back(x_forward ? std::array<int, 2>{x.face, y.face} : std::array<int, 2>{y.face, x.face});
     table.face_edge[x.face][x.slot] = e;
     table.face_edge[y.face][y.slot] = e;

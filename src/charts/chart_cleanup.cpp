@@ -140,9 +140,9 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
   for (int f = 0; f < num; ++f) {
     if (labels[f] == input_labels[f]) continue;
     ++result.reassigned_faces;
-    if (!side_visibility[labels[f]].test(f)) {
-      ++result.reassigned_hidden_faces;
-      result.reassigned_hidden_area += areas[f];
+    if (side_visibility[input_labels[f]].test(f) && !side_visibility[labels[f]].test(f)) {
+      ++result.lost_visibility_faces;
+      result.lost_visibility_area += areas[f];
     }
   }
   result.charts_after = static_cast<int>(charts.size());

@@ -5,7 +5,10 @@
 #include "rotomill/io.h"
 #include "rotomill/visibility.h"
 
+#include <algorithm>
 #include <cmath>
+#include <memory>
+#include <numeric>
 #include <sstream>
 
 namespace rotomill {
@@ -24,6 +27,88 @@ std::vector<int> region_labels(int num_faces, const EndRegions& regions) {
   for (int f : regions.top) labels[f] = static_cast<int>(RegionKind::top);
   for (int f : regions.bottom) labels[f] = static_cast<int>(RegionKind::bottom);
   return labels;
+}
+
+// Per-face saliency on the working connectivity (paper 3.3.2): automatic on the unsmoothed model
+// (the same faces as the working mesh unless remeshed), combined by maximum with the user's field.
+std::vector<double> compute_face_saliency(const Mesh& validated_input, PlanResult& result, const PlanOptions& options) {
+  const int num_faces = result.working.num_faces();
+  const bool remeshed = options.prefilter.remesh_edge > 0.0;
+  std::vector<double> automatic;
+  if (options.auto_saliency) {
+    // Saliency is scale-invariant (computed at unit diagonal), so the machine-frame model serves.
+    // Remeshed: the working mesh unsmoothed does not exist, so its own (smoothed) surface is used.
+    const Mesh& detail = remeshed ? result.working : result.model;
+    automatic = face_saliency(detail, vertex_saliency(detail, options.saliency));
+  }
+  if (options.user_saliency.empty()) {
+    if (automatic.empty()) automatic.assign(num_faces, 0.0);
+    return automatic;
+  }
+  if (remeshed)
+    throw UsageError("--saliency gives values for the input mesh and cannot be combined with --remesh-edge");
+  const UserSaliency user = read_user_saliency(options.user_saliency, validated_input.num_vertices(), validated_input.num_faces());
+  result.user_saliency_used = true;
+  const std::vector<double> user_faces = user_saliency_per_face(validated_input, user);
+  return automatic.empty() ? user_faces : combine_saliency(automatic, user_faces);
+}
+
+// Side segmentation (paper 3.3.1), small-chart clean-up and boundary smoothing (3.3.3).
+template <class Timed>
+void segment_into_charts(PlanResult& result, const PlanOptions& options, Progress& progress, Timed&& timed) {
+  const int side_count = options.segmentation.side_directions;
+  std::unique_ptr<VisibilityScene> scene;
+  timed("segmentation", [&] {
+    scene = std::make_unique<VisibilityScene>(result.working);
+    result.segmentation = segment(result.working, *scene, result.regions, result.face_saliency, options.segmentation, &progress);
+  });
+  const double total_area = surface_area(result.working);
+  if (!result.segmentation.unseen_faces.empty()) {
+    std::ostringstream line;
+    line.precision(3);
+    line << result.segmentation.unseen_faces.size() << " face(s) outside the end regions are visible from no side direction: "
+         << result.segmentation.unseen_area << " mm2 (" << 100.0 * result.segmentation.unseen_area / total_area
+         << "% of the surface); they take the best-aligned label";
+    progress.message("warning: " + line.str());
+    result.warnings.push_back(line.str());
+  }
+  std::vector<int> labels = result.segmentation.labels;
+  timed("chart cleanup", [&] {
+    result.cleanup = remove_small_charts(result.working, result.segmentation.side_visibility, labels, options.charts, side_count);
+  });
+  const auto adjacency = face_adjacency(result.working);
+  const std::vector<int> chart_of_face = chart_ids(result.working, adjacency, labels);
+  timed("boundary smoothing", [&] {
+    if (options.smooth_boundaries) {
+      result.charted = smooth_chart_boundaries(result.working, chart_of_face, options.boundary);
+    } else {
+      result.charted = SmoothedCharts{};
+      result.charted.mesh = result.working;
+      result.charted.face_chart = chart_of_face;
+      result.charted.parent_face.resize(result.working.num_faces());
+      std::iota(result.charted.parent_face.begin(), result.charted.parent_face.end(), 0);
+    }
+  });
+  // Labels follow the charts through the refinement; chart ids are renumbered on the final mesh.
+  std::vector<int> chart_label(*std::max_element(chart_of_face.begin(), chart_of_face.end()) + 1, -1);
+  for (int f = 0; f < result.working.num_faces(); ++f) chart_label[chart_of_face[f]] = labels[f];
+  result.face_label.resize(result.charted.mesh.num_faces());
+  for (int f = 0; f < result.charted.mesh.num_faces(); ++f) result.face_label[f] = chart_label[result.charted.face_chart[f]];
+  const auto final_adjacency = face_adjacency(result.charted.mesh);
+  result.charted.face_chart = chart_ids(result.charted.mesh, final_adjacency, result.face_label);
+  result.charts = charts_of(result.charted.mesh, final_adjacency, result.face_label, side_count);
+  timed("chart check", [&] {
+    const VisibilityScene final_scene(result.charted.mesh);
+    result.chart_hidden_area = chart_hidden_areas(result.charted.mesh, final_scene, result.charts, side_count,
+                                                  options.segmentation.visibility);
+  });
+  std::ostringstream summary;
+  double hidden = 0.0;
+  for (double a : result.chart_hidden_area) hidden += a;
+  summary.precision(3);
+  summary << result.charts.size() << " charts (" << result.cleanup.removed_charts << " small ones merged); area not visible from its chart's direction: "
+          << hidden << " mm2 (" << 100.0 * hidden / surface_area(result.charted.mesh) << "%)";
+  progress.message(summary.str());
 }
 
 }  // namespace
@@ -94,22 +179,47 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     result.regions = result.axis.regions;
   }
   result.face_region = region_labels(result.working.num_faces(), result.regions);
+
+  timed("saliency", [&] { result.face_saliency = compute_face_saliency(mesh, result, options); });
+  segment_into_charts(result, options, progress, timed);
   return result;
 }
+
+namespace {
+
+// Distinct, stable colours: top blue, bottom red (as the paper's figures), side charts spread
+// around the hue circle by the golden angle.
+Rgb chart_color(const Chart& chart, int side_index) {
+  if (chart.kind == ChartKind::top) return {60, 60, 200};
+  if (chart.kind == ChartKind::bottom) return {200, 60, 60};
+  const double hue = std::fmod(side_index * 137.508 + 40.0, 360.0) / 60.0;
+  const double s = 0.55, v = 0.9, c = v * s, x = c * (1.0 - std::abs(std::fmod(hue, 2.0) - 1.0)), m = v - c;
+  double r = 0, g = 0, b = 0;
+  switch (static_cast<int>(hue)) {
+    case 0: r = c, g = x; break;
+    case 1: r = x, g = c; break;
+    case 2: g = c, b = x; break;
+    case 3: g = x, b = c; break;
+    case 4: r = x, b = c; break;
+    default: r = c, b = x; break;
+  }
+  auto byte = [&](double u) { return static_cast<std::uint8_t>(std::lround(255.0 * (u + m))); };
+  return {byte(r), byte(g), byte(b)};
+}
+
+}  // namespace
 
 void write_plan(const PlanResult& result, const PlanOptions& options, const std::filesystem::path& directory) {
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);
   if (ec) throw IoError(directory.string() + ": cannot create output directory: " + ec.message());
-  std::vector<Rgb> colors(result.face_region.size());
-  std::vector<int> chart(result.face_region.size());
-  for (std::size_t f = 0; f < colors.size(); ++f) {
-    const auto kind = static_cast<RegionKind>(result.face_region[f]);
-    colors[f] = kind == RegionKind::top ? Rgb{60, 60, 200} : kind == RegionKind::bottom ? Rgb{200, 60, 60} : Rgb{170, 170, 170};
-    chart[f] = result.face_region[f];
-  }
-  write_ply(directory / "segmentation.ply", result.working,
-            {{"label", result.face_region}, {"chart", chart}}, colors);
+  std::vector<Rgb> palette(result.charts.size());
+  int side_index = 0;
+  for (const Chart& chart : result.charts) palette[chart.id] = chart_color(chart, chart.kind == ChartKind::side ? side_index++ : 0);
+  const Mesh& mesh = result.charted.mesh;
+  std::vector<Rgb> colors(mesh.num_faces());
+  for (int f = 0; f < mesh.num_faces(); ++f) colors[f] = palette[result.charted.face_chart[f]];
+  write_ply(directory / "segmentation.ply", mesh, {{"label", result.face_label}, {"chart", result.charted.face_chart}}, colors);
   const std::string json = plan_json(result, options);
   write_file_atomically(directory / "plan.json", [&](std::ostream& out) { out << json << '\n'; });
 }

@@ -4,6 +4,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
+
 namespace rotomill {
 namespace {
 
@@ -26,6 +29,15 @@ ordered_json candidate_json(const AxisCandidate& c, double total_area) {
           {"side", c.score.side},
           {"top_faces", c.top_faces},
           {"bottom_faces", c.bottom_faces}};
+}
+
+const char* kind_name(ChartKind kind) {
+  switch (kind) {
+    case ChartKind::top: return "top";
+    case ChartKind::bottom: return "bottom";
+    case ChartKind::side: return "side";
+  }
+  return "?";
 }
 
 const char* scale_mode_name(ScaleMode mode) {
@@ -90,16 +102,76 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                  {"best_sampled", candidate_json(r.axis.best_candidate, input_area)},
                  {"polished", o.axis.polish},
                  {"top_candidates", ranking}};
-  doc["labels"] = ordered_json::array({
-      {{"id", static_cast<int>(RegionKind::top)}, {"kind", "top"}, {"direction", vec(Vec3::UnitX())}},
-      {{"id", static_cast<int>(RegionKind::bottom)}, {"kind", "bottom"}, {"direction", vec(-Vec3::UnitX())}},
-      {{"id", static_cast<int>(RegionKind::side)}, {"kind", "side"}, {"direction", nullptr}},
-  });
+  const int side_count = o.segmentation.side_directions;
+  ordered_json directions = ordered_json::array();
+  const std::vector<Vec3> label_dirs = label_directions(side_count);
+  for (int l = 0; l < static_cast<int>(label_dirs.size()); ++l) {
+    const double angle = label_angle_deg(l, side_count);
+    directions.push_back({{"label", l},
+                          {"kind", kind_name(chart_kind(l, side_count))},
+                          {"direction", vec(label_dirs[l])},
+                          {"a_deg", std::isnan(angle) ? ordered_json(nullptr) : ordered_json(angle)}});
+  }
+  doc["directions"] = directions;
   doc["regions"] = {
       {"top", {{"faces", r.regions.top.size()}, {"area_mm2", top_area}, {"area_fraction", top_area / total_area}, {"direction", vec(Vec3::UnitX())}}},
       {"bottom", {{"faces", r.regions.bottom.size()}, {"area_mm2", bottom_area}, {"area_fraction", bottom_area / total_area}, {"direction", vec(-Vec3::UnitX())}}},
       {"side", {{"faces", r.working.num_faces() - static_cast<int>(r.regions.top.size() + r.regions.bottom.size())}, {"area_mm2", side_area}, {"area_fraction", side_area / total_area}}},
   };
+  const Segmentation& seg = r.segmentation;
+  doc["saliency"] = {{"automatic", o.auto_saliency},
+                     {"user_file", o.user_saliency.empty() ? ordered_json(nullptr) : ordered_json(o.user_saliency.string())},
+                     {"min", r.face_saliency.empty() ? 0.0 : *std::min_element(r.face_saliency.begin(), r.face_saliency.end())},
+                     {"max", r.face_saliency.empty() ? 0.0 : *std::max_element(r.face_saliency.begin(), r.face_saliency.end())}};
+  doc["segmentation"] = {{"side_directions", side_count},
+                         {"usable_labels", seg.usable_labels.size()},
+                         {"energy", seg.energy},
+                         {"data_energy", seg.data_energy},
+                         {"smoothness_energy", seg.smoothness_energy},
+                         {"initial_energy", seg.initial_energy},
+                         {"cycles", seg.cycles},
+                         {"expansions", seg.expansions},
+                         {"unseen_faces", seg.unseen_faces.size()},
+                         {"unseen_area_mm2", seg.unseen_area},
+                         {"unseen_area_fraction", seg.total_area > 0 ? seg.unseen_area / seg.total_area : 0.0}};
+  doc["chart_cleanup"] = {{"min_chart_area_fraction", o.charts.min_chart_area},
+                          {"threshold_area_mm2", r.cleanup.threshold_area},
+                          {"charts_before", r.cleanup.charts_before},
+                          {"charts_after", r.cleanup.charts_after},
+                          {"removed_charts", r.cleanup.removed_charts},
+                          {"reassigned_faces", r.cleanup.reassigned_faces},
+                          {"lost_visibility_faces", r.cleanup.lost_visibility_faces},
+                          {"lost_visibility_area_mm2", r.cleanup.lost_visibility_area},
+                          {"kept_small_charts", r.cleanup.kept_small_charts}};
+  const BoundarySmoothingStats& bs = r.charted.stats;
+  doc["boundary_smoothing"] = {{"enabled", o.smooth_boundaries},
+                               {"boundary_length_before_mm", bs.boundary_length_before},
+                               {"boundary_length_after_mm", bs.boundary_length_after},
+                               {"faces_split", bs.faces_split},
+                               {"faces_relabelled", bs.faces_relabelled},
+                               {"vertices_added", bs.vertices_added},
+                               {"min_angle_new_deg", bs.min_angle_new_deg},
+                               {"fell_back", bs.fell_back}};
+  ordered_json charts = ordered_json::array();
+  double hidden_total = 0.0;
+  for (const Chart& c : r.charts) {
+    const double hidden = c.id < static_cast<int>(r.chart_hidden_area.size()) ? r.chart_hidden_area[c.id] : 0.0;
+    hidden_total += hidden;
+    const double angle = label_angle_deg(c.label, side_count);
+    charts.push_back({{"id", c.id},
+                      {"label", c.label},
+                      {"kind", kind_name(c.kind)},
+                      {"a_deg", std::isnan(angle) ? ordered_json(nullptr) : ordered_json(angle)},
+                      {"area_mm2", c.area},
+                      {"faces", c.faces.size()},
+                      {"hidden_area_mm2", hidden}});
+  }
+  doc["charts"] = charts;
+  const double final_area = surface_area(r.charted.mesh);
+  doc["charts_summary"] = {{"count", r.charts.size()},
+                           {"segmented_faces", r.charted.mesh.num_faces()},
+                           {"hidden_area_mm2", hidden_total},
+                           {"hidden_area_fraction", final_area > 0 ? hidden_total / final_area : 0.0}};
   ordered_json timings = ordered_json::object();
   double total_time = 0.0;
   for (const auto& [name, seconds] : r.timings) {
@@ -127,6 +199,15 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
       {"stock_margin_mm", o.stock.margin},
       {"scale_mode", scale_mode_name(o.scale.mode)},
       {"model_length_mm", o.scale.mode == ScaleMode::model_length ? ordered_json(o.scale.model_length) : ordered_json(nullptr)},
+      {"auto_saliency", o.auto_saliency},
+      {"saliency_file", o.user_saliency.empty() ? ordered_json(nullptr) : ordered_json(o.user_saliency.string())},
+      {"side_directions", o.segmentation.side_directions},
+      {"compactness", o.segmentation.compactness},
+      {"saliency_factor", o.segmentation.saliency_factor},
+      {"max_cycles", o.segmentation.max_cycles},
+      {"min_chart_area_fraction", o.charts.min_chart_area},
+      {"boundary_smoothing", o.smooth_boundaries},
+      {"boundary_smoothing_iterations", o.boundary.iterations},
       {"segment_only", o.segment_only},
   };
   return doc.dump(2);

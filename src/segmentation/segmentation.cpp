@@ -10,15 +10,11 @@
 
 #include <algorithm>
 #include <bit>
-#include <chrono>
-#include <cstdio>
-#include <cstdlib>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <new>
-#include <stdexcept>
 #include <numbers>
+#include <stdexcept>
 #include <string>
 
 namespace rotomill {
@@ -77,6 +73,9 @@ Costs make_costs(const Mesh& mesh, const EndRegions& ends, const std::vector<dou
   if (!saliency.empty() && static_cast<int>(saliency.size()) != num)
     throw Error("segmentation: face_saliency has " + std::to_string(saliency.size()) + " values, the mesh " +
                 std::to_string(num) + " faces");
+  // Values in [0,1] keep every pairwise weight >= 0, which the expansion graph needs.
+  for (double v : saliency)
+    if (!(v >= 0.0 && v <= 1.0)) throw Error("segmentation: face saliency " + std::to_string(v) + " outside [0,1]");
   if (static_cast<int>(visibility.size()) != n)
     throw Error("segmentation: " + std::to_string(visibility.size()) + " visibility sets for " + std::to_string(n) +
                 " side directions");
@@ -150,9 +149,9 @@ SegmentationEnergy energy_of(const Costs& costs, const std::vector<int>& labels)
   throw std::runtime_error(std::string("segmentation: max-flow failed: ") + message);
 }
 
-// One alpha-expansion move solver with its own max-flow graph and scratch memory. It reads the
-// shared labelling and change log and computes a move without applying it, so two solvers can run
-// at once. Only the faces that can take alpha (they see it, or they are unseen) and do not carry
+// The alpha-expansion move solver: one max-flow graph (reset and refilled for every move) and
+// scratch memory. It computes the optimal move for the current labelling without applying it.
+// Only the faces that can take alpha (they see it, or they are unseen) and do not carry
 // it yet are variables; every other face is a constant whose pairwise terms with the variables
 // become unary terms. With `since` >= 0 only the connected components of variables that contain
 // or touch a face changed since log position `since` (the last expansion for alpha) are solved:
@@ -196,7 +195,6 @@ class MoveSolver {
 
   void collect_variables(const std::vector<int>& labels, const std::vector<int>& log, int since) {
     variables_.clear();
-    const int num = static_cast<int>(labels.size());
     if (since < 0) {
       // Every candidate, in face order: words of (visible from alpha or unseen) and free.
       const auto& visible = (*costs_.visibility)[alpha_].words();
@@ -208,7 +206,6 @@ class MoveSolver {
           if (labels[f] != alpha_) add_variable(f);
         }
       }
-      (void)num;
       return;
     }
     for (std::size_t e = static_cast<std::size_t>(since); e < log.size(); ++e) {
@@ -416,9 +413,7 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
 
   // Labels that some free face can see. If no free face sees any label (all unseen), every side
   // label is offered and the unseen faces just take the best-aligned one.
-  std::vector<std::uint64_t> free_mask((static_cast<std::size_t>(num) + 63) / 64, 0);
-  for (int f = 0; f < num; ++f)
-    if (costs.fixed[f] < 0) free_mask[f >> 6] |= std::uint64_t{1} << (f & 63);
+  const std::vector<std::uint64_t>& free_mask = costs.free_words;
   bool any_free = false;
   for (std::uint64_t w : free_mask) any_free = any_free || w != 0;
   for (int k = 0; k < n; ++k) {
@@ -453,17 +448,16 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
     int bits = 0;
     while ((1 << bits) < n) ++bits;
     std::vector<int> order = result.usable_labels;
-    if (!std::getenv("SEGPLAIN"))
     std::sort(order.begin(), order.end(),
               [&](int a, int b) { return reversed_bits(a, bits) < reversed_bits(b, bits); });
-    const double dbg_tol = std::getenv("SEGTOL") ? std::atof(std::getenv("SEGTOL")) : 1e-9;
-    ExpansionLoop loop(costs, result.labels, dbg_tol * std::max(1.0, result.initial_energy));
+    // A move is applied when it lowers the energy by more than 1e-9 of the start energy: far above
+    // the rounding of the summed costs, far below any change that matters.
+    ExpansionLoop loop(costs, result.labels, 1e-9 * std::max(1.0, result.initial_energy));
     if (progress) progress->start_bar(static_cast<long>(result.usable_labels.size()));
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
       const bool improved = loop.cycle(order, cycle == 0 ? progress : nullptr);
       ++result.cycles;
       result.cycle_energy.push_back(energy_of(costs, result.labels).total());
-      if (std::getenv("SEGDBG")) std::fprintf(stderr, "cycle %d: solves %d vars %ld E=%.1f\n", cycle, loop.solved(), loop.variables_solved(), result.cycle_energy.back());
       if (!improved) break;
     }
     result.expansions = loop.solved();

@@ -1,0 +1,333 @@
+// Tests of the charts stage: chart extraction, small-chart removal and hidden areas, on shapes
+// with known answers and on the shared models through the pipeline.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "rotomill/charts.h"
+
+#include "rotomill/axis.h"
+#include "rotomill/errors.h"
+#include "rotomill/mesh.h"
+#include "rotomill/pipeline.h"
+#include "rotomill/segmentation.h"
+#include "rotomill/visibility.h"
+#include "support/models.h"
+#include "support/shapes.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <iostream>
+#include <numeric>
+#include <set>
+#include <vector>
+
+namespace rotomill {
+namespace {
+
+constexpr int kSides = 120;
+
+EndRegions end_regions_of(const Mesh& mesh, const VisibilityScene& scene) {
+  return grow_end_regions(make_region_growth_context(mesh), scene, Vec3::UnitX(), end_min_cos(AxisOptions{}));
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// Partition invariants of a chart list: every face in exactly one chart, one label per chart,
+// charts connected, areas summing to the surface.
+void expect_partition(const Mesh& mesh, const std::vector<Chart>& charts, const std::vector<int>& labels) {
+  const auto adjacency = face_adjacency(mesh);
+  std::vector<int> owner(mesh.num_faces(), -1);
+  double area = 0.0;
+  for (const Chart& chart : charts) {
+    ASSERT_FALSE(chart.faces.empty());
+    EXPECT_TRUE(std::is_sorted(chart.faces.begin(), chart.faces.end()));
+    area += chart.area;
+    for (int f : chart.faces) {
+      EXPECT_EQ(owner[f], -1) << "face " << f << " in two charts";
+      owner[f] = chart.id;
+      EXPECT_EQ(labels[f], chart.label);
+    }
+    // Connected: a flood inside the chart reaches all its faces.
+    std::vector<int> stack{chart.faces.front()};
+    std::set<int> seen{chart.faces.front()};
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      for (int g : adjacency[f])
+        if (g >= 0 && labels[g] == chart.label && seen.insert(g).second) stack.push_back(g);
+    }
+    EXPECT_EQ(seen.size(), chart.faces.size()) << "chart " << chart.id;
+  }
+  for (int f = 0; f < mesh.num_faces(); ++f) EXPECT_GE(owner[f], 0) << "face " << f << " in no chart";
+  EXPECT_NEAR(area, surface_area(mesh), 1e-9 * surface_area(mesh));
+}
+
+std::vector<int> end_labels(const Mesh& mesh, const EndRegions& ends) {
+  std::vector<int> labels(mesh.num_faces(), -1);
+  for (int f : ends.top) labels[f] = top_label(kSides);
+  for (int f : ends.bottom) labels[f] = bottom_label(kSides);
+  return labels;
+}
+
+TEST(Charts, IdsFollowLowestFace) {
+  const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 4);
+  const auto adjacency = face_adjacency(box);
+  // One label per axis: opposite sides share a label, adjacent sides differ, so each side is
+  // its own chart.
+  const std::vector<Vec3> normals = face_normals(box);
+  std::vector<int> labels(box.num_faces());
+  for (int f = 0; f < box.num_faces(); ++f)
+    for (int a = 0; a < 3; ++a)
+      if (std::abs(normals[f][a]) > 0.5) labels[f] = 3 + a;
+  const std::vector<int> ids = chart_ids(box, adjacency, labels);
+  std::vector<int> first(6, -1);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (first[ids[f]] < 0) first[ids[f]] = f;
+  EXPECT_EQ(*std::max_element(ids.begin(), ids.end()), 5);
+  EXPECT_TRUE(std::is_sorted(first.begin(), first.end()));
+  const std::vector<Chart> charts = charts_of(box, adjacency, labels, kSides);
+  ASSERT_EQ(charts.size(), 6u);
+  expect_partition(box, charts, labels);
+  for (const Chart& chart : charts) {
+    EXPECT_EQ(chart.kind, ChartKind::side);
+    EXPECT_NEAR(chart.area, 4.0, 1e-12);
+    EXPECT_EQ(chart.neighbors.size(), 4u);  // every side touches 4 others
+  }
+  EXPECT_EQ(chart_kind(kSides, kSides), ChartKind::top);
+  EXPECT_EQ(chart_kind(kSides + 1, kSides), ChartKind::bottom);
+  EXPECT_EQ(chart_kind(0, kSides), ChartKind::side);
+}
+
+// Segmentation then charts of a box along X: 4 side charts at 0/90/180/270 degrees plus top and
+// bottom, nothing to clean, nothing hidden.
+TEST(Charts, BoxHasFourSideChartsAndTwoEnds) {
+  const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 32);
+  const VisibilityScene scene(box);
+  const EndRegions ends = end_regions_of(box, scene);
+  const Segmentation seg = segment(box, scene, ends, {}, {});
+  std::vector<int> labels = seg.labels;
+  const CleanupResult cleanup = remove_small_charts(box, seg.side_visibility, labels, {}, kSides);
+  EXPECT_EQ(cleanup.removed_charts, 0);
+  EXPECT_EQ(labels, seg.labels);
+  const std::vector<Chart> charts = charts_of(box, face_adjacency(box), labels, kSides);
+  expect_partition(box, charts, labels);
+  std::multiset<int> side_angles;
+  int tops = 0, bottoms = 0;
+  for (const Chart& chart : charts) {
+    if (chart.kind == ChartKind::side) side_angles.insert(static_cast<int>(label_angle_deg(chart.label, kSides)));
+    tops += chart.kind == ChartKind::top;
+    bottoms += chart.kind == ChartKind::bottom;
+  }
+  EXPECT_EQ(side_angles, (std::multiset<int>{0, 90, 180, 270}));
+  EXPECT_EQ(tops, 1);
+  EXPECT_EQ(bottoms, 1);
+  for (double hidden : chart_hidden_areas(box, scene, charts, kSides)) EXPECT_EQ(hidden, 0.0);
+}
+
+// A cylinder along X: side charts cover the whole side and the two flat ends are top and bottom.
+TEST(Charts, CylinderSideChartsCoverTheSide) {
+  const Mesh cylinder = test::make_cylinder(Vec3::Zero(), Vec3::UnitX(), 1.0, 3.0, 96, 24);
+  const VisibilityScene scene(cylinder);
+  const EndRegions ends = end_regions_of(cylinder, scene);
+  const Segmentation seg = segment(cylinder, scene, ends, {}, {});
+  std::vector<int> labels = seg.labels;
+  (void)remove_small_charts(cylinder, seg.side_visibility, labels, {}, kSides);
+  const std::vector<Chart> charts = charts_of(cylinder, face_adjacency(cylinder), labels, kSides);
+  expect_partition(cylinder, charts, labels);
+  const std::vector<Vec3> normals = face_normals(cylinder);
+  const std::vector<double> areas = face_areas(cylinder);
+  double side_area = 0.0, side_chart_area = 0.0;
+  for (int f = 0; f < cylinder.num_faces(); ++f)
+    if (std::abs(normals[f].x()) < 0.5) side_area += areas[f];
+  int sides = 0;
+  for (const Chart& chart : charts) {
+    if (chart.kind != ChartKind::side) {
+      // One flat end each, exactly the end region.
+      const auto& region = chart.kind == ChartKind::top ? ends.top : ends.bottom;
+      EXPECT_EQ(chart.faces, region);
+      continue;
+    }
+    ++sides;
+    side_chart_area += chart.area;
+    EXPECT_EQ(chart.neighbors.size(), 4u) << "a side chart touches 2 side charts and both ends";
+  }
+  EXPECT_GE(sides, 3);
+  EXPECT_NEAR(side_chart_area, side_area, 1e-9 * side_area);
+  for (double hidden : chart_hidden_areas(cylinder, scene, charts, kSides)) EXPECT_EQ(hidden, 0.0);
+}
+
+// A hand-made labelling of a box: a small island on the +Z side is dissolved into the side around
+// it (the only direction among its neighbours that sees it); end charts are untouched.
+TEST(Charts, SmallIslandIsDissolvedIntoItsNeighbour) {
+  const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 16);
+  const VisibilityScene scene(box);
+  const EndRegions ends = end_regions_of(box, scene);
+  const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
+  const std::vector<Vec3> normals = face_normals(box);
+  const std::vector<Vec3> centroids = face_centroids(box);
+  std::vector<int> labels = end_labels(box, ends);
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (labels[f] >= 0) continue;
+    labels[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 30 : normals[f].z() < -0.5 ? 60 : 90;
+    // An island of label 10 in the middle of the +Z side (it sees the +Z side too).
+    if (normals[f].z() > 0.5 && centroids[f].head<2>().norm() < 0.3) labels[f] = 10;
+  }
+  const std::vector<int> before = labels;
+  ChartOptions options;
+  options.min_chart_area = 0.02;  // the island is about 0.3% of the 24 units of area
+  const CleanupResult cleanup = remove_small_charts(box, visibility, labels, options, kSides);
+  EXPECT_EQ(cleanup.charts_before, 7);
+  EXPECT_EQ(cleanup.charts_after, 6);
+  EXPECT_EQ(cleanup.removed_charts, 1);
+  EXPECT_EQ(cleanup.lost_visibility_faces, 0);
+  EXPECT_TRUE(cleanup.kept_small_charts.empty());
+  for (int f = 0; f < box.num_faces(); ++f) {
+    EXPECT_EQ(labels[f], before[f] == 10 ? 0 : before[f]) << f;
+  }
+}
+
+// An island between two side charts whose faces only one of them sees goes to that one, and a
+// small side chart that touches only an end region is kept and reported.
+TEST(Charts, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
+  const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 16);
+  const VisibilityScene scene(box);
+  const EndRegions ends = end_regions_of(box, scene);
+  const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
+  const std::vector<Vec3> normals = face_normals(box);
+  const std::vector<Vec3> centroids = face_centroids(box);
+  std::vector<int> labels = end_labels(box, ends);
+  int island = 0;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (labels[f] >= 0) {
+      // A side-labelled patch inside the top region: it touches no side chart.
+      if (labels[f] == top_label(kSides) && Vec3(0, centroids[f].y(), centroids[f].z()).norm() < 0.2) labels[f] = 5;
+      continue;
+    }
+    if (normals[f].z() > 0.5) {
+      // The +Z side: its upper half (y > 0) on label 20 (60 deg, sees +Y and +Z), lower on label 100.
+      labels[f] = centroids[f].y() > 0.0 ? 20 : 100;
+      // A small strip of label 0 straddling y = 0 near x = 0.
+      if (std::abs(centroids[f].y()) < 0.15 && std::abs(centroids[f].x()) < 0.3) labels[f] = 0, ++island;
+    } else {
+      labels[f] = normals[f].y() > 0.5 ? 30 : normals[f].z() < -0.5 ? 60 : 90;
+    }
+  }
+  ASSERT_GT(island, 0);
+  const std::vector<int> before = labels;
+  ChartOptions options;
+  options.min_chart_area = 0.02;
+  const CleanupResult cleanup = remove_small_charts(box, visibility, labels, options, kSides);
+  // Label 20 (60 deg) and label 100 (300 deg) both see the +Z side, so the strip is split between
+  // them along its middle, every face still visible.
+  EXPECT_EQ(cleanup.lost_visibility_faces, 0);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (before[f] == 0) {
+      EXPECT_TRUE(labels[f] == 20 || labels[f] == 100) << labels[f];
+    }
+  // The patch inside the top region stays (reported); the end regions are unchanged.
+  ASSERT_EQ(cleanup.kept_small_charts.size(), 1u);
+  const std::vector<Chart> charts = charts_of(box, face_adjacency(box), labels, kSides);
+  EXPECT_EQ(charts[cleanup.kept_small_charts[0]].label, 5);
+  for (int f : ends.top) EXPECT_TRUE(labels[f] == top_label(kSides) || labels[f] == 5);
+  for (int f : ends.bottom) EXPECT_EQ(labels[f], bottom_label(kSides));
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (before[f] == top_label(kSides) || before[f] == bottom_label(kSides)) {
+      EXPECT_EQ(labels[f], before[f]);
+    }
+}
+
+TEST(Charts, RejectsBadInput) {
+  const Mesh box = test::make_box(Vec3::Constant(-1), Vec3::Constant(1));
+  const VisibilityScene scene(box);
+  const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
+  std::vector<int> labels(box.num_faces(), 0);
+  ChartOptions options;
+  options.min_chart_area = 1.5;
+  EXPECT_THROW((void)remove_small_charts(box, visibility, labels, options, kSides), InputError);
+  std::vector<int> short_labels(3, 0);
+  EXPECT_THROW((void)remove_small_charts(box, visibility, short_labels, {}, kSides), Error);
+  labels[0] = kSides + 2;
+  EXPECT_THROW((void)remove_small_charts(box, visibility, labels, {}, kSides), Error);
+}
+
+// The shared models through the pipeline (machine frame, default options with automatic
+// saliency; boundary smoothing off to keep it fast): every face labelled, end regions unchanged,
+// assigned faces visible from their label except the reported unseen ones, no chart below the
+// threshold after cleanup unless it touches no side chart. Chart counts, energies, times printed.
+class RealModels : public ::testing::TestWithParam<std::string> {};
+
+double stage_seconds(const PlanResult& plan, const std::string& name) {
+  for (const auto& [stage, seconds] : plan.timings)
+    if (stage == name) return seconds;
+  return -1.0;
+}
+
+TEST_P(RealModels, SegmentAndCleanInvariants) {
+  ROTOMILL_REQUIRE_SHARED_MODELS();
+  Progress quiet(true);
+  PlanOptions options;
+  options.smooth_boundaries = false;
+  const PlanResult plan = run_plan(test::shared_models_dir() / (GetParam() + ".obj"), options, quiet);
+  const Mesh& mesh = plan.working;
+  const Segmentation& seg = plan.segmentation;
+  ASSERT_EQ(seg.labels.size(), mesh.faces.size());
+
+  std::vector<int> fixed = end_labels(mesh, plan.regions);
+  const std::set<int> unseen(seg.unseen_faces.begin(), seg.unseen_faces.end());
+  int hidden = 0;
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    ASSERT_GE(seg.labels[f], 0);
+    ASSERT_LE(seg.labels[f], kSides + 1);
+    if (fixed[f] >= 0) {
+      ASSERT_EQ(seg.labels[f], fixed[f]);
+    } else {
+      ASSERT_TRUE(is_side_label(seg.labels[f], kSides));
+      if (!unseen.count(f) && !seg.side_visibility[seg.labels[f]].test(f)) ++hidden;
+    }
+  }
+  EXPECT_EQ(hidden, 0);
+  EXPECT_LE(seg.energy, seg.initial_energy);
+
+  std::vector<int> labels = seg.labels;
+  const auto start = std::chrono::steady_clock::now();
+  const CleanupResult cleanup = remove_small_charts(mesh, seg.side_visibility, labels, {}, kSides);
+  const double cleanup_seconds = seconds_since(start);
+  EXPECT_EQ(cleanup.charts_after, plan.cleanup.charts_after);  // deterministic
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    if (fixed[f] >= 0) {
+      EXPECT_EQ(labels[f], fixed[f]);
+    } else {
+      EXPECT_TRUE(is_side_label(labels[f], kSides));
+    }
+  }
+  const VisibilityScene scene(mesh);
+  const std::vector<Chart> charts = charts_of(mesh, face_adjacency(mesh), labels, kSides);
+  expect_partition(mesh, charts, labels);
+  const std::set<int> kept(cleanup.kept_small_charts.begin(), cleanup.kept_small_charts.end());
+  for (const Chart& chart : charts)
+    if (chart.kind == ChartKind::side && chart.area < cleanup.threshold_area) {
+      EXPECT_TRUE(kept.count(chart.id)) << "chart " << chart.id << " below the threshold";
+      for (int n : chart.neighbors) EXPECT_NE(charts[n].kind, ChartKind::side);
+    }
+  EXPECT_EQ(cleanup.charts_after, static_cast<int>(charts.size()));
+  const std::vector<double> hidden_areas = chart_hidden_areas(mesh, scene, charts, kSides);
+  const double hidden_area = std::accumulate(hidden_areas.begin(), hidden_areas.end(), 0.0);
+  // Hidden after cleanup = unseen by every side direction + visibility lost to the merges.
+  EXPECT_NEAR(hidden_area, seg.unseen_area + cleanup.lost_visibility_area, 1e-9 * seg.total_area);
+  std::cout << GetParam() << ": " << mesh.num_faces() << " faces, " << charts.size() << " charts after cleanup ("
+            << cleanup.charts_before << " before, " << cleanup.kept_small_charts.size() << " small kept), energy "
+            << seg.energy << ", " << seg.cycles << " cycles, segmentation " << stage_seconds(plan, "segmentation")
+            << " s, cleanup " << cleanup_seconds << " s, unseen " << 100.0 * seg.unseen_area / seg.total_area
+            << "%, hidden after cleanup " << 100.0 * hidden_area / seg.total_area << "%\n";
+  RecordProperty("charts", static_cast<int>(charts.size()));
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, RealModels, ::testing::ValuesIn(test::shared_model_names()),
+                         [](const auto& info) { return info.param; });
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(RealModels);
+
+}  // namespace
+}  // namespace rotomill

@@ -44,6 +44,9 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
       ->capture_default_str()->check(CLI::Range(1, 1000));
   plan.add_flag("--axis-polish", o.axis.polish,
                 "Refine the best sampled axis by a pattern search off the candidate grid (slower)");
+  plan.add_option("--axis-rerank", o.axis.visibility_rerank,
+                  "Re-rank this many diverse best axes by side visibility; 0 = paper's score only [count]")
+      ->capture_default_str()->check(CLI::Range(0, 100));
   plan.add_option("--end-min-angle", o.axis.end_min_angle_deg,
                   "End-region faces must lean at least this far from parallel to the axis [deg]")
       ->capture_default_str()->check(CLI::Range(0.0, 89.0));

@@ -87,16 +87,16 @@ int main(int argc, char** argv) {
         rows[3].seconds.push_back(seconds_of([&] { (void)scene.visible_faces(directions); }));
         AxisResult fast;
         rows[4].seconds.push_back(seconds_of([&] { fast = search_rotation_axis(smoothed, scene, {}); }));
-        fast_axis = fast.best_candidate.direction;  // same candidate set as the brute force
-        polished_axis = fast.best.direction;
+        fast_axis = fast.best_candidate.direction;  // paper's score, same candidates as the brute force
+        polished_axis = fast.best.direction;  // after side-visibility re-ranking
         rows[5].seconds.push_back(seconds_of([&] {
           const StockFitter fitter(mesh, {}, {});
           (void)fitter.place(fast.best.direction);
         }));
         if (brute_force && run == 0) {
           AxisResult slow;
-          brute.seconds.push_back(seconds_of([&] { slow = search_rotation_axis_brute_force(smoothed, scene, {.polish = false}); }));
-          slow_axis = slow.best.direction;
+          brute.seconds.push_back(seconds_of([&] { slow = search_rotation_axis_brute_force(smoothed, scene, {.visibility_rerank = 0, .polish = false}); }));
+          slow_axis = slow.best_candidate.direction;
           agreement = std::acos(std::min(1.0, std::abs(fast_axis.dot(slow_axis)))) * 180.0 / std::numbers::pi;
         }
       }
@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
     }
     for (const Row& row : rows) std::printf("%s %d %s %.4f\n", name.c_str(), faces, row.stage.c_str(), median(row.seconds));
     std::printf("%s %d axis %.4f %.4f %.4f\n", name.c_str(), faces, fast_axis.x(), fast_axis.y(), fast_axis.z());
-    std::printf("%s %d axis_polished %.4f %.4f %.4f\n", name.c_str(), faces, polished_axis.x(), polished_axis.y(), polished_axis.z());
+    std::printf("%s %d axis_chosen %.4f %.4f %.4f\n", name.c_str(), faces, polished_axis.x(), polished_axis.y(), polished_axis.z());
     if (brute_force) {
       std::printf("%s %d %s %.4f\n", name.c_str(), faces, brute.stage.c_str(), median(brute.seconds));
       std::printf("%s %d axis_agreement_deg %.4f\n", name.c_str(), faces, agreement);

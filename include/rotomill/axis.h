@@ -30,6 +30,9 @@ struct AxisCandidate {
   AxisScore score;
   int top_faces = 0;
   int bottom_faces = 0;
+  // Side-visibility re-ranking (AxisOptions::visibility_rerank), -1 when not computed:
+  double unseen_area = -1.0;       // side faces visible from none of the sampled side directions (units^2)
+  double adjusted_score = -1.0;    // score.total() minus those faces' side term: what re-ranking maximises
 };
 
 struct AxisOptions {
@@ -40,6 +43,15 @@ struct AxisOptions {
   int coarse_stride = 4;           // --axis-exhaustive sets 1
   int refine_seeds = 4;            // best coarse candidates whose neighbourhoods are refined
   double refine_radius = 1.5;      // neighbourhood radius, in coarse candidate spacings
+  // Side visibility (the paper's suggested extra term, 3.2.2): the `visibility_rerank` best
+  // candidates at least `rerank_separation_deg` apart are re-scored without the side term of the
+  // faces that none of `rerank_side_directions` directions around the axis can see, minus
+  // `unseen_penalty` times their area (an axis through a part's holes leaves their walls
+  // unmillable). 0 keeps the paper's score alone.
+  int visibility_rerank = 8;          // --axis-rerank
+  int rerank_side_directions = 24;    // side directions sampled per re-ranked axis
+  double rerank_separation_deg = 15.0;  // minimum angle between re-ranked candidates, degrees
+  double unseen_penalty = 1.0;        // extra cost per unit area of unseen side faces, in score units
   bool polish = false;             // pattern-search the best candidate off the sample grid (--axis-polish)
   double polish_min_step_deg = 0.1;   // pattern search stops below this step, degrees
   int polish_max_steps = 16;       // pattern search gives up after this many rounds of 8 evaluations
@@ -54,8 +66,8 @@ struct AxisOptions {
 
 struct AxisResult {
   AxisCandidate best;                  // the chosen axis (after polishing, when enabled)
-  AxisCandidate best_candidate;        // the best of the sampled candidates
-  std::vector<AxisCandidate> ranking;  // best first, options.report_count entries at most
+  AxisCandidate best_candidate;        // the best sampled candidate by the paper's score (eqs. 2-3)
+  std::vector<AxisCandidate> ranking;  // best first (by adjusted score when re-ranked), report_count at most
   EndRegions regions;                  // end regions of the best axis
   int evaluated = 0;                   // candidates scored
   int rejected_by_fit = 0;             // candidates for which the model does not fit the stock

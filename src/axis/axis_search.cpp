@@ -38,8 +38,8 @@ namespace {
 // Scores the candidates with `regions_of(d)` in parallel (coarse to fine unless stride is 1) and
 // picks the best deterministically: results never depend on the thread count.
 template <class RegionsOf>
-AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFitTest& fits, Progress* progress,
-                      RegionsOf regions_of) {
+AxisResult run_search(const Mesh& mesh, const VisibilityScene* scene, const AxisOptions& options,
+                      const AxisFitTest& fits, Progress* progress, RegionsOf regions_of) {
   if (options.candidates <= 0) throw InputError("--axis-candidates must be positive");
   const std::vector<Vec3> directions = fibonacci_hemisphere(options.candidates);
   const std::vector<Vec3> normals = face_normals(mesh);
@@ -115,6 +115,48 @@ AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFi
     result.ranking.push_back(*scored[order[k]]);
   result.best_candidate = *scored[order.front()];
   result.best = result.best_candidate;
+  if (options.visibility_rerank > 0 && scene) {
+    // Diverse seeds: best scores first, each at least the separation away from those taken.
+    const double cos_separation = std::cos(options.rerank_separation_deg * std::numbers::pi / 180.0);
+    std::vector<AxisCandidate> seeds;
+    for (int i : order) {
+      if (static_cast<int>(seeds.size()) >= options.visibility_rerank) break;
+      const Vec3& d = scored[i]->direction;
+      bool far = true;
+      for (const AxisCandidate& s : seeds) far = far && std::abs(s.direction.dot(d)) < cos_separation;
+      if (far) seeds.push_back(*scored[i]);
+    }
+    for (AxisCandidate& c : seeds) {
+      const Vec3 d = c.direction;
+      const Vec3 u = d.unitOrthogonal(), v = d.cross(u);
+      std::vector<Vec3> around;
+      for (int k = 0; k < options.rerank_side_directions; ++k) {
+        const double a = 2.0 * std::numbers::pi * k / options.rerank_side_directions;
+        around.push_back(std::cos(a) * u + std::sin(a) * v);
+      }
+      const std::vector<FaceBitset> seen = scene->visible_faces(around, options.visibility);
+      const EndRegions regions = regions_of(d);
+      std::vector<std::uint8_t> in_end(normals.size(), 0);
+      for (int f : regions.top) in_end[f] = 1;
+      for (int f : regions.bottom) in_end[f] = 1;
+      double unseen = 0.0, lost = 0.0;
+      for (std::size_t f = 0; f < normals.size(); ++f) {
+        if (in_end[f]) continue;
+        bool any = false;
+        for (const FaceBitset& s : seen) any = any || s.test(static_cast<int>(f));
+        if (any) continue;
+        unseen += areas[f];
+        lost += areas[f] * (1.0 - std::abs(normals[f].dot(d)));
+      }
+      c.unseen_area = unseen;
+      // An unseen face cannot be milled at all: it loses its side credit and costs its area again.
+      c.adjusted_score = c.score.total() - lost - options.unseen_penalty * unseen;
+    }
+    std::stable_sort(seeds.begin(), seeds.end(),
+                     [](const AxisCandidate& a, const AxisCandidate& b) { return a.adjusted_score > b.adjusted_score; });
+    result.best = seeds.front();
+    result.ranking.assign(seeds.begin(), seeds.begin() + std::min<int>(options.report_count, static_cast<int>(seeds.size())));
+  }
   if (options.polish) {
     // Pattern search off the candidate grid (the paper's "continuous methods" remark, 3.2.2):
     // 8 directions around the current axis at a step of half the candidate spacing, moving to the
@@ -153,7 +195,7 @@ AxisResult run_search(const Mesh& mesh, const AxisOptions& options, const AxisFi
 AxisResult search_rotation_axis(const Mesh& mesh, const VisibilityScene& scene, const AxisOptions& options,
                                 const AxisFitTest& fits, Progress* progress) {
   const RegionGrowthContext context = make_region_growth_context(mesh);
-  return run_search(mesh, options, fits, progress, [&](const Vec3& d) {
+  return run_search(mesh, &scene, options, fits, progress, [&](const Vec3& d) {
     return grow_end_regions_unsorted(context, scene, d, end_min_cos(options), options.visibility);
   });
 }
@@ -164,7 +206,7 @@ AxisResult search_rotation_axis_brute_force(const Mesh& mesh, const VisibilitySc
   const RegionGrowthContext context = make_region_growth_context(mesh);
   AxisOptions exhaustive = options;
   exhaustive.coarse_stride = 1;
-  return run_search(mesh, exhaustive, fits, progress, [&](const Vec3& d) {
+  return run_search(mesh, &scene, exhaustive, fits, progress, [&](const Vec3& d) {
     const FaceBitset plus = scene.visible_faces(d, options.visibility);
     const FaceBitset minus = scene.visible_faces(Vec3(-d), options.visibility);
     return grow_end_regions_unsorted(context, scene, d, plus, minus, end_min_cos(options), options.visibility);

@@ -28,7 +28,11 @@ ordered_json candidate_json(const AxisCandidate& c, double total_area) {
           {"bottom", c.score.bottom},
           {"side", c.score.side},
           {"top_faces", c.top_faces},
-          {"bottom_faces", c.bottom_faces}};
+          {"bottom_faces", c.bottom_faces},
+          {"unseen_area", c.unseen_area < 0 ? ordered_json(nullptr) : ordered_json(c.unseen_area)},
+          {"unseen_fraction", c.unseen_area < 0 ? ordered_json(nullptr) : ordered_json(c.unseen_area / total_area)},
+          {"adjusted_score", c.adjusted_score < 0 ? ordered_json(nullptr) : ordered_json(c.adjusted_score)},
+          {"adjusted_score_fraction", c.adjusted_score < 0 ? ordered_json(nullptr) : ordered_json(c.adjusted_score / total_area)}};
 }
 
 const char* kind_name(ChartKind kind) {
@@ -189,6 +193,8 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
       {"remesh_edge_mm", o.prefilter.remesh_edge},
       {"axis_candidates", o.axis.candidates},
       {"axis_coarse_stride", o.axis.coarse_stride},
+      {"axis_rerank", o.axis.visibility_rerank},
+      {"axis_rerank_side_directions", o.axis.rerank_side_directions},
       {"axis_refine_seeds", o.axis.refine_seeds},
       {"axis_refine_radius", o.axis.refine_radius},
       {"end_min_angle_deg", o.axis.end_min_angle_deg},

@@ -290,6 +290,32 @@ TEST(BoundarySmoothing, JaggedSphereBoundaryBecomesShorterAndRounder) {
             << out.stats.frozen_vertices << ", min angle " << out.stats.min_angle_new_deg << "\n";
 }
 
+TEST(BoundarySmoothing, FixedChartKeepsEveryFace) {
+  // Three charts on the jagged sphere: chart 0 fixed (an end region), charts 1 and 2 free.
+  const Mesh sphere = test::make_sphere(Vec3::Zero(), 1.0, 96, 48);
+  std::vector<int> chart = sphere_two_charts(sphere);
+  const auto centroids = face_centroids(sphere);
+  for (int f = 0; f < sphere.num_faces(); ++f)
+    if (chart[f] == 1 && centroids[f].x() + 0.07 * std::sin(40.0 * centroids[f].y()) > 0.0) chart[f] = 2;
+  BoundarySmoothingOptions options;
+  options.fixed_charts = {0};
+  const SmoothedCharts out = smooth_chart_boundaries(sphere, chart, options);
+  expect_valid(sphere, chart, out);
+  // Every input face of chart 0 survives whole, in chart 0, and chart 0 gains nothing.
+  std::vector<int> pieces(sphere.num_faces(), 0);
+  for (int g = 0; g < out.mesh.num_faces(); ++g) {
+    const int parent = out.parent_face[g];
+    ++pieces[parent];
+    EXPECT_EQ(out.face_chart[g] == 0, chart[parent] == 0) << "face " << g;
+  }
+  for (int f = 0; f < sphere.num_faces(); ++f)
+    if (chart[f] == 0) EXPECT_EQ(pieces[f], 1) << "fixed face " << f << " was split";
+  const auto area_before = chart_areas(sphere, chart), area_after = chart_areas(out.mesh, out.face_chart);
+  EXPECT_NEAR(area_after.at(0), area_before.at(0), 1e-12 * area_before.at(0));
+  // The free boundary between charts 1 and 2 was still smoothed.
+  EXPECT_GT(out.stats.faces_split, 0);
+}
+
 TEST(BoundarySmoothing, BoxFaceChartsOnCreasesAreUnchanged) {
   const Mesh box = test::make_subdivided_box(Vec3(-1, -2, -3), Vec3(2, 1, 1), 6);
   std::vector<int> chart(box.faces.size());

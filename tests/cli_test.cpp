@@ -222,3 +222,28 @@ TEST(Cli, SameInputSameOutputWhateverTheThreadCount) {
   b.erase("timings_s");
   EXPECT_EQ(a, b);
 }
+
+TEST(Cli, UserSaliencyFileIsCheckedAndUsed) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-saliency");
+  const Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 24, 12);
+  write_obj(dir / "s.obj", sphere);
+  {
+    std::ofstream bad(dir / "bad.txt");
+    for (int i = 0; i < 7; ++i) bad << "0.5\n";  // matches neither the face nor the vertex count
+  }
+  expect_error(run_cli("plan " + (dir / "s.obj").string() + " -o " + (dir / "out").string() + quick() +
+                           " --saliency " + (dir / "bad.txt").string(), dir),
+               3, "bad.txt", "");
+  {
+    std::ofstream good(dir / "good.txt");
+    for (int f = 0; f < sphere.num_faces(); ++f) good << (f % 2 ? 1.0 : 0.0) << "\n";
+  }
+  const RunResult ok = run_cli("plan " + (dir / "s.obj").string() + " -o " + (dir / "out").string() + quick() +
+                                   " --no-auto-saliency --saliency " + (dir / "good.txt").string(), dir);
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  std::ifstream in(dir / "out" / "plan.json");
+  const nlohmann::json plan = nlohmann::json::parse(in);
+  EXPECT_FALSE(plan["saliency"]["automatic"].get<bool>());
+  EXPECT_DOUBLE_EQ(plan["saliency"]["max"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(plan["saliency"]["min"].get<double>(), 0.0);
+}

@@ -17,6 +17,7 @@ struct BoundarySmoothingOptions {
   double min_angle_deg = 10.0;      // quality bound in degrees, [0, 60): every split face's angles are >= min(this, smallest angle of its parent face)
   double min_area_fraction = 0.005; // quality bound in [0, 0.25]: every split face's area is >= this fraction of its parent face's area
   double crease_angle_deg = 30.0;   // degrees in (0, 180]: chart-boundary edges whose dihedral angle (between face normals) exceeds this stay exactly where they are; 180 = no crease detection
+  std::vector<int> fixed_charts;    // chart ids kept exactly as they are, faces and boundaries (the pipeline passes the end regions)
   int max_repair_rounds = 30;       // rounds of local freezing that restore the chart topology; if exceeded, the input is returned unchanged (stats.fell_back)
 };
 

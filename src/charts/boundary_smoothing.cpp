@@ -319,6 +319,18 @@ SmoothedCharts smooth_chart_boundaries(const Mesh& mesh, const std::vector<int>&
       base_pinned[v] = 1;
     }
   }
+  // Fixed charts: every vertex of their faces is pinned, so their faces stay whole and in place,
+  // and no free vertex may take a fixed chart (it is pinned instead, keeping its faces' charts).
+  std::vector<char> is_fixed_chart;
+  for (int c : options.fixed_charts) {
+    if (c < 0) throw InputError("boundary smoothing: negative fixed chart id " + std::to_string(c));
+    if (c >= static_cast<int>(is_fixed_chart.size())) is_fixed_chart.resize(c + 1, 0);
+    is_fixed_chart[c] = 1;
+  }
+  auto fixed_chart = [&](int c) { return c >= 0 && c < static_cast<int>(is_fixed_chart.size()) && is_fixed_chart[c]; };
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    if (fixed_chart(face_chart[f]))
+      for (int v : mesh.faces[f]) base_pinned[v] = 1;
 
   SmoothedCharts result;
   bool done = false;
@@ -329,6 +341,8 @@ SmoothedCharts smooth_chart_boundaries(const Mesh& mesh, const std::vector<int>&
       for (int v = 0; v < nv; ++v) pinned[v] = pinned[v] || frozen[v];
       const ScoreField scores = diffuse_scores(in, pinned, options.iterations, options.step);
       const std::vector<int> label = vertex_labels(scores, nv);
+      for (int v = 0; v < nv; ++v)
+        if (!pinned[v] && fixed_chart(label[v])) pinned[v] = 1;
       CutResult cut = cut_along_labels(in, pinned, label, scores, options);
       stats.repair_rounds = round;
       Freezer freeze(in);

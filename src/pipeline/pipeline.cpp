@@ -80,7 +80,14 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
   const std::vector<int> chart_of_face = chart_ids(result.working, adjacency, labels);
   timed("boundary smoothing", [&] {
     if (options.smooth_boundaries) {
-      result.charted = smooth_chart_boundaries(result.working, chart_of_face, options.boundary);
+      // The end regions stay exactly as found (their faces are the ones visible along +-X).
+      BoundarySmoothingOptions boundary = options.boundary;
+      for (int f : result.regions.top) boundary.fixed_charts.push_back(chart_of_face[f]);
+      for (int f : result.regions.bottom) boundary.fixed_charts.push_back(chart_of_face[f]);
+      std::sort(boundary.fixed_charts.begin(), boundary.fixed_charts.end());
+      boundary.fixed_charts.erase(std::unique(boundary.fixed_charts.begin(), boundary.fixed_charts.end()),
+                                  boundary.fixed_charts.end());
+      result.charted = smooth_chart_boundaries(result.working, chart_of_face, boundary);
     } else {
       result.charted = SmoothedCharts{};
       result.charted.mesh = result.working;
@@ -192,7 +199,8 @@ namespace {
 Rgb chart_color(const Chart& chart, int side_index) {
   if (chart.kind == ChartKind::top) return {60, 60, 200};
   if (chart.kind == ChartKind::bottom) return {200, 60, 60};
-  const double hue = std::fmod(side_index * 137.508 + 40.0, 360.0) / 60.0;
+  // Hues 40-200 degrees (yellow to cyan) stay clear of the top blue and the bottom red.
+  const double hue = (40.0 + std::fmod(side_index * 97.0, 160.0)) / 60.0;
   const double s = 0.55, v = 0.9, c = v * s, x = c * (1.0 - std::abs(std::fmod(hue, 2.0) - 1.0)), m = v - c;
   double r = 0, g = 0, b = 0;
   switch (static_cast<int>(hue)) {

@@ -43,10 +43,41 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   const MeshReport report = inspect_mesh(plan.working);
   EXPECT_TRUE(report.closed() && report.manifold() && report.oriented());
   EXPECT_NEAR(report.signed_volume, signed_volume(plan.model), 0.01 * signed_volume(plan.model));
+  // Segmentation: every face of the refined mesh has a label and a chart; the refined mesh is a
+  // closed solid of the same volume; charts are consistent; no side chart below the threshold
+  // unless reported as kept.
+  const Mesh& segmented = plan.charted.mesh;
+  const MeshReport seg_report = inspect_mesh(segmented);
+  EXPECT_TRUE(seg_report.closed() && seg_report.manifold() && seg_report.oriented());
+  EXPECT_NEAR(seg_report.signed_volume, report.signed_volume, 1e-6 * report.signed_volume);
+  const int side_count = options.segmentation.side_directions;
+  ASSERT_EQ(static_cast<int>(plan.face_label.size()), segmented.num_faces());
+  std::set<int> end_labels;
+  for (int f = 0; f < segmented.num_faces(); ++f) {
+    ASSERT_GE(plan.face_label[f], 0);
+    ASSERT_LE(plan.face_label[f], side_count + 1);
+    EXPECT_EQ(plan.charts[plan.charted.face_chart[f]].label, plan.face_label[f]);
+    // End regions are unchanged: a face is top/bottom exactly when its parent face was.
+    const int parent = plan.charted.parent_face[f];
+    const bool was_top = plan.face_region[parent] == static_cast<int>(RegionKind::top);
+    const bool was_bottom = plan.face_region[parent] == static_cast<int>(RegionKind::bottom);
+    ASSERT_EQ(plan.face_label[f] == top_label(side_count), was_top);
+    ASSERT_EQ(plan.face_label[f] == bottom_label(side_count), was_bottom);
+  }
+  const double total_area = surface_area(segmented);
+  std::set<int> kept(plan.cleanup.kept_small_charts.begin(), plan.cleanup.kept_small_charts.end());
+  int small = 0;
+  for (const Chart& c : plan.charts)
+    if (c.kind == ChartKind::side && c.area < options.charts.min_chart_area * total_area) ++small;
+  EXPECT_LE(small, static_cast<int>(kept.size()));
+  double hidden = 0.0;
+  for (double a : plan.chart_hidden_area) hidden += a;
+  RecordProperty("charts", static_cast<int>(plan.charts.size()));
+  RecordProperty("hidden_percent", std::to_string(100.0 * hidden / total_area));
   // Outputs are written and readable.
   const auto dir = rotomill::test::fresh_temp_dir("regression-" + GetParam());
   write_plan(plan, options, dir);
-  EXPECT_EQ(read_ply_face_int_property(dir / "segmentation.ply", "label").size(), plan.face_region.size());
+  EXPECT_EQ(read_ply_face_int_property(dir / "segmentation.ply", "label"), plan.face_label);
   std::filesystem::remove_all(dir);
 }
 

@@ -195,20 +195,23 @@ bool check_topology(const InputModel& in, const CutResult& cut, const EdgeTable&
   // Vertices: junctions keep their degree and charts; nothing else may become one.
   std::size_t j = 0;
   bool vertex_problem = false;
+  // An output vertex with a problem: an input vertex is frozen itself, a new vertex (a crossing)
+  // freezes both ends of the input edge it lies on.
+  auto freeze_output_vertex = [&](int v) {
+    vertex_problem = true;
+    if (v < nv) {
+      freeze.vertex(v);
+    } else {
+      const int e = cut.new_vertex_edge[v - nv];
+      freeze.vertex(in.edges.ends[e][0]);
+      freeze.vertex(in.edges.ends[e][1]);
+    }
+  };
   for (const auto& [v, charts] : topo.junctions) {
     while (j < ref.junctions.size() && ref.junctions[j].first < v) ++j;
     const bool same = v < nv && j < ref.junctions.size() && ref.junctions[j].first == v &&
                       ref.junctions[j].second == charts && ref.degree[v] == topo.degree[v];
-    if (!same) {
-      vertex_problem = true;
-      if (v < nv) {
-        freeze.vertex(v);
-      } else {
-        const int e = cut.new_vertex_edge[v - nv];
-        freeze.vertex(in.edges.ends[e][0]);
-        freeze.vertex(in.edges.ends[e][1]);
-      }
-    }
+    if (!same) freeze_output_vertex(v);
   }
   for (const auto& [v, charts] : ref.junctions)
     if (topo.degree[v] != ref.degree[v]) {
@@ -217,16 +220,7 @@ bool check_topology(const InputModel& in, const CutResult& cut, const EdgeTable&
     }
   for (int v = 0; v < out_mesh.num_vertices(); ++v) {
     const int d = topo.degree[v];
-    if (d == 1 || (d >= 3 && !(v < nv && in.junction[v]))) {
-      vertex_problem = true;
-      if (v < nv) {
-        freeze.vertex(v);
-      } else {
-        const int e = cut.new_vertex_edge[v - nv];
-        freeze.vertex(in.edges.ends[e][0]);
-        freeze.vertex(in.edges.ends[e][1]);
-      }
-    }
+    if (d == 1 || (d >= 3 && !(v < nv && in.junction[v]))) freeze_output_vertex(v);
   }
   if (vertex_problem) valid = false;
 

@@ -107,6 +107,13 @@ TEST(MeshValidation, OpenMeshRejectedUnlessRepaired) {
   EXPECT_NE(warnings.back().find("filled 1 hole"), std::string::npos);
 }
 
+TEST(MeshValidation, FlatDoubledSurfaceRejected) {
+  Mesh flat;
+  flat.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+  flat.faces = {{0, 1, 2}, {0, 2, 1}};  // closed, manifold, oriented, but no volume
+  expect_rejected(flat, {}, "encloses no volume");
+}
+
 TEST(MeshValidation, NonManifoldEdgeRejected) {
   Mesh a = make_box(Vec3(0, 0, 0), Vec3(1, 1, 1));
   // A fin: one extra triangle on an existing box edge makes that edge shared by three faces.

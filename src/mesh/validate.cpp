@@ -134,6 +134,9 @@ void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptio
            " boundary edge(s) remain");
     warnings.push_back(source + ": filled " + std::to_string(holes) + " hole(s) (--repair)");
   }
+  // A closed surface that encloses (almost) nothing is no solid: two coincident sheets, a flat fold.
+  if (std::abs(report.signed_volume) <= 1e-9 * diagonal * diagonal * diagonal)
+    fail("mesh encloses no volume (a flat or doubled surface, not a solid)");
   if (report.signed_volume < 0.0) {
     flip_orientation(mesh);
     warnings.push_back(source + ": normals pointed inwards (negative volume); flipped all faces");

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <array>
+#include <tuple>
 
 namespace rotomill {
 
@@ -26,6 +27,11 @@ std::vector<Vec3> convex_hull_points(const std::vector<Vec3>& points) {
     out.emplace_back(p.x(), p.y(), p.z());
   }
   if (out.empty()) return points;  // degenerate (coplanar) input: every point is a hull candidate
+  // CGAL's vertex order can vary from run to run; a canonical order keeps every later floating-
+  // point result (the enclosing circle, hence the scale) identical across runs and thread counts.
+  std::sort(out.begin(), out.end(), [](const Vec3& a, const Vec3& b) {
+    return std::tie(a.x(), a.y(), a.z()) < std::tie(b.x(), b.y(), b.z());
+  });
   return out;
 }
 

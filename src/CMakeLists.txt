@@ -17,6 +17,7 @@ add_library(rotomill
   segmentation/segmentation.cpp
   charts/charts.cpp
   charts/chart_cleanup.cpp
+  charts/chart_reaim.cpp
   charts/boundary_smoothing.cpp
   charts/boundary_field.cpp
   charts/boundary_cut.cpp

@@ -127,6 +127,35 @@ TEST(Charts, BoxHasFourSideChartsAndTwoEnds) {
   for (double hidden : chart_hidden_areas(box, scene, charts, kSides)) EXPECT_EQ(hidden, 0.0);
 }
 
+// Re-aiming: the +Z chart of a box given a direction that cannot see it (99 degrees) turns to the
+// best-aligned direction within 30 degrees that sees all of it (69 degrees); charts that their
+// direction sees keep it.
+TEST(Charts, ReaimTurnsAChartToADirectionThatSeesIt) {
+  const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 32);
+  const VisibilityScene scene(box);
+  const EndRegions ends = end_regions_of(box, scene);
+  const Segmentation seg = segment(box, scene, ends, {}, {});
+  std::vector<int> labels = seg.labels;
+  const auto normals = face_normals(box);
+  std::vector<int> up;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (normals[f].z() > 0.9) {
+      ASSERT_EQ(labels[f], 0);  // the +Z side is milled from 0 degrees
+      labels[f] = 33;           // 99 degrees: sees none of it
+      up.push_back(f);
+    }
+  const std::vector<int> before = labels;
+  const ReaimResult r = reaim_side_charts(box, seg.side_visibility, labels, kSides, 30.0);
+  EXPECT_EQ(r.reaimed_charts, 1);
+  EXPECT_GT(r.hidden_before, 3.9);  // the whole 2 x 2 face
+  EXPECT_NEAR(r.hidden_after, 0.0, 1e-12);
+  for (int f : up) EXPECT_EQ(labels[f], 23);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (normals[f].z() <= 0.9) EXPECT_EQ(labels[f], before[f]);
+  // Nothing to do the second time.
+  EXPECT_EQ(reaim_side_charts(box, seg.side_visibility, labels, kSides, 30.0).reaimed_charts, 0);
+}
+
 // A cylinder along X: side charts cover the whole side and the two flat ends are top and bottom.
 TEST(Charts, CylinderSideChartsCoverTheSide) {
   const Mesh cylinder = test::make_cylinder(Vec3::Zero(), Vec3::UnitX(), 1.0, 3.0, 96, 24);

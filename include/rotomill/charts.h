@@ -65,6 +65,19 @@ struct CleanupResult {
 CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
                                   std::vector<int>& labels, const ChartOptions& options, int side_count);
 
+struct ReaimResult {
+  int reaimed_charts = 0;      // side charts whose direction changed
+  double hidden_before = 0.0;  // side-chart area not seen by its chart's direction, before (mesh units squared)
+  double hidden_after = 0.0;   // the same after re-aiming
+};
+
+// Turns each side chart whose direction does not see all its faces to the direction within
+// +-max_turn_deg that sees the most of its area (ties: the better aligned, sum of a n.d), using
+// `side_visibility` (N sets as in Segmentation). Faces keep their chart; only its label changes,
+// so two neighbours that end on one label become one chart. Deterministic.
+ReaimResult reaim_side_charts(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
+                              std::vector<int>& labels, int side_count, double max_turn_deg = 30.0);
+
 // Per chart, the area of its faces not visible from its own label direction (ray test from the
 // face centroids with `options`), mesh units squared. One visibility query per distinct label.
 [[nodiscard]] std::vector<double> chart_hidden_areas(const Mesh& mesh, const VisibilityScene& scene,

@@ -32,6 +32,8 @@ struct PlanOptions {
   std::filesystem::path user_saliency;  // per-face or per-vertex values for the input mesh (--saliency FILE)
   SegmentationOptions segmentation;     // --side-directions, --compactness, --saliency-factor
   ChartOptions charts;                  // --min-chart-area
+  bool reaim_charts = true;             // after clean-up, turn side charts to the direction that sees them (--no-reaim)
+  double reaim_max_turn_deg = 30.0;     // largest turn of a chart's direction when re-aiming, degrees
   bool smooth_boundaries = true;        // --no-boundary-smoothing turns it off
   BoundarySmoothingOptions boundary;    // boundary smoothing (paper 3.3.3)
   bool segment_only = false;     // stop before the fabrication sequence (--segment-only)
@@ -62,6 +64,7 @@ struct PlanResult {
   bool user_saliency_used = false;
   Segmentation segmentation;          // graph-cut labels on `working` (before chart clean-up)
   CleanupResult cleanup;              // small-chart removal
+  ReaimResult reaim;                  // chart re-aiming after the clean-up
 
   // The final segmentation: `working` refined along the smoothed chart boundaries (or `working`
   // itself without boundary smoothing), one label and one chart per face.

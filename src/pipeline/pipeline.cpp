@@ -75,6 +75,9 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
   std::vector<int> labels = result.segmentation.labels;
   timed("chart cleanup", [&] {
     result.cleanup = remove_small_charts(result.working, result.segmentation.side_visibility, labels, options.charts, side_count);
+    if (options.reaim_charts)
+      result.reaim = reaim_side_charts(result.working, result.segmentation.side_visibility, labels, side_count,
+                                       options.reaim_max_turn_deg);
   });
   const auto adjacency = face_adjacency(result.working);
   const std::vector<int> chart_of_face = chart_ids(result.working, adjacency, labels);

@@ -147,6 +147,11 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                           {"lost_visibility_faces", r.cleanup.lost_visibility_faces},
                           {"lost_visibility_area_mm2", r.cleanup.lost_visibility_area},
                           {"kept_small_charts", r.cleanup.kept_small_charts}};
+  doc["chart_reaim"] = {{"enabled", o.reaim_charts},
+                        {"max_turn_deg", o.reaim_max_turn_deg},
+                        {"reaimed_charts", r.reaim.reaimed_charts},
+                        {"hidden_area_before_mm2", r.reaim.hidden_before},
+                        {"hidden_area_after_mm2", r.reaim.hidden_after}};
   const BoundarySmoothingStats& bs = r.charted.stats;
   doc["boundary_smoothing"] = {{"enabled", o.smooth_boundaries},
                                {"boundary_length_before_mm", bs.boundary_length_before},

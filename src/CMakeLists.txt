@@ -22,6 +22,8 @@ add_library(rotomill
   charts/boundary_field.cpp
   charts/boundary_cut.cpp
   charts/boundary_topology.cpp
+  details/detail_recovery.cpp
+  details/distance_cgal.cpp
   pipeline/progress.cpp
   pipeline/pipeline.cpp
   pipeline/plan_json.cpp

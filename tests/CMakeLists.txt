@@ -35,6 +35,7 @@ target_link_libraries(saliency_test PRIVATE TBB::tbb)
 rotomill_add_test(segmentation_test)
 rotomill_add_test(charts_test)
 rotomill_add_test(boundary_smoothing_test)
+rotomill_add_test(details_test)
 rotomill_add_test(cli_test)
 add_dependencies(cli_test rotomill_cli)
 # The long real-model regression (label "regression"), run by `make test` after the unit suite.

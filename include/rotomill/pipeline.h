@@ -62,6 +62,8 @@ struct PlanResult {
 
   std::vector<double> face_saliency;  // per face of `working`, in [0,1] (automatic max user)
   bool user_saliency_used = false;
+  double surface_mean_saliency = 0.0;   // area-weighted mean face saliency
+  double boundary_mean_saliency = 0.0;  // length-weighted mean saliency along the chart boundaries (before smoothing)
   Segmentation segmentation;          // graph-cut labels on `working` (before chart clean-up)
   CleanupResult cleanup;              // small-chart removal
   ReaimResult reaim;                  // chart re-aiming after the clean-up

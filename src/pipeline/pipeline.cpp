@@ -53,6 +53,30 @@ std::vector<double> compute_face_saliency(const Mesh& validated_input, PlanResul
   return automatic.empty() ? user_faces : combine_saliency(automatic, user_faces);
 }
 
+// Saliency where the chart boundaries run (length-weighted mean over boundary edges) against the
+// area-weighted mean over the surface: the saliency term of eq. 5 should push boundaries into
+// low-saliency areas, so the first should be clearly below the second.
+void measure_boundary_saliency(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
+                               const std::vector<int>& labels, const std::vector<double>& saliency, PlanResult& result) {
+  const std::vector<double> areas = face_areas(mesh);
+  double area = 0.0, weighted = 0.0;
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    area += areas[f];
+    weighted += areas[f] * saliency[f];
+  }
+  result.surface_mean_saliency = area > 0.0 ? weighted / area : 0.0;
+  double length = 0.0, along = 0.0;
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int i = 0; i < 3; ++i) {
+      const int g = adjacency[f][i];
+      if (g <= f || labels[g] == labels[f]) continue;  // each boundary edge once
+      const double l = (mesh.vertices[mesh.faces[f][(i + 1) % 3]] - mesh.vertices[mesh.faces[f][i]]).norm();
+      length += l;
+      along += l * 0.5 * (saliency[f] + saliency[g]);
+    }
+  result.boundary_mean_saliency = length > 0.0 ? along / length : 0.0;
+}
+
 // Side segmentation (paper 3.3.1), small-chart clean-up and boundary smoothing (3.3.3).
 template <class Timed>
 void segment_into_charts(PlanResult& result, const PlanOptions& options, Progress& progress, Timed&& timed) {
@@ -81,6 +105,7 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
   });
   const auto adjacency = face_adjacency(result.working);
   const std::vector<int> chart_of_face = chart_ids(result.working, adjacency, labels);
+  measure_boundary_saliency(result.working, adjacency, labels, result.face_saliency, result);
   timed("boundary smoothing", [&] {
     if (options.smooth_boundaries) {
       // The end regions stay exactly as found (their faces are the ones visible along +-X).

@@ -125,6 +125,8 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
   const Segmentation& seg = r.segmentation;
   doc["saliency"] = {{"automatic", o.auto_saliency},
                      {"user_file", o.user_saliency.empty() ? ordered_json(nullptr) : ordered_json(o.user_saliency.string())},
+                     {"surface_mean", r.surface_mean_saliency},
+                     {"boundary_mean", r.boundary_mean_saliency},
                      {"min", r.face_saliency.empty() ? 0.0 : *std::min_element(r.face_saliency.begin(), r.face_saliency.end())},
                      {"max", r.face_saliency.empty() ? 0.0 : *std::max_element(r.face_saliency.begin(), r.face_saliency.end())}};
   doc["segmentation"] = {{"side_directions", side_count},

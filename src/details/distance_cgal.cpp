@@ -1,0 +1,40 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Nearest-point distances to a triangle mesh with CGAL's AABB tree (kept minimal: CGAL-heavy).
+#include "rotomill/types.h"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Simple_cartesian.h>
+
+#include <cmath>
+#include <vector>
+
+namespace rotomill::details_internal {
+
+// Distance from each point to the nearest point of `mesh` (which must have faces).
+std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>& points) {
+  using Kernel = CGAL::Simple_cartesian<double>;
+  using Point = Kernel::Point_3;
+  using Triangle = Kernel::Triangle_3;
+  using Iterator = std::vector<Triangle>::const_iterator;
+  using Primitive = CGAL::AABB_triangle_primitive<Kernel, Iterator>;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+
+  std::vector<Triangle> triangles;
+  triangles.reserve(mesh.faces.size());
+  auto point = [](const Vec3& p) { return Point(p.x(), p.y(), p.z()); };
+  for (const Face& f : mesh.faces) {
+    const Triangle t(point(mesh.vertices[f[0]]), point(mesh.vertices[f[1]]), point(mesh.vertices[f[2]]));
+    if (!t.is_degenerate()) triangles.push_back(t);
+  }
+  std::vector<double> out(points.size(), 0.0);
+  if (triangles.empty()) return out;
+  Tree tree(triangles.cbegin(), triangles.cend());
+  tree.accelerate_distance_queries();
+  for (std::size_t i = 0; i < points.size(); ++i)
+    out[i] = std::sqrt(tree.squared_distance(point(points[i])));
+  return out;
+}
+
+}  // namespace rotomill::details_internal

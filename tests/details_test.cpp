@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "rotomill/details.h"
+#include "rotomill/errors.h"
+#include "rotomill/io.h"
+#include "rotomill/mesh.h"
+#include "rotomill/prefilter.h"
+#include "support/models.h"
+#include "support/shapes.h"
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+using namespace rotomill;
+
+namespace {
+
+// Identity origins: vertex v lies on a face containing it, with the matching unit weight.
+std::vector<SurfacePoint> identity_origins(const Mesh& m) {
+  std::vector<SurfacePoint> out(m.num_vertices());
+  for (int f = 0; f < m.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      SurfacePoint& sp = out[m.faces[f][k]];
+      sp.face = f;
+      sp.barycentric = Vec3::Zero();
+      sp.barycentric[k] = 1.0;
+    }
+  return out;
+}
+
+// Labels 0 (+Z) / 1 (-Z) by the sign of each face normal's z.
+std::vector<int> z_labels(const Mesh& m) {
+  std::vector<int> labels;
+  for (const Vec3& n : face_normals(m)) labels.push_back(n.z() >= 0.0 ? 0 : 1);
+  return labels;
+}
+const std::vector<Vec3> kZDirs = {Vec3(0, 0, 1), Vec3(0, 0, -1)};
+
+// Unit sphere-like bumps: radius * (1 + amp * sin(9 lat + 0.3) cos(7 lon)).
+Mesh bumpy_sphere(double radius, double amp) {
+  Mesh m = test::make_sphere(Vec3::Zero(), radius, 96, 48);
+  for (Vec3& p : m.vertices) {
+    const double lat = std::asin(std::clamp(p.z() / p.norm(), -1.0, 1.0));
+    const double lon = std::atan2(p.y(), p.x());
+    p *= 1.0 + amp * std::sin(9.0 * lat + 0.3) * std::cos(7.0 * lon);
+  }
+  return m;
+}
+
+// Every face is either millable for its label or reported.
+void expect_consistent_report(const DetailResult& r, const std::vector<int>& labels, const std::vector<Vec3>& dirs,
+                              double draft = 0.0) {
+  EXPECT_EQ(r.unfixable_faces, height_field_violations(r.restored, labels, dirs, draft));
+  EXPECT_EQ(r.violating_faces, static_cast<int>(r.unfixable_faces.size()));
+}
+
+}  // namespace
+
+TEST(Details, TargetsInterpolateTheModel) {
+  const Mesh m = test::make_sphere(Vec3::Zero(), 2.0, 12, 6);
+  const std::vector<Vec3> t = detail_targets(m, identity_origins(m));
+  ASSERT_EQ(t.size(), m.vertices.size());
+  for (int v = 0; v < m.num_vertices(); ++v) EXPECT_LT((t[v] - m.vertices[v]).norm(), 1e-12);
+  // A midpoint origin.
+  const std::vector<SurfacePoint> mid = {{0, Vec3(0.5, 0.5, 0.0)}};
+  const Face& f = m.faces[0];
+  EXPECT_LT((detail_targets(m, mid)[0] - 0.5 * (m.vertices[f[0]] + m.vertices[f[1]])).norm(), 1e-12);
+  EXPECT_THROW((void)detail_targets(m, {{m.num_faces(), Vec3(1, 0, 0)}}), Error);
+}
+
+TEST(Details, NoPrefilterChangesNothing) {
+  const Mesh m = test::make_sphere(Vec3::Zero(), 5.0, 32, 16);
+  const std::vector<int> labels = z_labels(m);
+  const DetailResult r = recover_details(m, m.vertices, labels, kZDirs);
+  ASSERT_EQ(r.restored.num_vertices(), m.num_vertices());
+  for (int v = 0; v < m.num_vertices(); ++v) EXPECT_LE((r.restored.vertices[v] - m.vertices[v]).norm(), 1e-9);
+  EXPECT_EQ(r.restored.faces, m.faces);
+  EXPECT_EQ(r.violating_faces_before, 0);
+  EXPECT_EQ(r.violating_faces, 0);
+  EXPECT_EQ(r.iterations, 0);
+}
+
+TEST(Details, BumpySphereGetsCloserAndStaysMillable) {
+  const Mesh bumpy = bumpy_sphere(10.0, 0.05);
+  const Mesh smooth = taubin_smooth(bumpy, PrefilterOptions{});
+  const std::vector<int> labels = z_labels(smooth);
+  ASSERT_TRUE(height_field_violations(smooth, labels, kZDirs).empty());
+  const DetailResult r = recover_details(smooth, detail_targets(bumpy, identity_origins(bumpy)), labels, kZDirs);
+  EXPECT_GT(r.violating_faces_before, 0);  // the bumps tilt faces near the equator past horizontal
+  EXPECT_EQ(r.violating_faces, 0);
+  expect_consistent_report(r, labels, kZDirs);
+  const SurfaceDistance ds = surface_distance(smooth, bumpy, 20000);
+  const SurfaceDistance dr = surface_distance(r.restored, bumpy, 20000);
+  std::printf("bumpy sphere: before %d violating, smoothed H %.4f mean %.4f, restored H %.4f mean %.4f, %d it, %.3f s\n",
+              r.violating_faces_before, ds.hausdorff, ds.mean, dr.hausdorff, dr.mean, r.iterations, r.seconds);
+  EXPECT_LT(dr.hausdorff, 0.5 * ds.hausdorff);
+  EXPECT_LT(dr.mean, 0.5 * ds.mean);
+}
+
+TEST(Details, DraftAngleIsEnforced) {
+  const Mesh bumpy = bumpy_sphere(10.0, 0.05);
+  const Mesh smooth = taubin_smooth(bumpy, PrefilterOptions{});
+  // Faces steeper than 3 degrees keep their label; the draft constraint then needs 3 degrees.
+  std::vector<int> labels = z_labels(smooth);
+  const DetailResult r = recover_details(smooth, bumpy.vertices, labels, kZDirs, {.min_draft_angle_deg = 3.0});
+  expect_consistent_report(r, labels, kZDirs, 3.0);
+  // The smoothed faces within 3 degrees of vertical cannot be fixed by blending back; all others can.
+  const std::vector<int> smooth_bad = height_field_violations(smooth, labels, kZDirs, 3.0);
+  for (int f : r.unfixable_faces) EXPECT_TRUE(std::binary_search(smooth_bad.begin(), smooth_bad.end(), f)) << f;
+}
+
+TEST(Details, OverhangIsFixedOrReported) {
+  const Mesh box = test::make_subdivided_box(Vec3(0, 0, 0), Vec3(10, 10, 10), 10);
+  const std::vector<Vec3> dirs = {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)};
+  std::vector<int> labels;
+  for (const Vec3& n : face_normals(box)) {
+    int best = 0;
+    for (int k = 1; k < 6; ++k)
+      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
+    labels.push_back(best);
+  }
+  // Targets: the top centre vertex raised and pushed sideways past its neighbours (an overhang).
+  std::vector<Vec3> targets = box.vertices;
+  int centre = -1;
+  for (int v = 0; v < box.num_vertices(); ++v)
+    if ((box.vertices[v] - Vec3(5, 5, 10)).norm() < 1e-9) centre = v;
+  ASSERT_GE(centre, 0);
+  targets[centre] += Vec3(2.5, 0.0, 1.0);
+  ASSERT_FALSE(height_field_violations(Mesh{targets, box.faces}, labels, dirs).empty());
+  const DetailResult r = recover_details(box, targets, labels, dirs);
+  EXPECT_GT(r.violating_faces_before, 0);
+  expect_consistent_report(r, labels, dirs);
+  EXPECT_EQ(r.violating_faces, 0);
+  // The fix keeps some of the bump.
+  EXPECT_GT(r.restored.vertices[centre].z(), 10.1);
+
+  // A face whose label faces away from it even on the smoothed mesh cannot be fixed: reported.
+  std::vector<int> wrong = labels;
+  int top_face = -1;
+  for (int f = 0; f < box.num_faces() && top_face < 0; ++f)
+    if (labels[f] == 4) top_face = f;
+  wrong[top_face] = 5;
+  const DetailResult w = recover_details(box, box.vertices, wrong, dirs);
+  expect_consistent_report(w, wrong, dirs);
+  EXPECT_GE(w.violating_faces_before, 1);
+}
+
+TEST(Details, RejectsBadInput) {
+  const Mesh m = test::make_sphere(Vec3::Zero(), 1.0, 8, 4);
+  const std::vector<int> labels = z_labels(m);
+  EXPECT_THROW((void)recover_details(m, {}, labels, kZDirs), InputError);
+  EXPECT_THROW((void)recover_details(m, m.vertices, {}, kZDirs), InputError);
+  std::vector<int> bad = labels;
+  bad[0] = 2;
+  EXPECT_THROW((void)recover_details(m, m.vertices, bad, kZDirs), InputError);
+  EXPECT_THROW((void)recover_details(m, m.vertices, labels, kZDirs, {.min_draft_angle_deg = 90.0}), InputError);
+}
+
+TEST(Details, SurfaceDistance) {
+  const Mesh a = test::make_subdivided_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 4);
+  EXPECT_NEAR(surface_distance(a, a, 1000).hausdorff, 0.0, 1e-12);
+  Mesh b = a;
+  for (Vec3& p : b.vertices) p *= 2.0;  // [0,2]^3: the far corner is sqrt(3) from [0,1]^3
+  const SurfaceDistance d = surface_distance(a, b, 5000);
+  EXPECT_NEAR(d.hausdorff, std::sqrt(3.0), 1e-9);
+  EXPECT_GT(d.mean, 0.1);
+  EXPECT_LT(d.mean, std::sqrt(3.0));
+}
+
+TEST(Details, KittenTiming) {
+  Mesh model = read_mesh(test::bundled_kitten());
+  std::vector<std::string> warnings;
+  validate_solid(model, "kitten", {}, warnings);
+  // Scale to a 100 mm bounding-box diagonal like a machine-frame model.
+  const double scale = 100.0 / bounding_box(model).diagonal();
+  for (Vec3& p : model.vertices) p *= scale;
+  const Mesh working = taubin_smooth(model, PrefilterOptions{});
+  const std::vector<int> labels = z_labels(working);
+  const DetailResult r = recover_details(working, detail_targets(model, identity_origins(model)), labels, kZDirs);
+  const SurfaceDistance ds = surface_distance(working, model, 100000);
+  const SurfaceDistance dr = surface_distance(r.restored, model, 100000);
+  const double diag = bounding_box(model).diagonal();
+  std::printf("kitten: %d faces, %d violating before, %d after (area %.3g of %.3g), constrained %d, fallback %d verts, "
+              "%d it, %.3f s\n",
+              model.num_faces(), r.violating_faces_before, r.violating_faces, r.violating_area, surface_area(r.restored),
+              r.constrained_faces, r.fallback_vertices, r.iterations, r.seconds);
+  std::printf("kitten: smoothed H %.4f mm (%.3f%%) mean %.4f mm; restored H %.4f mm (%.3f%%) mean %.4f mm\n",
+              ds.hausdorff, 100 * ds.hausdorff / diag, ds.mean, dr.hausdorff, 100 * dr.hausdorff / diag, dr.mean);
+  expect_consistent_report(r, labels, kZDirs);
+  EXPECT_LT(dr.hausdorff, ds.hausdorff);
+  EXPECT_LT(dr.mean, ds.mean);
+  EXPECT_LT(r.seconds, 10.0);  // target 2 s; generous on a shared machine
+}

@@ -122,9 +122,12 @@ int run(int argc, char** argv) {
                  a.x(), a.y(), a.z(), result.placement.scale, result.regions.top.size(), result.regions.bottom.size());
     for (std::size_t k = 0; k < result.axis.ranking.size(); ++k) {
       const AxisCandidate& c = result.axis.ranking[k];
-      std::fprintf(stderr, "[rotomill]   candidate %zu: axis %.4f %.4f %.4f score %.6g (top %.4g, bottom %.4g, side %.4g)\n", k + 1,
+      std::fprintf(stderr, "[rotomill]   candidate %zu: axis %.4f %.4f %.4f score %.6g (top %.4g, bottom %.4g, side %.4g)", k + 1,
                    c.direction.x(), c.direction.y(), c.direction.z(), c.score.total(), c.score.top, c.score.bottom,
                    c.score.side);
+      if (c.adjusted_score >= 0.0)
+        std::fprintf(stderr, ", unseen %.4g, adjusted %.6g", c.unseen_area, c.adjusted_score);
+      std::fputc('\n', stderr);
     }
     std::fprintf(stderr, "[rotomill] wrote %s\n", (output_dir / "plan.json").string().c_str());
   }

@@ -71,6 +71,11 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
                 "Keep each chart's graph-cut direction after the small-chart clean-up");
   plan.add_flag("--no-boundary-smoothing", [&o](std::int64_t) { o.smooth_boundaries = false; },
                 "Keep the graph-cut chart boundaries (no smoothing and refinement)");
+  plan.add_flag("--no-detail-recovery", [&o](std::int64_t) { o.recover_details = false; },
+                "Keep the prefiltered (smoothed) geometry instead of restoring the detail");
+  plan.add_option("--min-draft-angle", o.details.min_draft_angle_deg,
+                  "Restored faces must lean at least this far from parallel to their milling direction [deg]")
+      ->capture_default_str()->check(CLI::Range(0.0, 89.0));
   plan.add_flag("--segment-only", o.segment_only, "Stop before the fabrication sequence");
 }
 

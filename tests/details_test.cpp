@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
+#include "rotomill/boundary_smoothing.h"
 #include "rotomill/details.h"
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/prefilter.h"
+#include "rotomill/segmentation.h"
 #include "support/models.h"
 #include "support/shapes.h"
 
@@ -130,6 +132,9 @@ TEST(Details, OverhangIsFixedOrReported) {
   targets[centre] += Vec3(2.5, 0.0, 1.0);
   ASSERT_FALSE(height_field_violations(Mesh{targets, box.faces}, labels, dirs).empty());
   const DetailResult r = recover_details(box, targets, labels, dirs);
+  std::printf("overhang: %d violating before, %d after, %d it, fallback %d vertices, centre (%.3f %.3f %.3f)\n",
+              r.violating_faces_before, r.violating_faces, r.iterations, r.fallback_vertices,
+              r.restored.vertices[centre].x(), r.restored.vertices[centre].y(), r.restored.vertices[centre].z());
   EXPECT_GT(r.violating_faces_before, 0);
   expect_consistent_report(r, labels, dirs);
   EXPECT_EQ(r.violating_faces, 0);
@@ -143,6 +148,8 @@ TEST(Details, OverhangIsFixedOrReported) {
     if (labels[f] == 4) top_face = f;
   wrong[top_face] = 5;
   const DetailResult w = recover_details(box, box.vertices, wrong, dirs);
+  std::printf("wrong label: %d violating before, %d after, %d it\n", w.violating_faces_before, w.violating_faces,
+              w.iterations);
   expect_consistent_report(w, wrong, dirs);
   EXPECT_GE(w.violating_faces_before, 1);
 }
@@ -192,4 +199,51 @@ TEST(Details, KittenTiming) {
   EXPECT_LT(dr.hausdorff, ds.hausdorff);
   EXPECT_LT(dr.mean, ds.mean);
   EXPECT_LT(r.seconds, 10.0);  // target 2 s; generous on a shared machine
+}
+
+TEST(Details, KittenWithSideDirections) {
+  Mesh model = read_mesh(test::bundled_kitten());
+  std::vector<std::string> warnings;
+  validate_solid(model, "kitten", {}, warnings);
+  const double scale = 100.0 / bounding_box(model).diagonal();
+  for (Vec3& p : model.vertices) p *= scale;
+  const Mesh working = taubin_smooth(model, PrefilterOptions{});
+  // Each face on the best-aligned of the 120 side directions and +X / -X.
+  const std::vector<Vec3> dirs = label_directions(120);
+  std::vector<int> labels;
+  for (const Vec3& n : face_normals(working)) {
+    int best = 0;
+    for (int k = 1; k < static_cast<int>(dirs.size()); ++k)
+      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
+    labels.push_back(best);
+  }
+  const DetailResult r = recover_details(working, detail_targets(model, identity_origins(model)), labels, dirs);
+  const SurfaceDistance dr = surface_distance(r.restored, model, 100000);
+  std::printf("kitten 122 labels: %d violating before, %d after, constrained %d, fallback %d, %d it, %.3f s, "
+              "restored H %.4f mm mean %.4f mm\n",
+              r.violating_faces_before, r.violating_faces, r.constrained_faces, r.fallback_vertices, r.iterations,
+              r.seconds, dr.hausdorff, dr.mean);
+  expect_consistent_report(r, labels, dirs);
+  EXPECT_EQ(r.violating_faces, 0);
+  EXPECT_LT(r.seconds, 10.0);
+}
+
+TEST(Details, BumpySphereThroughBoundarySmoothing) {
+  const Mesh bumpy = bumpy_sphere(10.0, 0.05);
+  const Mesh smooth = taubin_smooth(bumpy, PrefilterOptions{});
+  const SmoothedCharts charted = smooth_chart_boundaries(smooth, z_labels(smooth));
+  const std::vector<int>& labels = charted.face_chart;  // chart 0 -> +Z, chart 1 -> -Z
+  const std::vector<Vec3> targets = detail_targets(bumpy, charted.vertex_origin);
+  for (int v = 0; v < smooth.num_vertices(); ++v) EXPECT_LT((targets[v] - bumpy.vertices[v]).norm(), 1e-12);
+  const DetailResult r = recover_details(charted.mesh, targets, labels, kZDirs);
+  const int smooth_bad = static_cast<int>(height_field_violations(charted.mesh, labels, kZDirs).size());
+  const SurfaceDistance ds = surface_distance(charted.mesh, bumpy, 20000);
+  const SurfaceDistance dr = surface_distance(r.restored, bumpy, 20000);
+  std::printf("charted bumpy sphere: %d faces (%d violating when smoothed), %d violating before, %d after, %d it, "
+              "smoothed H %.4f, restored H %.4f mean %.4f\n",
+              charted.mesh.num_faces(), smooth_bad, r.violating_faces_before, r.violating_faces, r.iterations,
+              ds.hausdorff, dr.hausdorff, dr.mean);
+  expect_consistent_report(r, labels, kZDirs);
+  EXPECT_LE(r.violating_faces, smooth_bad);
+  EXPECT_LT(dr.hausdorff, 0.5 * ds.hausdorff);
 }

@@ -6,6 +6,7 @@
 #include "rotomill/axis.h"
 #include "rotomill/boundary_smoothing.h"
 #include "rotomill/charts.h"
+#include "rotomill/details.h"
 #include "rotomill/mesh.h"
 #include "rotomill/placement.h"
 #include "rotomill/prefilter.h"
@@ -36,6 +37,8 @@ struct PlanOptions {
   double reaim_max_turn_deg = 30.0;     // largest turn of a chart's direction when re-aiming, degrees
   bool smooth_boundaries = true;        // --no-boundary-smoothing turns it off
   BoundarySmoothingOptions boundary;    // boundary smoothing (paper 3.3.3)
+  bool recover_details = true;          // bring back the prefiltered detail (--no-detail-recovery)
+  DetailOptions details;                // detail recovery (paper 3.4), --min-draft-angle
   bool segment_only = false;     // stop before the fabrication sequence (--segment-only)
 };
 
@@ -51,6 +54,7 @@ struct PlanResult {
 
   Mesh model;    // validated input, scaled into the machine frame (mm)
   Mesh working;  // prefiltered working copy in the machine frame (mm); decisions are taken on it
+  Mesh detail;   // the working connectivity with unsmoothed positions (the model, or the remeshed model)
 
   Vec3 axis_input = Vec3::UnitX();  // chosen rotation axis in input coordinates (unit)
   AxisResult axis;                  // search result (directions in input coordinates)
@@ -74,6 +78,12 @@ struct PlanResult {
   std::vector<int> face_label;        // label per face of charted.mesh (segmentation.h labels)
   std::vector<Chart> charts;          // charts of charted.mesh, ids as in charted.face_chart
   std::vector<double> chart_hidden_area;  // per chart, area not visible from its own direction (mm2)
+
+  // Detail recovery (paper 3.4): the final geometry, charted.mesh's connectivity.
+  Mesh restored;                      // = charted.mesh when detail recovery is off
+  DetailResult details;
+  SurfaceDistance smoothed_distance;  // working (smoothed) vs model, mm
+  SurfaceDistance restored_distance;  // restored vs model, mm
 
   std::vector<std::pair<std::string, double>> timings;  // stage name -> seconds, in order
 };

@@ -183,24 +183,24 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
     std::vector<int> region;
     for (int it = 0; it < options.max_iterations; ++it) {
       // Active set: the faces violating now, plus the earlier ones still close to the bound.
-      std::vector<int> active;
-      bool any_violation = false;
+      std::vector<int> active, violators;
       for (int f = 0; f < nf; ++f) {
         const bool viol = violating(fcs[f]);
-        any_violation = any_violation || viol;
         if (viol) {
+          violators.push_back(f);
           mu[f] = ever_active[f] ? mu[f] * options.penalty_growth : options.penalty_weight;
           ever_active[f] = 1;
         }
         if (ever_active[f] && (viol || fcs[f].h < s1 + band)) active.push_back(f);
       }
-      if (!any_violation) break;
+      if (violators.empty()) break;
       ++result.iterations;
 
-      // Free vertices: support_rings rings around the active faces.
+      // Free vertices: support_rings rings around the faces violating now (later iterations are
+      // local corrections); the other vertices stay where they are.
       for (int v : region) local[v] = -1;
       region.clear();
-      for (int f : active)
+      for (int f : violators)
         for (int k = 0; k < 3; ++k) {
           const int v = refined.faces[f][k];
           if (local[v] < 0) {
@@ -240,18 +240,22 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
       }
       for (int f : active) {
         const Face& fc = refined.faces[f];
+        if (local[fc[0]] < 0 && local[fc[1]] < 0 && local[fc[2]] < 0) continue;
         const FaceConstraint& con = fcs[f];
-        double ju = 0.0;
-        for (int k = 0; k < 3; ++k) ju += con.grad[k].dot(x[fc[k]] - targets[fc[k]]);
-        const double goal = s1 - con.h + ju;  // want J . u_new = goal
+        // Want sum_k J_k . u_new_k = s1 - h + J . u_cur; fixed vertices keep u_new = u_cur.
+        double goal = s1 - con.h;
+        for (int k = 0; k < 3; ++k)
+          if (local[fc[k]] >= 0) goal += con.grad[k].dot(x[fc[k]] - targets[fc[k]]);
         const double w = mu[f] * edge * edge;
         for (int a = 0; a < 3; ++a) {
           const int ia = local[fc[a]];
+          if (ia < 0) continue;
           for (int ca = 0; ca < 3; ++ca) {
             const double ga = con.grad[a][ca];
             rhs[3 * ia + ca] += w * ga * goal;
             for (int b = 0; b < 3; ++b) {
               const int ib = local[fc[b]];
+              if (ib < 0) continue;
               for (int cb = 0; cb < 3; ++cb) trip.emplace_back(3 * ia + ca, 3 * ib + cb, w * ga * con.grad[b][cb]);
             }
           }

@@ -122,6 +122,15 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
       result.charted.face_chart = chart_of_face;
       result.charted.parent_face.resize(result.working.num_faces());
       std::iota(result.charted.parent_face.begin(), result.charted.parent_face.end(), 0);
+      // Every vertex lies at a corner of some face of the working mesh.
+      result.charted.vertex_origin.assign(result.working.num_vertices(), SurfacePoint{});
+      for (int f = 0; f < result.working.num_faces(); ++f)
+        for (int k = 0; k < 3; ++k) {
+          SurfacePoint& origin = result.charted.vertex_origin[result.working.faces[f][k]];
+          if (origin.face >= 0) continue;
+          origin.face = f;
+          origin.barycentric = Vec3::Unit(k);
+        }
     }
   });
   // Labels follow the charts through the refinement; chart ids are renumbered on the final mesh.
@@ -132,18 +141,6 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
   const auto final_adjacency = face_adjacency(result.charted.mesh);
   result.charted.face_chart = chart_ids(result.charted.mesh, final_adjacency, result.face_label);
   result.charts = charts_of(result.charted.mesh, final_adjacency, result.face_label, side_count);
-  timed("chart check", [&] {
-    const VisibilityScene final_scene(result.charted.mesh);
-    result.chart_hidden_area = chart_hidden_areas(result.charted.mesh, final_scene, result.charts, side_count,
-                                                  options.segmentation.visibility);
-  });
-  std::ostringstream summary;
-  double hidden = 0.0;
-  for (double a : result.chart_hidden_area) hidden += a;
-  summary.precision(3);
-  summary << result.charts.size() << " charts (" << result.cleanup.removed_charts << " small ones merged); area not visible from its chart's direction: "
-          << hidden << " mm2 (" << 100.0 * hidden / surface_area(result.charted.mesh) << "%)";
-  progress.message(summary.str());
 }
 
 }  // namespace
@@ -201,7 +198,8 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
   result.model = transformed(mesh, result.placement.transform);
   if (options.prefilter.remesh_edge > 0.0) {
     timed("remesh", [&] {
-      result.working = taubin_smooth(isotropic_remesh(result.model, options.prefilter.remesh_edge), smoothing);
+      result.detail = isotropic_remesh(result.model, options.prefilter.remesh_edge);
+      result.working = taubin_smooth(result.detail, smoothing);
     });
     timed("end regions", [&] {
       const VisibilityScene scene(result.working);
@@ -211,12 +209,56 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
   } else {
     // Same faces as scored by the search: the similarity transform does not change visibility.
     result.working = transformed(smoothed, result.placement.transform);
+    result.detail = result.model;
     result.regions = result.axis.regions;
   }
   result.face_region = region_labels(result.working.num_faces(), result.regions);
 
   timed("saliency", [&] { result.face_saliency = compute_face_saliency(mesh, result, options); });
   segment_into_charts(result, options, progress, timed);
+  timed("detail recovery", [&] {
+    if (!options.recover_details) {
+      result.restored = result.charted.mesh;
+      return;
+    }
+    const std::vector<Vec3> targets = detail_targets(result.detail, result.charted.vertex_origin);
+    result.details = recover_details(result.charted.mesh, targets, result.face_label,
+                                     label_directions(options.segmentation.side_directions), options.details);
+    result.restored = result.details.restored;
+  });
+  // Charts measured on the final geometry: areas, and the area each chart's direction cannot see.
+  timed("chart check", [&] {
+    const std::vector<double> areas = face_areas(result.restored);
+    for (Chart& chart : result.charts) {
+      chart.area = 0.0;
+      for (int f : chart.faces) chart.area += areas[f];
+    }
+    const VisibilityScene final_scene(result.restored);
+    result.chart_hidden_area = chart_hidden_areas(result.restored, final_scene, result.charts,
+                                                  options.segmentation.side_directions, options.segmentation.visibility);
+  });
+  {
+    std::ostringstream summary;
+    double hidden = 0.0;
+    for (double a : result.chart_hidden_area) hidden += a;
+    summary.precision(3);
+    summary << result.charts.size() << " charts (" << result.cleanup.removed_charts
+            << " small ones merged); area not visible from its chart's direction: " << hidden << " mm2 ("
+            << 100.0 * hidden / surface_area(result.restored) << "%)";
+    progress.message(summary.str());
+  }
+  timed("distances", [&] {
+    result.smoothed_distance = surface_distance(result.working, result.model);
+    result.restored_distance = surface_distance(result.restored, result.model);
+  });
+  if (result.details.violating_faces > 0) {
+    std::ostringstream line;
+    line.precision(3);
+    line << result.details.violating_faces << " face(s) could not be made height fields for their direction ("
+         << result.details.violating_area << " mm2)";
+    progress.message("warning: " + line.str());
+    result.warnings.push_back(line.str());
+  }
   return result;
 }
 
@@ -255,7 +297,8 @@ void write_plan(const PlanResult& result, const PlanOptions& options, const std:
   const Mesh& mesh = result.charted.mesh;
   std::vector<Rgb> colors(mesh.num_faces());
   for (int f = 0; f < mesh.num_faces(); ++f) colors[f] = palette[result.charted.face_chart[f]];
-  write_ply(directory / "segmentation.ply", mesh, {{"label", result.face_label}, {"chart", result.charted.face_chart}}, colors);
+  write_ply(directory / "segmentation.ply", result.restored, {{"label", result.face_label}, {"chart", result.charted.face_chart}},
+            colors);
   const std::string json = plan_json(result, options);
   write_file_atomically(directory / "plan.json", [&](std::ostream& out) { out << json << '\n'; });
 }

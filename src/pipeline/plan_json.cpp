@@ -178,11 +178,30 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                       {"hidden_area_mm2", hidden}});
   }
   doc["charts"] = charts;
-  const double final_area = surface_area(r.charted.mesh);
+  const double final_area = surface_area(r.restored);
   doc["charts_summary"] = {{"count", r.charts.size()},
                            {"segmented_faces", r.charted.mesh.num_faces()},
                            {"hidden_area_mm2", hidden_total},
                            {"hidden_area_fraction", final_area > 0 ? hidden_total / final_area : 0.0}};
+  const double diagonal = bounding_box(r.model).diagonal();
+  auto distance_json = [&](const SurfaceDistance& d) {
+    return ordered_json{{"hausdorff_mm", d.hausdorff},
+                        {"hausdorff_fraction", d.hausdorff / diagonal},
+                        {"mean_mm", d.mean},
+                        {"mean_fraction", d.mean / diagonal}};
+  };
+  double restored_area = surface_area(r.restored);
+  doc["details"] = {{"enabled", o.recover_details},
+                    {"min_draft_angle_deg", o.details.min_draft_angle_deg},
+                    {"smoothed_vs_model", distance_json(r.smoothed_distance)},
+                    {"restored_vs_model", distance_json(r.restored_distance)},
+                    {"violating_faces_before", r.details.violating_faces_before},
+                    {"violating_faces", r.details.violating_faces},
+                    {"violating_area_mm2", r.details.violating_area},
+                    {"violating_area_fraction", restored_area > 0 ? r.details.violating_area / restored_area : 0.0},
+                    {"constrained_faces", r.details.constrained_faces},
+                    {"fallback_vertices", r.details.fallback_vertices},
+                    {"iterations", r.details.iterations}};
   ordered_json timings = ordered_json::object();
   double total_time = 0.0;
   for (const auto& [name, seconds] : r.timings) {
@@ -220,6 +239,8 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
       {"max_cycles", o.segmentation.max_cycles},
       {"min_chart_area_fraction", o.charts.min_chart_area},
       {"boundary_smoothing", o.smooth_boundaries},
+      {"detail_recovery", o.recover_details},
+      {"min_draft_angle_deg", o.details.min_draft_angle_deg},
       {"boundary_smoothing_iterations", o.boundary.iterations},
       {"segment_only", o.segment_only},
   };

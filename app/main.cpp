@@ -67,6 +67,9 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
                   "Extra boundary cost at saliency 1 (paper eq. 5, d)")->capture_default_str()->check(CLI::NonNegativeNumber);
   plan.add_option("--min-chart-area", o.charts.min_chart_area,
                   "Side charts smaller than this fraction of the surface are merged [fraction]")->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  plan.add_option("--max-orphan-fraction", o.charts.max_orphan_fraction,
+                  "Keep a small chart when more than this fraction of it is seen by none of its neighbours' directions; 1 = always merge")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
   plan.add_flag("--no-reaim", [&o](std::int64_t) { o.reaim_charts = false; },
                 "Keep each chart's graph-cut direction after the small-chart clean-up");
   plan.add_flag("--no-boundary-smoothing", [&o](std::int64_t) { o.smooth_boundaries = false; },

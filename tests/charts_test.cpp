@@ -127,6 +127,36 @@ TEST(Charts, BoxHasFourSideChartsAndTwoEnds) {
   for (double hidden : chart_hidden_areas(box, scene, charts, kSides)) EXPECT_EQ(hidden, 0.0);
 }
 
+// A small chart that its neighbour's direction cannot see is merged by default (the paper) but
+// kept with max_orphan_fraction < 1.
+TEST(Charts, SmallChartThatWouldBeOrphanedIsKeptOnRequest) {
+  const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 32);
+  const VisibilityScene scene(box);
+  const EndRegions ends = end_regions_of(box, scene);
+  const Segmentation seg = segment(box, scene, ends, {}, {});
+  std::vector<int> labels = seg.labels;
+  const auto normals = face_normals(box);
+  const auto centroids = face_centroids(box);
+  int patch = 0;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (normals[f].z() < 0.9) continue;
+    const bool in_patch = std::abs(centroids[f].x()) < 0.12 && std::abs(centroids[f].y()) < 0.12;
+    labels[f] = in_patch ? 0 : 60;  // the patch is milled from +Z, the rest of the face from -Z (blind)
+    patch += in_patch;
+  }
+  ASSERT_GT(patch, 0);
+  std::vector<int> merged = labels, kept = labels;
+  ChartOptions keep;
+  keep.max_orphan_fraction = 0.5;
+  const CleanupResult a = remove_small_charts(box, seg.side_visibility, merged, {}, kSides);
+  const CleanupResult b = remove_small_charts(box, seg.side_visibility, kept, keep, kSides);
+  EXPECT_EQ(a.removed_charts, 1);
+  EXPECT_GT(a.lost_visibility_faces, 0);
+  EXPECT_EQ(b.removed_charts, 0);
+  EXPECT_EQ(b.lost_visibility_faces, 0);
+  EXPECT_EQ(kept, labels);
+}
+
 // Re-aiming: the +Z chart of a box given a direction that cannot see it (99 degrees) turns to the
 // best-aligned direction within 30 degrees that sees all of it (69 degrees); charts that their
 // direction sees keep it.

@@ -28,6 +28,7 @@ struct Chart {
 
 struct ChartOptions {
   double min_chart_area = 0.01;  // side charts below this fraction of the total surface area are merged away (--min-chart-area)
+  double max_orphan_fraction = 1.0;  // a small chart is kept when more than this fraction of its area is seen by none of its side neighbours' directions (1 = always merge)
 };
 
 // Connected components of same-label faces over shared edges: one chart id per face, ids in

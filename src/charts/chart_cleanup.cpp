@@ -116,8 +116,23 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
   // faces join existing neighbours; no chart is created): at most charts_before passes.
   for (int guard = 0; guard <= result.charts_before; ++guard) {
     std::vector<int> small;
+    // Area of a chart that none of its side neighbours' directions sees: merging would orphan it.
+    auto orphan_fraction = [&](const Chart& chart) {
+      double orphan = 0.0;
+      for (int f : chart.faces) {
+        bool seen = false;
+        for (int n : chart.neighbors)
+          if (charts[n].kind == ChartKind::side && side_visibility[charts[n].label].test(f)) {
+            seen = true;
+            break;
+          }
+        if (!seen) orphan += areas[f];
+      }
+      return chart.area > 0.0 ? orphan / chart.area : 0.0;
+    };
     for (const Chart& chart : charts)
-      if (chart.kind == ChartKind::side && chart.area < result.threshold_area && has_side_neighbor(chart))
+      if (chart.kind == ChartKind::side && chart.area < result.threshold_area && has_side_neighbor(chart) &&
+          (options.max_orphan_fraction >= 1.0 || orphan_fraction(chart) <= options.max_orphan_fraction))
         small.push_back(chart.id);
     if (small.empty()) break;
     std::sort(small.begin(), small.end(), [&](int a, int b) {

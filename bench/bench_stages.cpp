@@ -4,10 +4,14 @@
 // With --brute-force it also times the exhaustive axis search and prints the angle between the
 // two best axes ("<model> <faces> axis_agreement_deg <angle>") and the speed ratio.
 //
-// Usage: rotomill_bench [--runs N] [--brute-force] [model.obj ...]   (default: ../shared/models)
+// With --pipeline it also runs the whole plan (rotomill plan with default options) and prints the
+// median of every pipeline stage's time as "<model> <faces> plan:<stage> <seconds>".
+//
+// Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [model.obj ...]   (default: ../shared/models)
 #include "rotomill/axis.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
+#include "rotomill/pipeline.h"
 #include "rotomill/placement.h"
 #include "rotomill/prefilter.h"
 #include "rotomill/visibility.h"
@@ -48,10 +52,12 @@ struct Row {
 int main(int argc, char** argv) {
   int runs = 3;
   bool brute_force = false;
+  bool pipeline = false;
   std::vector<std::filesystem::path> models;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--brute-force")) brute_force = true;
+    else if (!std::strcmp(argv[i], "--pipeline")) pipeline = true;
     else models.emplace_back(argv[i]);
   }
   if (models.empty()) {
@@ -111,6 +117,22 @@ int main(int argc, char** argv) {
       std::printf("%s %d %s %.4f\n", name.c_str(), faces, brute.stage.c_str(), median(brute.seconds));
       std::printf("%s %d axis_agreement_deg %.4f\n", name.c_str(), faces, agreement);
       std::printf("%s %d axis_speedup_vs_brute_force %.2f\n", name.c_str(), faces, median(brute.seconds) / median(rows[4].seconds));
+    }
+    if (pipeline) {
+      std::vector<std::pair<std::string, std::vector<double>>> stages;
+      for (int run = 0; run < runs; ++run) {
+        Progress quiet(true);
+        const PlanResult plan = run_plan(path, PlanOptions{}, quiet);
+        for (std::size_t k = 0; k < plan.timings.size(); ++k) {
+          if (stages.size() <= k) stages.push_back({plan.timings[k].first, {}});
+          stages[k].second.push_back(plan.timings[k].second);
+        }
+      }
+      for (const auto& [stage, seconds] : stages) {
+        std::string key = stage;
+        std::replace(key.begin(), key.end(), ' ', '_');
+        std::printf("%s %d plan:%s %.4f\n", name.c_str(), faces, key.c_str(), median(seconds));
+      }
     }
     std::fflush(stdout);
   }

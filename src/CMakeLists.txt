@@ -2,6 +2,7 @@
 # Light translation units (no CGAL): compile fast.
 add_library(rotomill
   io/read_mesh.cpp
+  io/read_ply.cpp
   io/write_mesh.cpp
   io/atomic_file.cpp
   mesh/geometry.cpp
@@ -41,6 +42,7 @@ set_target_properties(rotomill_cgal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_sources(rotomill PRIVATE $<TARGET_OBJECTS:rotomill_cgal>)
 add_library(rotomill::rotomill ALIAS rotomill)
 target_include_directories(rotomill PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_include_directories(rotomill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotomill
   PUBLIC Eigen3::Eigen
   PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW nlohmann_json::nlohmann_json)

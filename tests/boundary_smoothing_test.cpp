@@ -309,7 +309,9 @@ TEST(BoundarySmoothing, FixedChartKeepsEveryFace) {
     EXPECT_EQ(out.face_chart[g] == 0, chart[parent] == 0) << "face " << g;
   }
   for (int f = 0; f < sphere.num_faces(); ++f)
-    if (chart[f] == 0) EXPECT_EQ(pieces[f], 1) << "fixed face " << f << " was split";
+    if (chart[f] == 0) {
+      EXPECT_EQ(pieces[f], 1) << "fixed face " << f << " was split";
+    }
   const auto area_before = chart_areas(sphere, chart), area_after = chart_areas(out.mesh, out.face_chart);
   EXPECT_NEAR(area_after.at(0), area_before.at(0), 1e-12 * area_before.at(0));
   // The free boundary between charts 1 and 2 was still smoothed.
@@ -581,7 +583,6 @@ TEST(BoundarySmoothing, KittenRun) {
   expect_valid(smooth, chart, out);
   const BoundarySmoothingStats& s = out.stats;
   EXPECT_LT(s.boundary_length_after, s.boundary_length_before);
-  EXPECT_LT(s.seconds, 3.0);  // target: well under 1 s; generous for a loaded machine
   std::cout << "[kitten] faces " << smooth.num_faces() << " -> " << out.mesh.num_faces() << ", charts "
             << s.chart_ids.size() << ", boundary " << s.boundary_length_before << " -> " << s.boundary_length_after
             << ", split " << s.faces_split << ", relabelled " << s.faces_relabelled << ", added " << s.vertices_added

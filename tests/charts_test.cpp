@@ -181,7 +181,9 @@ TEST(Charts, ReaimTurnsAChartToADirectionThatSeesIt) {
   EXPECT_NEAR(r.hidden_after, 0.0, 1e-12);
   for (int f : up) EXPECT_EQ(labels[f], 23);
   for (int f = 0; f < box.num_faces(); ++f)
-    if (normals[f].z() <= 0.9) EXPECT_EQ(labels[f], before[f]);
+    if (normals[f].z() <= 0.9) {
+      EXPECT_EQ(labels[f], before[f]);
+    }
   // Nothing to do the second time.
   EXPECT_EQ(reaim_side_charts(box, seg.side_visibility, labels, kSides, 30.0).reaimed_charts, 0);
 }
@@ -218,15 +220,21 @@ TEST(Charts, CylinderSideChartsCoverTheSide) {
   for (double hidden : chart_hidden_areas(cylinder, scene, charts, kSides)) EXPECT_EQ(hidden, 0.0);
 }
 
-// A hand-made labelling of a box: a small island on the +Z side is dissolved into the side around
-// it (the only direction among its neighbours that sees it); end charts are untouched.
-TEST(Charts, SmallIslandIsDissolvedIntoItsNeighbour) {
+// A 16 x 16 subdivided box [-1,1]^3 with its end regions and side visibility, for tests that
+// label its faces by hand.
+class HandLabelledBox : public ::testing::Test {
+ protected:
   const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 16);
-  const VisibilityScene scene(box);
+  const VisibilityScene scene{box};
   const EndRegions ends = end_regions_of(box, scene);
   const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
   const std::vector<Vec3> normals = face_normals(box);
   const std::vector<Vec3> centroids = face_centroids(box);
+};
+
+// A hand-made labelling of a box: a small island on the +Z side is dissolved into the side around
+// it (the only direction among its neighbours that sees it); end charts are untouched.
+TEST_F(HandLabelledBox, SmallIslandIsDissolvedIntoItsNeighbour) {
   std::vector<int> labels = end_labels(box, ends);
   for (int f = 0; f < box.num_faces(); ++f) {
     if (labels[f] >= 0) continue;
@@ -250,13 +258,7 @@ TEST(Charts, SmallIslandIsDissolvedIntoItsNeighbour) {
 
 // An island between two side charts whose faces only one of them sees goes to that one, and a
 // small side chart that touches only an end region is kept and reported.
-TEST(Charts, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
-  const Mesh box = test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 16);
-  const VisibilityScene scene(box);
-  const EndRegions ends = end_regions_of(box, scene);
-  const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
-  const std::vector<Vec3> normals = face_normals(box);
-  const std::vector<Vec3> centroids = face_centroids(box);
+TEST_F(HandLabelledBox, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
   std::vector<int> labels = end_labels(box, ends);
   int island = 0;
   for (int f = 0; f < box.num_faces(); ++f) {

@@ -176,14 +176,31 @@ TEST(Details, SurfaceDistance) {
   EXPECT_LT(d.mean, std::sqrt(3.0));
 }
 
-TEST(Details, KittenTiming) {
-  Mesh model = read_mesh(test::bundled_kitten());
+namespace {
+
+// The bundled kitten scaled to a 100 mm bounding-box diagonal (like a machine-frame model) and its
+// default Taubin-smoothed working copy.
+struct KittenCase {
+  Mesh model;
+  Mesh working;
+};
+
+KittenCase scaled_kitten() {
+  KittenCase k;
+  k.model = read_mesh(test::bundled_kitten());
   std::vector<std::string> warnings;
-  validate_solid(model, "kitten", {}, warnings);
-  // Scale to a 100 mm bounding-box diagonal like a machine-frame model.
-  const double scale = 100.0 / bounding_box(model).diagonal();
-  for (Vec3& p : model.vertices) p *= scale;
-  const Mesh working = taubin_smooth(model, PrefilterOptions{});
+  validate_solid(k.model, "kitten", {}, warnings);
+  const double scale = 100.0 / bounding_box(k.model).diagonal();
+  for (Vec3& p : k.model.vertices) p *= scale;
+  k.working = taubin_smooth(k.model, PrefilterOptions{});
+  return k;
+}
+
+}  // namespace
+
+// Speed is measured by bench/ (rotomill_bench --pipeline), not here.
+TEST(Details, KittenRestoredIsCloserThanSmoothed) {
+  const auto [model, working] = scaled_kitten();
   const std::vector<int> labels = z_labels(working);
   const DetailResult r = recover_details(working, detail_targets(model, identity_origins(model)), labels, kZDirs);
   const SurfaceDistance ds = surface_distance(working, model, 100000);
@@ -198,16 +215,10 @@ TEST(Details, KittenTiming) {
   expect_consistent_report(r, labels, kZDirs);
   EXPECT_LT(dr.hausdorff, ds.hausdorff);
   EXPECT_LT(dr.mean, ds.mean);
-  EXPECT_LT(r.seconds, 10.0);  // target 2 s; generous on a shared machine
 }
 
 TEST(Details, KittenWithSideDirections) {
-  Mesh model = read_mesh(test::bundled_kitten());
-  std::vector<std::string> warnings;
-  validate_solid(model, "kitten", {}, warnings);
-  const double scale = 100.0 / bounding_box(model).diagonal();
-  for (Vec3& p : model.vertices) p *= scale;
-  const Mesh working = taubin_smooth(model, PrefilterOptions{});
+  const auto [model, working] = scaled_kitten();
   // Each face on the best-aligned of the 120 side directions and +X / -X.
   const std::vector<Vec3> dirs = label_directions(120);
   std::vector<int> labels;
@@ -225,7 +236,6 @@ TEST(Details, KittenWithSideDirections) {
               r.seconds, dr.hausdorff, dr.mean);
   expect_consistent_report(r, labels, dirs);
   EXPECT_EQ(r.violating_faces, 0);
-  EXPECT_LT(r.seconds, 10.0);
 }
 
 TEST(Details, BumpySphereThroughBoundarySmoothing) {

@@ -25,15 +25,21 @@ add_library(rotomill
   charts/boundary_topology.cpp
   details/detail_recovery.cpp
   details/distance_cgal.cpp
+  fabrication/removal_heights.cpp
+  fabrication/ordering.cpp
+  fabrication/frames.cpp
+  fabrication/fabrication.cpp
   pipeline/progress.cpp
   pipeline/pipeline.cpp
   pipeline/plan_json.cpp
+  pipeline/steps_output.cpp
 )
 # CGAL-heavy translation units live in their own library so CGAL headers stay out of the rest.
 add_library(rotomill_cgal OBJECT
   mesh/fill_holes_cgal.cpp
   prefilter/remesh_cgal.cpp
   placement/convex_hull_cgal.cpp
+  fabrication/boolean_cgal.cpp
 )
 target_include_directories(rotomill_cgal PRIVATE ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotomill_cgal PRIVATE CGAL::CGAL Eigen3::Eigen)

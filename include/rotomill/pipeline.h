@@ -7,6 +7,7 @@
 #include "rotomill/boundary_smoothing.h"
 #include "rotomill/charts.h"
 #include "rotomill/details.h"
+#include "rotomill/fabrication.h"
 #include "rotomill/mesh.h"
 #include "rotomill/placement.h"
 #include "rotomill/prefilter.h"
@@ -40,6 +41,7 @@ struct PlanOptions {
   bool recover_details = true;          // bring back the prefiltered detail (--no-detail-recovery)
   DetailOptions details;                // detail recovery (paper 3.4), --min-draft-angle
   bool segment_only = false;     // stop before the fabrication sequence (--segment-only)
+  FabricationOptions fabrication;  // fabrication sequence (paper 3.5): --wall-angle, --first-end, ...
 };
 
 // Face kinds of the coarse three-region partition (paper 3.2.1), as reported in plan.json.
@@ -85,6 +87,10 @@ struct PlanResult {
   SurfaceDistance smoothed_distance;  // working (smoothed) vs model, mm
   SurfaceDistance restored_distance;  // restored vs model, mm
 
+  // Fabrication sequence (paper 3.5); empty with segment_only.
+  FabricationPlan fabrication;
+  bool fabricated = false;
+
   std::vector<std::pair<std::string, double>> timings;  // stage name -> seconds, in order
 };
 
@@ -92,7 +98,9 @@ struct PlanResult {
 // Throws InputError/IoError for bad input, InfeasibleError when no plan exists.
 [[nodiscard]] PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& options, Progress& progress);
 
-// Writes DIR/plan.json and DIR/segmentation.ply (creating DIR). Atomic per file.
+// Writes DIR/plan.json, DIR/segmentation.ply and, when fabricated, DIR/steps/*.stl and
+// DIR/setup.md (creating DIR). Every file is written atomically; the steps directory is written
+// under a temporary name and renamed into place; plan.json, the manifest, comes last.
 void write_plan(const PlanResult& result, const PlanOptions& options, const std::filesystem::path& directory);
 
 // The plan.json document as a string (for tests and tools).

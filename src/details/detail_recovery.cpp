@@ -4,6 +4,7 @@
 // every face a height field for its label direction (A. Muntoni et al., "Axis-aligned
 // height-field block decomposition of 3D shapes", 2018). See docs/details.md.
 #include "rotomill/details.h"
+#include "details/nearest_distance.h"
 
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
@@ -20,9 +21,6 @@
 #include <string>
 
 namespace rotomill {
-namespace details_internal {
-std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>& points);
-}  // namespace details_internal
 
 namespace {
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Nearest-point distances to a triangle mesh with CGAL's AABB tree (kept minimal: CGAL-heavy).
-#include "rotomill/types.h"
+#include "details/nearest_distance.h"
 
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
@@ -12,7 +12,6 @@
 
 namespace rotomill::details_internal {
 
-// Distance from each point to the nearest point of `mesh` (which must have faces).
 std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>& points) {
   using Kernel = CGAL::Simple_cartesian<double>;
   using Point = Kernel::Point_3;

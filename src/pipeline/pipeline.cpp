@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "rotomill/pipeline.h"
 
+#include "pipeline/steps_output.h"
+
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
 #include "rotomill/visibility.h"
@@ -251,6 +253,25 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     result.smoothed_distance = surface_distance(result.working, result.model);
     result.restored_distance = surface_distance(result.restored, result.model);
   });
+  if (!options.segment_only) {
+    timed("fabrication", [&] {
+      // The margin was checked on the model; the restored part may stray from it by its distance.
+      StockOptions stock = options.stock;
+      stock.margin = std::max(0.0, stock.margin - result.restored_distance.hausdorff);
+      result.fabrication = plan_fabrication(result.restored, result.face_label, result.charts,
+                                            options.segmentation.side_directions, stock, options.fabrication,
+                                            &progress);
+      result.fabricated = true;
+    });
+    const FabricationPlan& plan = result.fabrication;
+    std::ostringstream line;
+    line.precision(3);
+    line << plan.steps.size() << " steps; surface milled from another direction " << plan.wrong_direction_area
+         << " mm2 (" << 100.0 * plan.wrong_direction_area / plan.surface_area << "%); stock left on the part "
+         << plan.waste_volume << " mm3 (" << 100.0 * plan.waste_volume / plan.model_volume << "% of the model), up to "
+         << plan.waste_max_thickness << " mm thick";
+    progress.message(line.str());
+  }
   if (result.details.violating_faces > 0) {
     std::ostringstream line;
     line.precision(3);
@@ -299,6 +320,7 @@ void write_plan(const PlanResult& result, const PlanOptions& options, const std:
   for (int f = 0; f < mesh.num_faces(); ++f) colors[f] = palette[result.charted.face_chart[f]];
   write_ply(directory / "segmentation.ply", result.restored, {{"label", result.face_label}, {"chart", result.charted.face_chart}},
             colors);
+  if (result.fabricated) pipeline_internal::write_fabrication(result.fabrication, directory);
   const std::string json = plan_json(result, options);
   write_file_atomically(directory / "plan.json", [&](std::ostream& out) { out << json << '\n'; });
 }

@@ -1,0 +1,143 @@
+// RotoMill stage "fabrication" (paper section 3.5): embeds every chart in the stock, orders the
+// steps to limit the surface milled from a wrong direction (eqs. 6-8), chains the stock through
+// exact Booleans, mills the two ends and makes the mold that holds the part for the second end.
+// Method, frames and limits: docs/fabrication.md.
+//
+// Removal region of a step. In the step frame the tool comes from +Z. A step removes
+// R = {z >= H(x, y)} minus the part, where H is the lower envelope of
+//   * cones of half-angle `wall_angle` opening upwards from every point of the step's charts
+//     (the tilted walls of paper Fig. 10b: the tool reaches every chart point, border included);
+//   * the clearance envelope: every column is cleared down to `clearance` above the highest part
+//     surface within `clearance` of it, so the stock between walls (the wedges the reference
+//     leaves, spec 12) comes off without the tool touching surfaces of other charts.
+// The target of a step is stock ∩ (part ∪ {z <= H}), so the part itself is never cut.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/charts.h"
+#include "rotomill/placement.h"
+#include "rotomill/progress.h"
+#include "rotomill/types.h"
+
+#include <string>
+#include <vector>
+
+namespace rotomill {
+
+enum class FirstEnd { larger, top, bottom };  // which end region is milled first (--first-end)
+enum class StepKind { side, top, bottom, mold };
+
+struct FabricationOptions {
+  double wall_angle_deg = 25.0;      // degrees in [1, 80]: walls lean this far from the milling direction (paper Fig. 10b, --wall-angle)
+  double grid_spacing = 0.25;        // mm > 0: spacing of the height grid that carries each step's walls and clearance (--fabrication-grid)
+  double clearance = 0.5;            // mm > 0: a step stays this far (sideways and above) from surfaces it does not mill (--clearance)
+  double floor_offset = 0.02;        // mm > 0: chart floors of the removal region sit this far inside the part, so the part's own surface is what remains
+  double conflict_tolerance = 0.05;  // mm >= 0: a face counts as milled by a step when its centroid lies within this of the step's removal region
+  double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side
+  int stock_segments = 256;          // >= 16: facets around the stock cylinder (256 on a 60 mm stock: 0.002 mm chord error)
+  FirstEnd first_end = FirstEnd::larger;  // --first-end top|bottom; larger = the end region of larger area first
+};
+
+// Proper rotation (as a 4x4 transform) from the machine frame to the frame of the step milling
+// `label` (segmentation.h labels): side labels rotate about X by their A angle, so the rotary axis
+// stays X; the top (+X) and bottom (-X) are turned to +Z by a quarter turn about Y.
+[[nodiscard]] Mat4 step_transform(int label, int side_count);
+
+// The stock cylinder along X centred at the origin, closed and outward oriented.
+[[nodiscard]] Mesh stock_cylinder(const StockOptions& stock, int segments);
+
+// A height field z = H(x, y) on a regular grid; between grid points it is the piecewise-linear
+// surface of the cells split along their (i, j)-(i+1, j+1) diagonal, exactly the surface that
+// height_grid_solid() triangulates.
+struct HeightGrid {
+  double x0 = 0.0, y0 = 0.0;  // position of grid point (0, 0), mm
+  double spacing = 1.0;       // mm
+  int nx = 0, ny = 0;         // grid points along x and y (>= 2 each)
+  std::vector<double> z;      // nx * ny heights, index i + nx * j
+  [[nodiscard]] double at(int i, int j) const { return z[static_cast<std::size_t>(i) + static_cast<std::size_t>(nx) * j]; }
+  // The height at (x, y), clamped into the grid.
+  [[nodiscard]] double height(double x, double y) const;
+};
+
+// Where a step may remove material, in the step frame.
+struct RemovalDomain {
+  double x_min = 0.0, x_max = 0.0;  // grid extent, mm (the stock plus pad)
+  double y_min = 0.0, y_max = 0.0;
+  double z_bottom = 0.0;            // bottom of the target solid (below the stock), mm
+  double z_top = 0.0;               // top of the target solid (above the stock), mm
+  double clear_x_min = 0.0, clear_x_max = 0.0;  // the clearance envelope applies only to these columns
+  double clear_floor = 0.0;         // the clearance envelope never goes below this height (z), mm
+};
+
+// H for a step: cones from the faces `floor_faces` of `part` (already in the step frame) and the
+// clearance envelope of the whole part, per the header comment. Deterministic.
+[[nodiscard]] HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces,
+                                         const RemovalDomain& domain, const FabricationOptions& options);
+
+// The closed, outward-oriented solid {z_bottom <= z <= H(x, y)} over the grid: the grid surface
+// on top, vertical sides and a flat bottom. Columns of x whose heights are all at `z_top` beyond
+// the first and last column that is not are merged into one wide cell each, to keep it small.
+// Requires H > z_bottom everywhere.
+[[nodiscard]] Mesh height_grid_solid(const HeightGrid& grid, double z_bottom, double z_top);
+
+// Greedy chart order of paper eq. 8: repeatedly take the step c minimising the sum of M(c, d) over
+// the steps d not yet placed; ties (within 1e-9 of the total) go to the largest sum of M(d, c),
+// then to the lowest index. M is square, M(c, c) ignored.
+[[nodiscard]] std::vector<int> conflict_order(const std::vector<std::vector<double>>& conflicts);
+// Cost of an order, eq. 7: the sum of M(c_i, c_j) over i < j.
+[[nodiscard]] double order_cost(const std::vector<std::vector<double>>& conflicts, const std::vector<int>& order);
+
+// Exact Booleans (CGAL corefinement). Inputs must be closed, outward-oriented and free of
+// self-intersections; `what` names the operation in the error. Throws Error.
+[[nodiscard]] Mesh mesh_union(const Mesh& a, const Mesh& b, const std::string& what);
+[[nodiscard]] Mesh mesh_intersection(const Mesh& a, const Mesh& b, const std::string& what);
+[[nodiscard]] Mesh mesh_difference(const Mesh& a, const Mesh& b, const std::string& what);
+// True when `mesh` bounds a volume: closed, manifold, no self-intersections, outward oriented.
+[[nodiscard]] bool is_valid_solid(const Mesh& mesh, std::string* problem = nullptr);
+
+struct FabricationStep {
+  int index = 0;                  // position in the milling order, from 0
+  StepKind kind = StepKind::side;
+  int label = -1;                 // milling label (segmentation.h), -1 for the mold
+  std::vector<int> charts;        // chart ids milled in this step, ascending
+  double a_deg = 0.0;             // A angle of side steps, degrees (0 for the others)
+  Vec3 direction = Vec3::UnitZ(); // milling direction in the machine frame (the tool comes from +direction)
+  Mat4 machine_to_step = Mat4::Identity();
+  std::string name;               // file stem, e.g. "03_side_A132"
+  Mesh stock;                     // step frame: the solid before the step (empty for the mold)
+  Mesh target;                    // step frame: the solid after the step (the mold itself for the mold)
+  double volume_removed = 0.0;    // mm3
+  double own_area = 0.0;          // mm2 of its charts' surface that this step mills
+  double wrong_direction_area = 0.0;  // mm2 of other charts' surface this step mills first (paper 3.5.3)
+};
+
+struct FabricationPlan {
+  std::vector<FabricationStep> steps;             // milling order; the mold comes right before the second end
+  std::vector<int> side_labels;                   // label of each side group (rows of `conflicts`)
+  std::vector<std::vector<double>> conflicts;     // M of eq. 6 between side groups, mm2
+  double order_cost = 0.0;                        // eq. 7 of the chosen order, mm2
+  double wrong_direction_area = 0.0;              // total over the steps, mm2
+  double unmilled_area = 0.0;                     // part surface no step reaches (hidden), mm2
+  double surface_area = 0.0;                      // part surface, mm2
+  Mesh final_part;                                // machine frame: what is left after the last step
+  double model_volume = 0.0;                      // mm3
+  double final_volume = 0.0;                      // mm3
+  double waste_volume = 0.0;                      // final - model, mm3 (stock left on the part)
+  double waste_max_thickness = 0.0;               // largest distance from the final part to the model, mm
+  FirstEnd first_end = FirstEnd::top;             // the end milled first (top or bottom)
+  double seconds = 0.0;
+};
+
+// The whole fabrication sequence for `part` (machine frame, mm, closed) with one label per face
+// and its charts. Throws InfeasibleError (exit 4) when the part does not fit the stock with the
+// margin, Error (exit 1) naming the step when a Boolean fails.
+[[nodiscard]] FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_label,
+                                               const std::vector<Chart>& charts, int side_count,
+                                               const StockOptions& stock, const FabricationOptions& options,
+                                               Progress* progress = nullptr);
+
+[[nodiscard]] const char* step_kind_name(StepKind kind);
+// One line for the workshop, e.g. "rotate A to 132 deg, mill 03_side_A132_target.stl from stock 03_side_A132_stock.stl".
+[[nodiscard]] std::string setup_line(const FabricationStep& step, FirstEnd first_end);
+
+}  // namespace rotomill

@@ -1,0 +1,15 @@
+// Private helper shared by the stages that measure distances to a mesh (CGAL AABB tree in
+// distance_cgal.cpp).
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/types.h"
+
+#include <vector>
+
+namespace rotomill::details_internal {
+
+// Distance from each point to the nearest point of `mesh` (which must have faces).
+std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>& points);
+
+}  // namespace rotomill::details_internal

@@ -1,0 +1,349 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The fabrication sequence (paper 3.5): removal regions per milling direction, conflict matrix and
+// order (3.5.2), the stock chain of exact Booleans, the two ends and the mold (3.5.3).
+#include "details/nearest_distance.h"
+#include "rotomill/errors.h"
+#include "rotomill/fabrication.h"
+#include "rotomill/mesh.h"
+#include "rotomill/segmentation.h"
+#include "rotomill/visibility.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace rotomill {
+namespace {
+
+// All the charts milled from one direction: one step.
+struct Group {
+  int label = 0;
+  StepKind kind = StepKind::side;
+  std::vector<int> charts;
+  std::vector<int> faces;
+  Mat4 to_step = Mat4::Identity();
+  RemovalDomain domain;
+  HeightGrid heights;
+  std::vector<char> reached;  // per part face: lies in this step's removal region and is exposed to it
+};
+
+std::string format_angle(double degrees) {
+  std::ostringstream out;
+  const double rounded = std::round(degrees * 10.0) / 10.0;
+  if (rounded == std::round(rounded)) out << static_cast<long>(std::round(rounded));
+  else out << rounded;
+  return out.str();
+}
+
+void check_fits(const Mesh& part, const StockOptions& stock) {
+  double radius = 0.0, x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
+  for (const Vec3& p : part.vertices) {
+    radius = std::max(radius, std::hypot(p.y(), p.z()));
+    x_min = std::min(x_min, p.x());
+    x_max = std::max(x_max, p.x());
+  }
+  const double radial = radius - (0.5 * stock.diameter - stock.margin);
+  const double axial = std::max(x_max, -x_min) - (0.5 * stock.length - stock.margin);
+  if (radial > 1e-9 || axial > 1e-9) {
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << std::fixed << "the model does not fit the stock with the " << stock.margin << " mm margin: it exceeds";
+    if (radial > 1e-9) msg << " the radius by " << radial << " mm";
+    if (radial > 1e-9 && axial > 1e-9) msg << " and";
+    if (axial > 1e-9) msg << " the length by " << axial << " mm at one end";
+    throw InfeasibleError(msg.str());
+  }
+}
+
+// Lowest height, in the step frame, of the border of an end region: the level beyond which its
+// step clears all the stock around the part ("remove the volume around", paper 3.5.3).
+double end_level(const Mesh& step_part, const std::vector<std::array<int, 3>>& adjacency,
+                 const std::vector<int>& face_label, const std::vector<int>& faces) {
+  double level = std::numeric_limits<double>::infinity();
+  for (int f : faces)
+    for (int k = 0; k < 3; ++k) {
+      const int g = adjacency[f][k];
+      if (g >= 0 && face_label[g] == face_label[f]) continue;
+      level = std::min({level, step_part.vertices[step_part.faces[f][k]].z(), step_part.vertices[step_part.faces[f][(k + 1) % 3]].z()});
+    }
+  if (level == std::numeric_limits<double>::infinity())
+    for (int f : faces)
+      for (int v : step_part.faces[f]) level = std::min(level, step_part.vertices[v].z());
+  return level;
+}
+
+RemovalDomain side_domain(const StockOptions& stock, const FabricationOptions& o, double part_x_min, double part_x_max) {
+  const double r = 0.5 * stock.diameter, a = 0.5 * stock.length;
+  RemovalDomain d;
+  d.x_min = -a - o.pad;
+  d.x_max = a + o.pad;
+  d.y_min = -r - o.pad;
+  d.y_max = r + o.pad;
+  d.z_bottom = -r - o.pad;
+  d.z_top = r + o.pad;
+  // Side steps clear around the part only along its length: beyond it the stock holds the part.
+  d.clear_x_min = part_x_min;
+  d.clear_x_max = part_x_max;
+  d.clear_floor = 0.0;  // each side clears down to the axis plane; the opposite sides do the rest
+  return d;
+}
+
+RemovalDomain end_domain(const StockOptions& stock, const FabricationOptions& o, double level) {
+  const double r = 0.5 * stock.diameter, a = 0.5 * stock.length;
+  RemovalDomain d;
+  d.x_min = -r - o.pad;
+  d.x_max = r + o.pad;
+  d.y_min = -r - o.pad;
+  d.y_max = r + o.pad;
+  d.z_bottom = -a - o.pad;
+  d.z_top = a + o.pad;
+  d.clear_x_min = -std::numeric_limits<double>::infinity();
+  d.clear_x_max = std::numeric_limits<double>::infinity();
+  // Slightly below the level, so the stub comes off entirely and no face of the cut lies in the
+  // plane of a flat end face.
+  d.clear_floor = level - o.clearance;
+  return d;
+}
+
+Vec3 group_direction(const Group& g) {
+  // The step frame's +Z, in the machine frame.
+  return g.to_step.block<3, 3>(0, 0).transpose().col(2);
+}
+
+Mesh box_mesh(const Vec3& lo, const Vec3& hi) {
+  Mesh m;
+  for (int k = 0; k < 8; ++k)
+    m.vertices.emplace_back((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(), (k & 4) ? hi.z() : lo.z());
+  m.faces = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+             {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+  return m;
+}
+
+}  // namespace
+
+FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_label, const std::vector<Chart>& charts,
+                                 int side_count, const StockOptions& stock, const FabricationOptions& options,
+                                 Progress* progress) {
+  const auto start = std::chrono::steady_clock::now();
+  if (static_cast<int>(face_label.size()) != part.num_faces())
+    throw Error("plan_fabrication: one label per face is required");
+  std::string problem;
+  if (!is_valid_solid(part, &problem)) throw Error("fabrication: the part cannot be milled as a solid: " + problem);
+  check_fits(part, stock);
+  const BoundingBox box = bounding_box(part);
+
+  // One group per milling direction in use; end groups last.
+  std::vector<Group> groups;
+  auto group_of = [&](int label) -> Group& {
+    for (Group& g : groups)
+      if (g.label == label) return g;
+    Group g;
+    g.label = label;
+    g.kind = is_side_label(label, side_count) ? StepKind::side
+             : label == top_label(side_count) ? StepKind::top
+                                              : StepKind::bottom;
+    g.to_step = step_transform(label, side_count);
+    groups.push_back(std::move(g));
+    return groups.back();
+  };
+  for (const Chart& c : charts) group_of(c.label).charts.push_back(c.id);
+  std::stable_sort(groups.begin(), groups.end(), [](const Group& a, const Group& b) { return a.label < b.label; });
+  for (int f = 0; f < part.num_faces(); ++f) {
+    for (Group& g : groups)
+      if (g.label == face_label[f]) {
+        g.faces.push_back(f);
+        break;
+      }
+  }
+
+  const auto adjacency = face_adjacency(part);
+  if (progress) progress->start_bar(static_cast<long>(4 * groups.size()));
+  tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
+    Group& g = groups[k];
+    const Mesh step_part = transformed(part, g.to_step);
+    g.domain = g.kind == StepKind::side
+                   ? side_domain(stock, options, box.min.x(), box.max.x())
+                   : end_domain(stock, options, end_level(step_part, adjacency, face_label, g.faces));
+    g.heights = removal_heights(step_part, g.faces, g.domain, options);
+    if (progress) progress->advance();
+  });
+
+  // Which faces each step mills: exposed to its direction and inside its removal region.
+  const VisibilityScene scene(part);
+  const std::vector<double> areas = face_areas(part);
+  for (Group& g : groups) {
+    const Vec3 d = group_direction(g);
+    const FaceBitset visible = scene.visible_faces(d);
+    g.reached.assign(part.num_faces(), 0);
+    const Mat3 r = g.to_step.block<3, 3>(0, 0);
+    for (int f = 0; f < part.num_faces(); ++f) {
+      if (!visible.test(f)) continue;
+      const Vec3 c = r * scene.centroids()[f];
+      g.reached[f] = c.z() >= g.heights.height(c.x(), c.y()) - options.conflict_tolerance;
+    }
+  }
+
+  FabricationPlan plan;
+  plan.surface_area = 0.0;
+  for (double a : areas) plan.surface_area += a;
+  // Conflict matrix of eq. 6 between the side groups, compared by label (spec 12.4).
+  std::vector<int> side_groups, end_groups;
+  for (int k = 0; k < static_cast<int>(groups.size()); ++k)
+    (groups[k].kind == StepKind::side ? side_groups : end_groups).push_back(k);
+  const int n = static_cast<int>(side_groups.size());
+  plan.conflicts.assign(n, std::vector<double>(n, 0.0));
+  for (int c = 0; c < n; ++c) {
+    plan.side_labels.push_back(groups[side_groups[c]].label);
+    for (int d = 0; d < n; ++d) {
+      if (c == d) continue;
+      const Group& gc = groups[side_groups[c]];
+      const int label_d = groups[side_groups[d]].label;
+      for (int f = 0; f < part.num_faces(); ++f)
+        if (gc.reached[f] && face_label[f] == label_d) plan.conflicts[c][d] += areas[f];
+    }
+  }
+  const std::vector<int> side_order = conflict_order(plan.conflicts);
+  plan.order_cost = order_cost(plan.conflicts, side_order);
+
+  // Ends: the larger end region first unless asked otherwise.
+  int first_group = -1, second_group = -1;
+  {
+    int top = -1, bottom = -1;
+    for (int k : end_groups) (groups[k].kind == StepKind::top ? top : bottom) = k;
+    auto area_of = [&](int k) {
+      double s = 0.0;
+      if (k >= 0)
+        for (int f : groups[k].faces) s += areas[f];
+      return s;
+    };
+    bool top_first = options.first_end == FirstEnd::top ||
+                     (options.first_end == FirstEnd::larger && area_of(top) >= area_of(bottom));
+    if (top < 0) top_first = false;
+    if (bottom < 0) top_first = true;
+    first_group = top_first ? top : bottom;
+    second_group = top_first ? bottom : top;
+    plan.first_end = top_first ? FirstEnd::top : FirstEnd::bottom;
+  }
+  std::vector<int> sequence;
+  for (int c : side_order) sequence.push_back(side_groups[c]);
+  if (first_group >= 0) sequence.push_back(first_group);
+  if (second_group >= 0) sequence.push_back(second_group);
+
+  // The stock chain (paper 3.5.3): result_i = stock_i ∩ (part ∪ K_i) with K_i = {z <= H_i}; since the
+  // part lies in the stock this is part ∪ E_i with E_i = stock ∩ K_1 ∩ ... ∩ K_i. The E_i chain
+  // never meets the part's own faces twice (coplanar overlaps would make corefinement crawl), and
+  // the unions with the part are independent, so they run in parallel.
+  std::vector<Mesh> kept(groups.size());
+  tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
+    const Group& g = groups[k];
+    kept[k] = transformed(height_grid_solid(g.heights, g.domain.z_bottom, g.domain.z_top), g.to_step.inverse());
+    if (std::getenv("ROTOMILL_DEBUG_FAB")) {
+      std::string why;
+      if (!is_valid_solid(kept[k], &why)) fprintf(stderr, "kept %zu invalid: %s\n", k, why.c_str());
+    }
+    if (progress) progress->advance();
+  });
+  std::vector<Mesh> envelope(sequence.size());
+  {
+    Mesh current = stock_cylinder(stock, options.stock_segments);
+    for (std::size_t i = 0; i < sequence.size(); ++i) {
+      const Group& g = groups[sequence[i]];
+      current = mesh_intersection(current, kept[sequence[i]],
+                                  std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) +
+                                      ", label " + std::to_string(g.label) + "): stock with the removal region");
+      envelope[i] = current;
+      if (progress) progress->advance();
+    }
+  }
+  std::vector<Mesh> results(sequence.size());
+  tbb::parallel_for(std::size_t{0}, sequence.size(), [&](std::size_t i) {
+    const Group& g = groups[sequence[i]];
+    results[i] = mesh_union(part, envelope[i],
+                            std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) +
+                                ", label " + std::to_string(g.label) + "): part with the remaining stock");
+    if (progress) progress->advance();
+  });
+
+  std::vector<char> milled(part.num_faces(), 0);
+  Mesh previous = stock_cylinder(stock, options.stock_segments);
+  double previous_volume = signed_volume(previous);
+  int index = 0;
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    const int k = sequence[i];
+    const Group& g = groups[k];
+    if (k == second_group && first_group >= 0) {
+      // The mold of the first end, in the second end's frame (it sits under the part).
+      const Group& first = groups[first_group];
+      const double a = 0.5 * stock.length, r = 0.5 * stock.diameter;
+      const double level = first.domain.clear_floor + options.clearance;  // step-frame height of the first end's level
+      const Vec3 lo = first.kind == StepKind::top ? Vec3(level, -r, -r) : Vec3(-a, -r, -r);
+      const Vec3 hi = first.kind == StepKind::top ? Vec3(a, r, r) : Vec3(-level, r, r);
+      FabricationStep mold;
+      mold.index = index;
+      mold.kind = StepKind::mold;
+      mold.label = -1;
+      mold.direction = group_direction(g);
+      mold.machine_to_step = g.to_step;
+      std::ostringstream name;
+      name.width(2);
+      name.fill('0');
+      name << index << "_mold";
+      mold.name = name.str();
+      mold.target = transformed(mesh_difference(box_mesh(lo, hi), part, "mold of the first end"), g.to_step);
+      plan.steps.push_back(std::move(mold));
+      ++index;
+    }
+    FabricationStep step;
+    step.index = index;
+    step.kind = g.kind;
+    step.label = g.label;
+    step.charts = g.charts;
+    std::sort(step.charts.begin(), step.charts.end());
+    step.a_deg = g.kind == StepKind::side ? label_angle_deg(g.label, side_count) : 0.0;
+    step.direction = group_direction(g);
+    step.machine_to_step = g.to_step;
+    std::ostringstream name;
+    name.width(2);
+    name.fill('0');
+    name << index;
+    name.width(0);
+    name << '_' << step_kind_name(g.kind);
+    if (g.kind == StepKind::side) name << "_A" << format_angle(step.a_deg);
+    step.name = name.str();
+    for (int f = 0; f < part.num_faces(); ++f) {
+      if (!g.reached[f] || milled[f]) continue;
+      milled[f] = 1;
+      (face_label[f] == g.label ? step.own_area : step.wrong_direction_area) += areas[f];
+    }
+    plan.wrong_direction_area += step.wrong_direction_area;
+    const double result_volume = signed_volume(results[i]);
+    step.volume_removed = previous_volume - result_volume;
+    step.stock = transformed(previous, g.to_step);
+    step.target = transformed(results[i], g.to_step);
+    previous = std::move(results[i]);
+    previous_volume = result_volume;
+    plan.steps.push_back(std::move(step));
+    ++index;
+  }
+  for (int f = 0; f < part.num_faces(); ++f)
+    if (!milled[f]) plan.unmilled_area += areas[f];
+
+  plan.final_part = std::move(previous);
+  plan.model_volume = signed_volume(part);
+  plan.final_volume = previous_volume;
+  plan.waste_volume = plan.final_volume - plan.model_volume;
+  if (!plan.final_part.vertices.empty()) {
+    const std::vector<double> d = details_internal::nearest_distances(part, plan.final_part.vertices);
+    for (double v : d) plan.waste_max_thickness = std::max(plan.waste_max_thickness, v);
+  }
+  plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return plan;
+}
+
+}  // namespace rotomill

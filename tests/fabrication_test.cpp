@@ -1,0 +1,153 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Fabrication sequence (paper 3.5): frames, the stock, removal solids, ordering, and whole plans
+// on a box whose answer is known.
+#include "rotomill/charts.h"
+#include "rotomill/errors.h"
+#include "rotomill/fabrication.h"
+#include "rotomill/mesh.h"
+#include "rotomill/segmentation.h"
+#include "support/shapes.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace rotomill {
+namespace {
+
+TEST(StepTransform, TurnsEveryLabelDirectionToPlusZ) {
+  const int n = 12;
+  const std::vector<Vec3> dirs = label_directions(n);
+  for (int label = 0; label < n + 2; ++label) {
+    const Mat4 t = step_transform(label, n);
+    const Mat3 r = t.block<3, 3>(0, 0);
+    EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
+    EXPECT_LT((r * r.transpose() - Mat3::Identity()).norm(), 1e-12);
+    EXPECT_LT((r * dirs[label] - Vec3::UnitZ()).norm(), 1e-12) << "label " << label;
+    if (label < n) EXPECT_LT((r * Vec3::UnitX() - Vec3::UnitX()).norm(), 1e-12) << "side steps keep the rotary axis";
+  }
+}
+
+TEST(Stock, CylinderIsAValidSolidOfTheRightVolume) {
+  StockOptions stock;
+  stock.diameter = 50.0;
+  stock.length = 80.0;
+  const int segments = 64;
+  const Mesh m = stock_cylinder(stock, segments);
+  std::string problem;
+  EXPECT_TRUE(is_valid_solid(m, &problem)) << problem;
+  const double polygon_area = 0.5 * segments * std::sin(2.0 * M_PI / segments) * 25.0 * 25.0;
+  EXPECT_NEAR(signed_volume(m), polygon_area * 80.0, 1e-6);
+}
+
+TEST(HeightGridSolid, IsClosedOutwardAndHasTheIntegralAsVolume) {
+  HeightGrid grid;
+  grid.x0 = -5.0;
+  grid.y0 = -3.0;
+  grid.spacing = 0.5;
+  grid.nx = 21;
+  grid.ny = 13;
+  grid.z.resize(grid.nx * grid.ny);
+  // A tilted plane (integrated exactly by the piecewise-linear surface), clamped to the top on
+  // the first and last columns so that column merging is exercised.
+  for (int j = 0; j < grid.ny; ++j)
+    for (int i = 0; i < grid.nx; ++i) grid.z[i + grid.nx * j] = (i < 3 || i > 17) ? 4.0 : 1.0 + 0.1 * i + 0.05 * j;
+  const Mesh solid = height_grid_solid(grid, -2.0, 4.0);
+  std::string problem;
+  ASSERT_TRUE(is_valid_solid(solid, &problem)) << problem;
+  double expected = 0.0;  // cell by cell: the mean of the two triangles' corner averages
+  for (int j = 0; j + 1 < grid.ny; ++j)
+    for (int i = 0; i + 1 < grid.nx; ++i) {
+      const double z00 = grid.at(i, j), z10 = grid.at(i + 1, j), z01 = grid.at(i, j + 1), z11 = grid.at(i + 1, j + 1);
+      const double mean = 0.5 * ((z00 + z10 + z11) / 3.0 + (z00 + z11 + z01) / 3.0);
+      expected += (mean + 2.0) * grid.spacing * grid.spacing;
+    }
+  EXPECT_NEAR(signed_volume(solid), expected, 1e-9);
+  EXPECT_NEAR(grid.height(-5.0 + 0.5 * 5.25, -3.0 + 0.5 * 2.5), 1.0 + 0.1 * 5.25 + 0.05 * 2.5, 1e-12);
+}
+
+TEST(ConflictOrder, FollowsEquationEightAndItsTieBreak) {
+  // Milling 0 before 1 would take 5 mm2 of chart 1; milling 1 first costs nothing.
+  const std::vector<std::vector<double>> m = {{0, 5, 0}, {0, 0, 0}, {0, 0, 0}};
+  const std::vector<int> order = conflict_order(m);
+  ASSERT_EQ(order.size(), 3u);
+  EXPECT_EQ(order[0], 1) << "ties on cost go to the chart others conflict with most (gain 5)";
+  EXPECT_DOUBLE_EQ(order_cost(m, order), 0.0);
+  EXPECT_DOUBLE_EQ(order_cost(m, {0, 1, 2}), 5.0);
+  // A cross-conflict cannot be avoided: the cheaper direction goes first.
+  const std::vector<std::vector<double>> cross = {{0, 2}, {7, 0}};
+  EXPECT_EQ(conflict_order(cross), (std::vector<int>{0, 1}));
+}
+
+// A box labelled by its face normals: +Z, +Y, -Z, -Y are the side labels 0..3 (N = 4), +-X the ends.
+struct LabelledBox {
+  Mesh mesh;
+  std::vector<int> labels;
+  std::vector<Chart> charts;
+};
+
+LabelledBox labelled_box() {
+  LabelledBox box;
+  box.mesh = test::make_subdivided_box(Vec3(-20, -12, -12), Vec3(20, 12, 12), 6);
+  const std::vector<Vec3> normals = face_normals(box.mesh);
+  const std::vector<Vec3> dirs = label_directions(4);
+  for (const Vec3& n : normals) {
+    int best = 0;
+    for (int l = 1; l < 6; ++l)
+      if (n.dot(dirs[l]) > n.dot(dirs[best])) best = l;
+    box.labels.push_back(best);
+  }
+  box.charts = charts_of(box.mesh, face_adjacency(box.mesh), box.labels, 4);
+  return box;
+}
+
+TEST(PlanFabrication, BoxGivesFourSidesTwoEndsAndAMold) {
+  const LabelledBox box = labelled_box();
+  StockOptions stock;  // 60 x 100 mm
+  FabricationOptions options;
+  options.grid_spacing = 0.5;
+  if (std::getenv("PAD")) options.pad = std::atof(std::getenv("PAD"));
+  const FabricationPlan plan = plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, options);
+  ASSERT_EQ(plan.steps.size(), 7u);
+  std::vector<double> angles;
+  for (const FabricationStep& s : plan.steps)
+    if (s.kind == StepKind::side) angles.push_back(s.a_deg);
+  std::sort(angles.begin(), angles.end());
+  EXPECT_EQ(angles, (std::vector<double>{0, 90, 180, 270}));
+  EXPECT_EQ(plan.steps[4].kind, StepKind::top) << "equal end areas: the top goes first";
+  EXPECT_EQ(plan.steps[5].kind, StepKind::mold);
+  EXPECT_EQ(plan.steps[6].kind, StepKind::bottom);
+  EXPECT_NEAR(plan.wrong_direction_area, 0.0, 1e-9);
+  EXPECT_NEAR(plan.unmilled_area, 0.0, 1e-9);
+  for (const FabricationStep& s : plan.steps) {
+    std::string problem;
+    EXPECT_TRUE(is_valid_solid(s.target, &problem)) << s.name << ": " << problem;
+    if (s.kind == StepKind::mold) continue;
+    EXPECT_TRUE(is_valid_solid(s.stock, &problem)) << s.name << ": " << problem;
+    EXPECT_LE(signed_volume(s.target), signed_volume(s.stock) + 1e-6) << s.name;
+    EXPECT_GT(s.volume_removed, 0.0) << s.name;
+    EXPECT_GE(signed_volume(s.target), plan.model_volume - 1e-6) << s.name << " keeps the part";
+  }
+  // Consecutive steps hand over the same solid in two frames.
+  for (std::size_t i = 0; i + 1 < plan.steps.size(); ++i) {
+    const FabricationStep& a = plan.steps[i];
+    const FabricationStep* b = &plan.steps[i + 1];
+    if (a.kind == StepKind::mold) continue;
+    if (b->kind == StepKind::mold) b = &plan.steps[i + 2];
+    EXPECT_NEAR(signed_volume(a.target), signed_volume(b->stock), 1e-6);
+  }
+  // The box is what is left, up to the thin wedges along its edges.
+  EXPECT_GE(plan.waste_volume, -1e-6);
+  EXPECT_LT(plan.waste_volume, 0.01 * plan.model_volume);
+}
+
+TEST(PlanFabrication, RejectsAPartThatDoesNotFitTheStock) {
+  const LabelledBox box = labelled_box();
+  StockOptions stock;
+  stock.diameter = 30.0;  // the box's corners are 17 mm from the axis
+  EXPECT_THROW((void)plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, {}), InfeasibleError);
+}
+
+}  // namespace
+}  // namespace rotomill

@@ -11,12 +11,27 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <new>
 
 namespace {
 
 using namespace rotomill;
+
+// Options of the fabrication sequence (paper 3.5, docs/fabrication.md).
+void add_fabrication_options(CLI::App& plan, FabricationOptions& f) {
+  plan.add_option("--wall-angle", f.wall_angle_deg, "Walls around each chart lean this far from the milling direction [deg]")
+      ->capture_default_str()->check(CLI::Range(1.0, 80.0));
+  plan.add_option("--fabrication-grid", f.grid_spacing, "Spacing of the height grid of each step's removal region [mm]")
+      ->capture_default_str()->check(CLI::Range(0.02, 5.0));
+  plan.add_option("--clearance", f.clearance, "A step keeps this far from surfaces it does not mill [mm]")
+      ->capture_default_str()->check(CLI::Range(0.01, 10.0));
+  const std::map<std::string, FirstEnd> ends{{"top", FirstEnd::top}, {"bottom", FirstEnd::bottom}, {"larger", FirstEnd::larger}};
+  plan.add_option("--first-end", f.first_end, "End milled first: top (+X), bottom (-X) or larger (the larger end region)")
+      ->transform(CLI::CheckedTransformer(ends, CLI::ignore_case))
+      ->default_str("larger");
+}
 
 void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::string& output, bool& quiet,
                       double& model_length, bool& no_scale) {
@@ -80,6 +95,7 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
                   "Restored faces must lean at least this far from parallel to their milling direction [deg]")
       ->capture_default_str()->check(CLI::Range(0.0, 89.0));
   plan.add_flag("--segment-only", o.segment_only, "Stop before the fabrication sequence");
+  add_fabrication_options(plan, o.fabrication);
 }
 
 int run(int argc, char** argv) {

@@ -9,7 +9,9 @@
 //     (the tilted walls of paper Fig. 10b: the tool reaches every chart point, border included);
 //   * the clearance envelope: every column is cleared down to `clearance` above the highest part
 //     surface within `clearance` of it, so the stock between walls (the wedges the reference
-//     leaves, spec 12) comes off without the tool touching surfaces of other charts.
+//     leaves, spec 12) comes off without the tool touching surfaces of other charts;
+// raised back over the surfaces of other charts that their own direction mills (`protected`
+// faces), so a wall steeper than the cones never exposes them to the wrong direction (3.5.2).
 // The target of a step is stock ∩ (part ∪ {z <= H}), so the part itself is never cut.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
@@ -20,6 +22,7 @@
 #include "rotomill/types.h"
 
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace rotomill {
@@ -31,8 +34,9 @@ struct FabricationOptions {
   double wall_angle_deg = 25.0;      // degrees in [1, 80]: walls lean this far from the milling direction (paper Fig. 10b, --wall-angle)
   double grid_spacing = 0.25;        // mm > 0: spacing of the height grid that carries each step's walls and clearance (--fabrication-grid)
   double clearance = 0.5;            // mm > 0: a step stays this far (sideways and above) from surfaces it does not mill (--clearance)
-  double floor_offset = 0.02;        // mm > 0: chart floors of the removal region sit this far inside the part, so the part's own surface is what remains
-  double conflict_tolerance = 0.05;  // mm >= 0: a face counts as milled by a step when its centroid lies within this of the step's removal region
+  double floor_offset = 0.05;        // mm > 0: chart floors of the removal region sit this far inside the part, so the part's own surface is what remains
+  double protect_offset = 0.05;      // mm > 0: surfaces of other charts that their own direction mills stay covered by this much stock
+  double conflict_tolerance = 0.02;  // mm, below both offsets: a face counts as milled by a step when its centroid lies within this of the step's removal region
   double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side
   int stock_segments = 256;          // >= 16: facets around the stock cylinder (256 on a 60 mm stock: 0.002 mm chord error)
   FirstEnd first_end = FirstEnd::larger;  // --first-end top|bottom; larger = the end region of larger area first
@@ -69,10 +73,12 @@ struct RemovalDomain {
   double clear_floor = 0.0;         // the clearance envelope never goes below this height (z), mm
 };
 
-// H for a step: cones from the faces `floor_faces` of `part` (already in the step frame) and the
-// clearance envelope of the whole part, per the header comment. Deterministic.
+// H for a step: cones from the faces `floor_faces` of `part` (already in the step frame), the
+// clearance envelope of the whole part, and the cover over `protected_faces`, per the header
+// comment. Deterministic.
 [[nodiscard]] HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces,
-                                         const RemovalDomain& domain, const FabricationOptions& options);
+                                         const std::vector<int>& protected_faces, const RemovalDomain& domain,
+                                         const FabricationOptions& options);
 
 // The closed, outward-oriented solid {z_bottom <= z <= H(x, y)} over the grid: the grid surface
 // on top, vertical sides and a flat bottom. Columns of x whose heights are all at `z_top` beyond
@@ -125,6 +131,7 @@ struct FabricationPlan {
   double waste_volume = 0.0;                      // final - model, mm3 (stock left on the part)
   double waste_max_thickness = 0.0;               // largest distance from the final part to the model, mm
   FirstEnd first_end = FirstEnd::top;             // the end milled first (top or bottom)
+  std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (heights, reach, chain, unions, mold, waste)
   double seconds = 0.0;
 };
 

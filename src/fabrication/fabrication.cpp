@@ -2,6 +2,7 @@
 // The fabrication sequence (paper 3.5): removal regions per milling direction, conflict matrix and
 // order (3.5.2), the stock chain of exact Booleans, the two ends and the mold (3.5.3).
 #include "details/nearest_distance.h"
+#include "fabrication/exact_solid.h"
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
 #include "rotomill/mesh.h"
@@ -11,8 +12,6 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -131,6 +130,12 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
                                  int side_count, const StockOptions& stock, const FabricationOptions& options,
                                  Progress* progress) {
   const auto start = std::chrono::steady_clock::now();
+  FabricationPlan plan;
+  auto lap = [&plan, last = start](const char* name) mutable {
+    const auto now = std::chrono::steady_clock::now();
+    plan.timings.emplace_back(name, std::chrono::duration<double>(now - last).count());
+    last = now;
+  };
   if (static_cast<int>(face_label.size()) != part.num_faces())
     throw Error("plan_fabrication: one label per face is required");
   std::string problem;
@@ -163,6 +168,15 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   }
 
   const auto adjacency = face_adjacency(part);
+  // Visibility of every face from every step's direction (machine frame).
+  const VisibilityScene scene(part);
+  const std::vector<double> areas = face_areas(part);
+  std::vector<FaceBitset> visible(groups.size());
+  for (std::size_t k = 0; k < groups.size(); ++k) visible[k] = scene.visible_faces(group_direction(groups[k]));
+  std::vector<char> seen_by_own(part.num_faces(), 0);
+  for (std::size_t k = 0; k < groups.size(); ++k)
+    for (int f : groups[k].faces) seen_by_own[f] = visible[k].test(f);
+
   if (progress) progress->start_bar(static_cast<long>(4 * groups.size()));
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
     Group& g = groups[k];
@@ -170,26 +184,28 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     g.domain = g.kind == StepKind::side
                    ? side_domain(stock, options, box.min.x(), box.max.x())
                    : end_domain(stock, options, end_level(step_part, adjacency, face_label, g.faces));
-    g.heights = removal_heights(step_part, g.faces, g.domain, options);
+    // Surfaces of other charts that their own step mills stay covered; the rest (hidden from
+    // their own direction) may be milled from here rather than not at all (paper 3.5.3).
+    std::vector<int> covered;
+    for (int f = 0; f < part.num_faces(); ++f)
+      if (face_label[f] != g.label && seen_by_own[f]) covered.push_back(f);
+    g.heights = removal_heights(step_part, g.faces, covered, g.domain, options);
     if (progress) progress->advance();
   });
+  lap("heights");
 
   // Which faces each step mills: exposed to its direction and inside its removal region.
-  const VisibilityScene scene(part);
-  const std::vector<double> areas = face_areas(part);
-  for (Group& g : groups) {
-    const Vec3 d = group_direction(g);
-    const FaceBitset visible = scene.visible_faces(d);
+  for (std::size_t k = 0; k < groups.size(); ++k) {
+    Group& g = groups[k];
     g.reached.assign(part.num_faces(), 0);
     const Mat3 r = g.to_step.block<3, 3>(0, 0);
     for (int f = 0; f < part.num_faces(); ++f) {
-      if (!visible.test(f)) continue;
+      if (!visible[k].test(f)) continue;
       const Vec3 c = r * scene.centroids()[f];
       g.reached[f] = c.z() >= g.heights.height(c.x(), c.y()) - options.conflict_tolerance;
     }
   }
 
-  FabricationPlan plan;
   plan.surface_area = 0.0;
   for (double a : areas) plan.surface_area += a;
   // Conflict matrix of eq. 6 between the side groups, compared by label (spec 12.4).
@@ -230,6 +246,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     second_group = top_first ? bottom : top;
     plan.first_end = top_first ? FirstEnd::top : FirstEnd::bottom;
   }
+  lap("reach");
   std::vector<int> sequence;
   for (int c : side_order) sequence.push_back(side_groups[c]);
   if (first_group >= 0) sequence.push_back(first_group);
@@ -243,32 +260,33 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
     const Group& g = groups[k];
     kept[k] = transformed(height_grid_solid(g.heights, g.domain.z_bottom, g.domain.z_top), g.to_step.inverse());
-    if (std::getenv("ROTOMILL_DEBUG_FAB")) {
-      std::string why;
-      if (!is_valid_solid(kept[k], &why)) fprintf(stderr, "kept %zu invalid: %s\n", k, why.c_str());
-    }
     if (progress) progress->advance();
   });
-  std::vector<Mesh> envelope(sequence.size());
+  // Exact coordinates along the chain; rounded to doubles only for the outputs.
+  using fabrication_internal::ExactSolid;
+  auto step_what = [&](std::size_t i, const char* operation) {
+    const Group& g = groups[sequence[i]];
+    return std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) + ", label " +
+           std::to_string(g.label) + "): " + operation;
+  };
+  std::vector<ExactSolid> envelope(sequence.size());
   {
-    Mesh current = stock_cylinder(stock, options.stock_segments);
+    ExactSolid current(stock_cylinder(stock, options.stock_segments), "stock");
     for (std::size_t i = 0; i < sequence.size(); ++i) {
-      const Group& g = groups[sequence[i]];
-      current = mesh_intersection(current, kept[sequence[i]],
-                                  std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) +
-                                      ", label " + std::to_string(g.label) + "): stock with the removal region");
+      current = ExactSolid::intersect(current, ExactSolid(kept[sequence[i]], step_what(i, "removal region")),
+                                      step_what(i, "stock with the removal region"));
       envelope[i] = current;
       if (progress) progress->advance();
     }
   }
+  lap("chain");
+  const ExactSolid exact_part(part, "fabrication: the part");
   std::vector<Mesh> results(sequence.size());
   tbb::parallel_for(std::size_t{0}, sequence.size(), [&](std::size_t i) {
-    const Group& g = groups[sequence[i]];
-    results[i] = mesh_union(part, envelope[i],
-                            std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) +
-                                ", label " + std::to_string(g.label) + "): part with the remaining stock");
+    results[i] = ExactSolid::unite(exact_part, envelope[i], step_what(i, "part with the remaining stock")).to_mesh();
     if (progress) progress->advance();
   });
+  lap("unions");
 
   std::vector<char> milled(part.num_faces(), 0);
   Mesh previous = stock_cylinder(stock, options.stock_segments);
@@ -334,6 +352,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   for (int f = 0; f < part.num_faces(); ++f)
     if (!milled[f]) plan.unmilled_area += areas[f];
 
+  lap("steps");
   plan.final_part = std::move(previous);
   plan.model_volume = signed_volume(part);
   plan.final_volume = previous_volume;
@@ -342,6 +361,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     const std::vector<double> d = details_internal::nearest_distances(part, plan.final_part.vertices);
     for (double v : d) plan.waste_max_thickness = std::max(plan.waste_max_thickness, v);
   }
+  lap("waste");
   plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return plan;
 }

@@ -171,8 +171,8 @@ double HeightGrid::height(double x, double y) const {
   return z00 + fv * (z01 - z00) + fu * (z11 - z01);
 }
 
-HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces, const RemovalDomain& domain,
-                           const FabricationOptions& options) {
+HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces, const std::vector<int>& protected_faces,
+                           const RemovalDomain& domain, const FabricationOptions& options) {
   if (!(options.grid_spacing > 0.0) || !(options.clearance > 0.0) || !(options.wall_angle_deg >= 1.0 && options.wall_angle_deg <= 80.0))
     throw InputError("fabrication options: grid spacing and clearance must be positive and the wall angle in [1, 80] degrees");
   if (!(domain.x_max > domain.x_min && domain.y_max > domain.y_min && domain.z_top > domain.z_bottom))
@@ -219,6 +219,7 @@ HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces
   spread_cones(grid, rise, cone, source);
 
   const std::vector<double> clear = clearance_envelope(part, grid, options.clearance);
+  const std::vector<double> cover = floor_envelope(part, protected_faces, grid);
   HeightGrid out{grid.x0, grid.y0, h, grid.nx, grid.ny, std::vector<double>(count)};
   const double lowest = domain.z_bottom + std::max(1.0, h);  // keeps the solid's top above its bottom
   for (int j = 0; j < grid.ny; ++j)
@@ -227,7 +228,8 @@ HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces
       const double x = grid.x(i);
       const bool clearing = x >= domain.clear_x_min && x <= domain.clear_x_max;
       const double cleared = clearing ? std::max(clear[p], domain.clear_floor) : domain.z_top;
-      out.z[p] = std::clamp(std::min(cone[p], cleared), lowest, domain.z_top);
+      const double covered = cover[p] == -kInfinity ? -kInfinity : cover[p] + options.protect_offset;
+      out.z[p] = std::clamp(std::max(std::min(cone[p], cleared), covered), lowest, domain.z_top);
     }
   return out;
 }

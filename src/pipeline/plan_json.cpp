@@ -2,6 +2,8 @@
 // plan.json: the machine-readable plan (schema in docs/plan-json.md).
 #include "rotomill/pipeline.h"
 
+#include "pipeline/steps_output.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -202,6 +204,10 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                     {"constrained_faces", r.details.constrained_faces},
                     {"fallback_vertices", r.details.fallback_vertices},
                     {"iterations", r.details.iterations}};
+  if (r.fabricated) {
+    doc["fabrication"] = pipeline_internal::fabrication_json(r.fabrication, o.fabrication);
+    doc["steps"] = pipeline_internal::steps_json(r.fabrication);
+  }
   ordered_json timings = ordered_json::object();
   double total_time = 0.0;
   for (const auto& [name, seconds] : r.timings) {

@@ -50,6 +50,67 @@ std::string step_target_file(const FabricationStep& step) {
   return step.kind == StepKind::mold ? "steps/" + step.name + ".stl" : "steps/" + step.name + "_target.stl";
 }
 
+namespace {
+
+nlohmann::ordered_json rows(const Mat4& m) {
+  nlohmann::ordered_json out = nlohmann::ordered_json::array();
+  for (int i = 0; i < 4; ++i) out.push_back({m(i, 0), m(i, 1), m(i, 2), m(i, 3)});
+  return out;
+}
+
+const char* first_end_name(FirstEnd end) {
+  return end == FirstEnd::top ? "top" : end == FirstEnd::bottom ? "bottom" : "larger";
+}
+
+}  // namespace
+
+nlohmann::ordered_json steps_json(const FabricationPlan& plan) {
+  nlohmann::ordered_json steps = nlohmann::ordered_json::array();
+  for (const FabricationStep& s : plan.steps) {
+    nlohmann::ordered_json step = {{"index", s.index},
+                                   {"kind", step_kind_name(s.kind)},
+                                   {"label", s.label},
+                                   {"charts", s.charts},
+                                   {"a_deg", s.a_deg},
+                                   {"direction", {s.direction.x(), s.direction.y(), s.direction.z()}},
+                                   {"transform", rows(s.machine_to_step)},
+                                   {"stock", s.kind == StepKind::mold ? nlohmann::ordered_json(nullptr)
+                                                                      : nlohmann::ordered_json(step_stock_file(s))},
+                                   {"target", step_target_file(s)},
+                                   {"volume_removed_mm3", s.volume_removed},
+                                   {"own_area_mm2", s.own_area},
+                                   {"wrong_direction_area_mm2", s.wrong_direction_area},
+                                   {"setup", setup_line(s, plan.first_end)}};
+    steps.push_back(std::move(step));
+  }
+  return steps;
+}
+
+nlohmann::ordered_json fabrication_json(const FabricationPlan& plan, const FabricationOptions& options) {
+  nlohmann::ordered_json timings = nlohmann::ordered_json::object();
+  for (const auto& [name, seconds] : plan.timings) timings[name] = seconds;
+  const double area = plan.surface_area > 0.0 ? plan.surface_area : 1.0;
+  const double volume = plan.model_volume > 0.0 ? plan.model_volume : 1.0;
+  return {{"first_end", first_end_name(plan.first_end)},
+          {"side_labels", plan.side_labels},
+          {"conflicts_mm2", plan.conflicts},
+          {"order_cost_mm2", plan.order_cost},
+          {"wrong_direction_area_mm2", plan.wrong_direction_area},
+          {"wrong_direction_area_fraction", plan.wrong_direction_area / area},
+          {"unmilled_area_mm2", plan.unmilled_area},
+          {"unmilled_area_fraction", plan.unmilled_area / area},
+          {"model_volume_mm3", plan.model_volume},
+          {"final_volume_mm3", plan.final_volume},
+          {"waste_volume_mm3", plan.waste_volume},
+          {"waste_volume_fraction", plan.waste_volume / volume},
+          {"waste_max_thickness_mm", plan.waste_max_thickness},
+          {"wall_angle_deg", options.wall_angle_deg},
+          {"grid_spacing_mm", options.grid_spacing},
+          {"clearance_mm", options.clearance},
+          {"timings_s", timings},
+          {"seconds", plan.seconds}};
+}
+
 void write_fabrication(const FabricationPlan& plan, const std::filesystem::path& directory) {
   namespace fs = std::filesystem;
   const fs::path final_dir = directory / "steps";

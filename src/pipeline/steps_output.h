@@ -4,6 +4,8 @@
 
 #include "rotomill/fabrication.h"
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <string>
 
@@ -13,6 +15,10 @@ namespace rotomill::pipeline_internal {
 // stock is empty for the mold, whose target is "steps/NN_mold.stl".
 std::string step_stock_file(const FabricationStep& step);
 std::string step_target_file(const FabricationStep& step);
+
+// plan.json's "steps" array and "fabrication" summary (docs/plan-json.md).
+nlohmann::ordered_json steps_json(const FabricationPlan& plan);
+nlohmann::ordered_json fabrication_json(const FabricationPlan& plan, const FabricationOptions& options);
 
 // Writes DIR/steps/ (every step's stock and target, binary STL in the step frame) and
 // DIR/setup.md. The steps directory is filled under a temporary name and renamed onto

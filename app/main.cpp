@@ -70,6 +70,11 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
   plan.add_option("--max-orphan-fraction", o.charts.max_orphan_fraction,
                   "Keep a small chart when more than this fraction of it is seen by none of its neighbours' directions; 1 = always merge")
       ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  plan.add_flag("--no-redirected-merge", [&o](std::int64_t) { o.charts.redirect_merges = false; },
+                "Dissolve small charts by the flood only, even into neighbours that cannot see their faces");
+  plan.add_option("--merge-max-turn", o.charts.merge_max_turn_deg,
+                  "Largest turn of a neighbour's direction when a small chart is merged into it [deg]")
+      ->capture_default_str()->check(CLI::Range(0.0, 180.0));
   plan.add_flag("--no-reaim", [&o](std::int64_t) { o.reaim_charts = false; },
                 "Keep each chart's graph-cut direction after the small-chart clean-up");
   plan.add_flag("--no-boundary-smoothing", [&o](std::int64_t) { o.smooth_boundaries = false; },

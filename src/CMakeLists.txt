@@ -18,6 +18,8 @@ add_library(rotomill
   segmentation/segmentation.cpp
   charts/charts.cpp
   charts/chart_cleanup.cpp
+  charts/chart_dissolve.cpp
+  charts/chart_merge.cpp
   charts/chart_reaim.cpp
   charts/boundary_smoothing.cpp
   charts/boundary_field.cpp

@@ -145,16 +145,29 @@ TEST(Charts, SmallChartThatWouldBeOrphanedIsKeptOnRequest) {
     patch += in_patch;
   }
   ASSERT_GT(patch, 0);
-  std::vector<int> merged = labels, kept = labels;
-  ChartOptions keep;
+  std::vector<int> merged = labels, kept = labels, redirected = labels;
+  ChartOptions flood_only;
+  flood_only.redirect_merges = false;  // the paper's merge
+  ChartOptions keep = flood_only;
   keep.max_orphan_fraction = 0.5;
-  const CleanupResult a = remove_small_charts(box, seg.side_visibility, merged, {}, kSides);
+  const CleanupResult a = remove_small_charts(box, seg.side_visibility, merged, flood_only, kSides);
   const CleanupResult b = remove_small_charts(box, seg.side_visibility, kept, keep, kSides);
   EXPECT_EQ(a.removed_charts, 1);
   EXPECT_GT(a.lost_visibility_faces, 0);
+  EXPECT_EQ(a.redirected_merges, 0);
   EXPECT_EQ(b.removed_charts, 0);
   EXPECT_EQ(b.lost_visibility_faces, 0);
   EXPECT_EQ(kept, labels);
+  // With redirected merges (the default) the blind rest of the face turns to the patch's
+  // direction, the best aligned of those that see the whole face: +Z, label 0.
+  const CleanupResult c = remove_small_charts(box, seg.side_visibility, redirected, {}, kSides);
+  EXPECT_EQ(c.removed_charts, 1);
+  EXPECT_EQ(c.redirected_merges, 1);
+  EXPECT_EQ(c.lost_visibility_faces, 0);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (normals[f].z() > 0.9) {
+      EXPECT_EQ(redirected[f], 0) << f;
+    }
 }
 
 // Re-aiming: the +Z chart of a box given a direction that cannot see it (99 degrees) turns to the
@@ -300,6 +313,71 @@ TEST_F(HandLabelledBox, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
     }
 }
 
+// A small chart that no neighbour's direction sees, on the box [-1,1] x [-2,2] x [-0.5,0.5] (28
+// units of area): the +Y side (2 units, label 30) between the +Z side (8 units, label 0) and a
+// chart made of the -Z and -Y sides (10 units, label 63 = 189 deg, which sees both). Labels 0
+// and 63 cannot see +Y faces, so the flood (the paper's merge) leaves the +Y side hidden. No
+// direction sees -Y and +Y together, so the redirected merge joins the +Y side to the +Z side,
+// turned to the best-aligned direction that sees both: 8 cos t + 2 sin t is largest at 14.04 deg,
+// label 5 (15 deg). Limited to 10 deg of turn, label 3 (9 deg); limited to 0 deg, the flood.
+TEST(Charts, RedirectedMergeTurnsTheNeighbourThatSeesBoth) {
+  const Mesh box = test::make_subdivided_box(Vec3(-1, -2, -0.5), Vec3(1, 2, 0.5), 8);
+  const VisibilityScene scene(box);
+  const EndRegions ends = end_regions_of(box, scene);
+  const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
+  const std::vector<Vec3> normals = face_normals(box);
+  std::vector<int> before = end_labels(box, ends);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (before[f] < 0) before[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 30 : 63;
+  ChartOptions options;
+  options.min_chart_area = 0.1;  // only the +Y side (7.1%) is below it
+  auto run = [&](const ChartOptions& o, std::vector<int>& out) {
+    out = before;
+    return remove_small_charts(box, visibility, out, o, kSides);
+  };
+  // +Y and +Z faces on `label`, everything else unchanged.
+  auto expect_merged = [&](const std::vector<int>& out, int label) {
+    for (int f = 0; f < box.num_faces(); ++f)
+      EXPECT_EQ(out[f], before[f] == 30 || before[f] == 0 ? label : before[f]) << f;
+  };
+  std::vector<int> flooded, any_turn, limited, no_turn;
+  ChartOptions flood_only = options;
+  flood_only.redirect_merges = false;
+  const CleanupResult a = run(flood_only, flooded);
+  EXPECT_EQ(a.removed_charts, 1);
+  EXPECT_EQ(a.redirected_merges, 0);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (before[f] == 30) {
+      EXPECT_FALSE(visibility[flooded[f]].test(f)) << f;  // orphaned
+    }
+
+  const CleanupResult b = run(options, any_turn);
+  EXPECT_EQ(b.removed_charts, 1);
+  EXPECT_EQ(b.redirected_merges, 1);
+  EXPECT_EQ(b.lost_visibility_faces, 0);
+  EXPECT_NEAR(b.redirected_hidden_gain, 2.0, 1e-9);
+  EXPECT_EQ(b.charts_after, 4);  // +Z and +Y, -Z and -Y, top, bottom
+  expect_merged(any_turn, 5);
+
+  options.merge_max_turn_deg = 10.0;
+  const CleanupResult c = run(options, limited);
+  EXPECT_EQ(c.redirected_merges, 1);
+  EXPECT_EQ(c.lost_visibility_faces, 0);
+  expect_merged(limited, 3);
+
+  options.merge_max_turn_deg = 0.0;
+  const CleanupResult d = run(options, no_turn);
+  EXPECT_EQ(d.redirected_merges, 0);
+  EXPECT_EQ(no_turn, flooded);
+
+  // Deterministic, and nothing small is left to remove.
+  std::vector<int> again;
+  options.merge_max_turn_deg = 180.0;
+  (void)run(options, again);
+  EXPECT_EQ(again, any_turn);
+  EXPECT_EQ(remove_small_charts(box, visibility, any_turn, options, kSides).removed_charts, 0);
+}
+
 TEST(Charts, RejectsBadInput) {
   const Mesh box = test::make_box(Vec3::Constant(-1), Vec3::Constant(1));
   const VisibilityScene scene(box);
@@ -307,6 +385,9 @@ TEST(Charts, RejectsBadInput) {
   std::vector<int> labels(box.num_faces(), 0);
   ChartOptions options;
   options.min_chart_area = 1.5;
+  EXPECT_THROW((void)remove_small_charts(box, visibility, labels, options, kSides), InputError);
+  options.min_chart_area = 0.01;
+  options.merge_max_turn_deg = 181.0;
   EXPECT_THROW((void)remove_small_charts(box, visibility, labels, options, kSides), InputError);
   std::vector<int> short_labels(3, 0);
   EXPECT_THROW((void)remove_small_charts(box, visibility, short_labels, {}, kSides), Error);

@@ -29,6 +29,8 @@ struct Chart {
 struct ChartOptions {
   double min_chart_area = 0.01;  // side charts below this fraction of the total surface area are merged away (--min-chart-area)
   double max_orphan_fraction = 1.0;  // a small chart is kept when more than this fraction of its area is seen by none of its side neighbours' directions (1 = always merge)
+  bool redirect_merges = true;       // when the flood dissolve leaves faces unseen, merge the small chart whole into a neighbour turned to a direction that sees more (--no-redirected-merge)
+  double merge_max_turn_deg = 180.0; // largest turn of that neighbour's direction, degrees in [0, 180] (180: any side direction; --merge-max-turn)
 };
 
 // Connected components of same-label faces over shared edges: one chart id per face, ids in
@@ -52,6 +54,8 @@ struct CleanupResult {
   std::vector<int> kept_small_charts;   // ids (in charts_of the output) of side charts still below the
                                         // threshold: they touch no other side chart
   int passes = 0;                       // merge passes run
+  int redirected_merges = 0;            // of removed_charts, those merged whole into a neighbour turned to a new direction
+  double redirected_hidden_gain = 0.0;  // hidden area those merges saved against the flood dissolve, mesh units squared
 };
 
 // Removes the side charts smaller than options.min_chart_area of the total area (paper 3.3.3).
@@ -59,10 +63,16 @@ struct CleanupResult {
 // reassigned face or neighbouring side chart, preferring a label whose direction sees it
 // (`side_visibility`, N sets as in Segmentation): first a flood with seeing labels only, then a
 // sweep of the faces left with the largest n . d (ties: lowest label).
+// When that flood leaves faces that some side direction sees on a label that does not see them
+// (and options.redirect_merges), the small chart is instead merged whole into the side neighbour
+// and the side label (within merge_max_turn_deg of the neighbour's) that hide the least area of
+// the two charts together, if that is less than the flood hides; ties: largest sum a n.d, then
+// lowest chart id and label. The neighbour's faces all take that label.
 // End-region charts (labels N, N+1) are never removed and never receive faces. Smallest charts
 // first (ties by lowest id), repeated until no side chart below the threshold has a side
 // neighbour. `labels`: #F labels in [0, N+1], updated in place. Deterministic.
-// Throws InputError when min_chart_area is outside [0, 1], Error on size mismatches.
+// Throws InputError when min_chart_area is outside [0, 1] or merge_max_turn_deg outside [0, 180],
+// Error on size mismatches.
 CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
                                   std::vector<int>& labels, const ChartOptions& options, int side_count);
 

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Small-chart removal (paper 3.3.3): dissolve side charts below the area threshold into their
-// neighbours, from the border inwards, preferring directions that see the face.
+// neighbours, from the border inwards, preferring directions that see the face; when that leaves
+// faces unseen, merge the chart whole into a neighbour turned to a direction that sees more.
 #include "rotomill/charts.h"
 
+#include "cleanup_detail.h"
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
 #include "rotomill/segmentation.h"
@@ -15,72 +17,15 @@
 namespace rotomill {
 namespace {
 
-struct Context {
-  const std::vector<std::array<int, 3>>& adjacency;
-  const std::vector<Vec3>& normals;
-  const std::vector<double>& areas;
-  const std::vector<Vec3>& directions;
-  const std::vector<FaceBitset>& visibility;
-  int side_count;
-};
+using cleanup_detail::Context;
 
-// Relabels every face of `chart` (all carrying chart.label in `labels`) from its border with other
-// side charts inwards; a face only ever takes the label of an adjacent face that already carries
-// a side label other than the chart's (a neighbouring chart or an already relabelled face).
-// Phase 1 floods breadth-first with labels that see the face: a face is taken as soon as one of
-// its neighbours offers a label that sees it (the largest n . d among those, then the lowest
-// label). Phase 2 sweeps the faces left (no adjacent label sees them) breadth-first with the
-// largest n . d, then the lowest label.
-void dissolve(const Context& context, const Chart& chart, std::vector<int>& labels, std::vector<int>& stamp,
-              int pass_stamp) {
-  const int old = chart.label;
-  auto offers = [&](int g) { return g >= 0 && labels[g] != old && is_side_label(labels[g], context.side_count); };
-  // Best label offered to f by its neighbours; `visible_only` skips labels that do not see f.
-  auto best_label = [&](int f, bool visible_only) {
-    int best = -1;
-    double best_dot = 0.0;
-    for (int g : context.adjacency[f]) {
-      if (!offers(g)) continue;
-      const int l = labels[g];
-      if (visible_only && !context.visibility[l].test(f)) continue;
-      const double dot = context.normals[f].dot(context.directions[l]);
-      if (best < 0 || dot > best_dot || (dot == best_dot && l < best)) best = l, best_dot = dot;
-    }
-    return best;
-  };
-  for (int phase = 0; phase < 2; ++phase) {
-    const bool visible_only = phase == 0;
-    std::vector<int> queue;
-    // Seeds in face order: chart faces with an offering neighbour (stamp marks queued faces).
-    for (int f : chart.faces)
-      if (labels[f] == old && best_label(f, visible_only) >= 0) {
-        queue.push_back(f);
-        stamp[f] = pass_stamp * 2 + phase;
-      }
-    for (std::size_t head = 0; head < queue.size(); ++head) {
-      const int f = queue[head];
-      if (labels[f] != old) continue;  // queued twice
-      const int label = best_label(f, visible_only);
-      if (label < 0) continue;  // phase 1: nothing that sees it yet; a later neighbour may queue it again
-      labels[f] = label;
-      for (int g : context.adjacency[f]) {
-        if (g < 0 || labels[g] != old) continue;
-        if (visible_only ? context.visibility[label].test(g) : stamp[g] != pass_stamp * 2 + phase) {
-          stamp[g] = pass_stamp * 2 + phase;
-          queue.push_back(g);
-        }
-      }
-    }
-  }
-}
-
-}  // namespace
-
-CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
-                                  std::vector<int>& labels, const ChartOptions& options, int side_count) {
+void check_input(const Mesh& working, const std::vector<FaceBitset>& side_visibility, const std::vector<int>& labels,
+                 const ChartOptions& options, int side_count) {
   const int num = working.num_faces();
   if (!(options.min_chart_area >= 0.0 && options.min_chart_area <= 1.0))
     throw InputError("--min-chart-area must be in [0, 1], got " + std::to_string(options.min_chart_area));
+  if (!(options.merge_max_turn_deg >= 0.0 && options.merge_max_turn_deg <= 180.0))
+    throw InputError("--merge-max-turn must be in [0, 180] degrees, got " + std::to_string(options.merge_max_turn_deg));
   if (static_cast<int>(labels.size()) != num)
     throw Error("remove_small_charts: " + std::to_string(labels.size()) + " labels for " + std::to_string(num) +
                 " faces");
@@ -91,14 +36,44 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
     if (set.size() != num) throw Error("remove_small_charts: visibility set size does not match the mesh");
   for (int l : labels)
     if (l < 0 || l > side_count + 1) throw Error("remove_small_charts: label " + std::to_string(l) + " out of range");
+}
 
+// Area of a chart that none of its side neighbours' directions sees: merging would orphan it.
+double orphan_fraction(const Chart& chart, const std::vector<Chart>& charts, const std::vector<FaceBitset>& visibility,
+                       const std::vector<double>& areas) {
+  double orphan = 0.0;
+  for (int f : chart.faces) {
+    bool seen = false;
+    for (int n : chart.neighbors)
+      if (charts[n].kind == ChartKind::side && visibility[charts[n].label].test(f)) {
+        seen = true;
+        break;
+      }
+    if (!seen) orphan += areas[f];
+  }
+  return chart.area > 0.0 ? orphan / chart.area : 0.0;
+}
+
+}  // namespace
+
+CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
+                                  std::vector<int>& labels, const ChartOptions& options, int side_count) {
+  check_input(working, side_visibility, labels, options, side_count);
+  const int num = working.num_faces();
   const std::vector<std::array<int, 3>> adjacency = face_adjacency(working);
   const std::vector<Vec3> normals = face_normals(working);
   const std::vector<double> areas = face_areas(working);
   const std::vector<Vec3> directions = label_directions(side_count);
+  std::vector<std::uint8_t> seen(num, 0);
+  for (const FaceBitset& set : side_visibility)
+    for (int f = 0; f < num; ++f) seen[f] |= static_cast<std::uint8_t>(set.test(f));
   double total = 0.0;
   for (double a : areas) total += a;
-  const Context context{adjacency, normals, areas, directions, side_visibility, side_count};
+  const Context context{adjacency, normals, areas, directions, side_visibility, seen, side_count};
+  // Largest turn of a neighbour's direction in a redirected merge, in labels.
+  const int max_turn = options.redirect_merges
+                           ? static_cast<int>(std::floor(options.merge_max_turn_deg * side_count / 360.0 + 1e-9))
+                           : -1;
 
   const std::vector<int> input_labels = labels;
   CleanupResult result;
@@ -108,45 +83,47 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
   std::vector<int> stamp(num, -1);
   int face_stamp = 0;
 
-  auto has_side_neighbor = [&](const Chart& chart) {
-    return std::any_of(chart.neighbors.begin(), chart.neighbors.end(),
-                       [&](int n) { return charts[n].kind == ChartKind::side; });
-  };
+  auto side_neighbor = [&](int n) { return charts[n].kind == ChartKind::side; };
   // Each pass dissolves at least its first candidate, so the chart count drops every pass (the
   // faces join existing neighbours; no chart is created): at most charts_before passes.
   for (int guard = 0; guard <= result.charts_before; ++guard) {
     std::vector<int> small;
-    // Area of a chart that none of its side neighbours' directions sees: merging would orphan it.
-    auto orphan_fraction = [&](const Chart& chart) {
-      double orphan = 0.0;
-      for (int f : chart.faces) {
-        bool seen = false;
-        for (int n : chart.neighbors)
-          if (charts[n].kind == ChartKind::side && side_visibility[charts[n].label].test(f)) {
-            seen = true;
-            break;
-          }
-        if (!seen) orphan += areas[f];
-      }
-      return chart.area > 0.0 ? orphan / chart.area : 0.0;
-    };
     for (const Chart& chart : charts)
-      if (chart.kind == ChartKind::side && chart.area < result.threshold_area && has_side_neighbor(chart) &&
-          (options.max_orphan_fraction >= 1.0 || orphan_fraction(chart) <= options.max_orphan_fraction))
+      if (chart.kind == ChartKind::side && chart.area < result.threshold_area &&
+          std::any_of(chart.neighbors.begin(), chart.neighbors.end(), side_neighbor) &&
+          (options.max_orphan_fraction >= 1.0 ||
+           orphan_fraction(chart, charts, side_visibility, areas) <= options.max_orphan_fraction))
         small.push_back(chart.id);
     if (small.empty()) break;
     std::sort(small.begin(), small.end(), [&](int a, int b) {
       return charts[a].area < charts[b].area || (charts[a].area == charts[b].area && a < b);
     });
-    // Several charts per pass, smallest first; a chart next to one already changed in this pass
-    // waits for the next pass, where its area and neighbours are up to date.
+    // Several charts per pass, smallest first. A chart waits for the next pass, where its area and
+    // neighbours are up to date, when it or one of its neighbours has changed in this pass.
     std::vector<std::uint8_t> touched(charts.size(), 0);
+    cleanup_detail::ScoreCache cache(context, charts);
     for (int c : small) {
-      if (touched[c]) continue;
-      dissolve(context, charts[c], labels, stamp, face_stamp++);
+      const Chart& chart = charts[c];
+      // A redirected merge rewrites a whole neighbour, so it needs the neighbours' faces up to date.
+      if (touched[c] || (max_turn >= 0 && std::any_of(chart.neighbors.begin(), chart.neighbors.end(),
+                                                      [&](int n) { return touched[n]; })))
+        continue;
+      cleanup_detail::dissolve(context, chart, labels, stamp, face_stamp++);
       ++result.removed_charts;
       touched[c] = 1;
-      for (int n : charts[c].neighbors) touched[n] = 1;
+      for (int n : chart.neighbors) touched[n] = 1;
+      const cleanup_detail::LabelScore flood = cleanup_detail::current_score(context, chart.faces, labels);
+      if (max_turn < 0 || flood.hidden <= 0.0) continue;
+      const cleanup_detail::RedirectedMerge merge =
+          cleanup_detail::best_redirected_merge(context, charts, chart, flood, max_turn, cache);
+      if (merge.chart < 0) continue;
+      // The small chart joins the neighbour whole and both take the new label; the neighbour's own
+      // neighbours now border a changed chart.
+      for (int f : chart.faces) labels[f] = merge.label;
+      for (int f : charts[merge.chart].faces) labels[f] = merge.label;
+      for (int n : charts[merge.chart].neighbors) touched[n] = 1;
+      ++result.redirected_merges;
+      result.redirected_hidden_gain += merge.hidden_gain;
     }
     ++result.passes;
     charts = charts_of(working, adjacency, labels, side_count);

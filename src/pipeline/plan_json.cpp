@@ -148,7 +148,11 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                           {"reassigned_faces", r.cleanup.reassigned_faces},
                           {"lost_visibility_faces", r.cleanup.lost_visibility_faces},
                           {"lost_visibility_area_mm2", r.cleanup.lost_visibility_area},
-                          {"kept_small_charts", r.cleanup.kept_small_charts}};
+                          {"kept_small_charts", r.cleanup.kept_small_charts},
+                          {"redirect_merges", o.charts.redirect_merges},
+                          {"merge_max_turn_deg", o.charts.merge_max_turn_deg},
+                          {"redirected_merges", r.cleanup.redirected_merges},
+                          {"redirected_hidden_gain_mm2", r.cleanup.redirected_hidden_gain}};
   doc["chart_reaim"] = {{"enabled", o.reaim_charts},
                         {"max_turn_deg", o.reaim_max_turn_deg},
                         {"reaimed_charts", r.reaim.reaimed_charts},

@@ -1,0 +1,76 @@
+// Internal pieces of the small-chart clean-up (include/rotomill/charts.h, remove_small_charts);
+// not a public header. Method: docs/charts.md.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/charts.h"
+#include "rotomill/types.h"
+#include "rotomill/visibility.h"
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace rotomill::cleanup_detail {
+
+// Per-face data of the mesh being cleaned, shared by the dissolve flood and the merge choice.
+struct Context {
+  const std::vector<std::array<int, 3>>& adjacency;
+  const std::vector<Vec3>& normals;
+  const std::vector<double>& areas;
+  const std::vector<Vec3>& directions;       // N + 2 label directions
+  const std::vector<FaceBitset>& visibility;  // N side visibility sets
+  const std::vector<std::uint8_t>& seen;      // 1 when some side direction sees the face
+  int side_count;
+};
+
+// How well one side label serves a set of faces: `hidden` = area of the faces that some side
+// direction sees but this one does not (faces no side direction sees are hidden under every
+// label and left out), `fidelity` = sum of a_f n_f . d (the complement of eq. 4's data term).
+struct LabelScore {
+  double hidden = 0.0;
+  double fidelity = 0.0;
+};
+
+// The score of every side label (N entries) for `faces`.
+[[nodiscard]] std::vector<LabelScore> label_scores(const Context& context, const std::vector<int>& faces);
+
+// The score of `faces` under the labels they carry in `labels`.
+[[nodiscard]] LabelScore current_score(const Context& context, const std::vector<int>& faces,
+                                       const std::vector<int>& labels);
+
+// Flood dissolve of one chart into its side neighbours (the paper's border-inwards reassignment,
+// seeing labels first). Changes only the faces of `chart`.
+void dissolve(const Context& context, const Chart& chart, std::vector<int>& labels, std::vector<int>& stamp,
+              int pass_stamp);
+
+// A merge of a whole small chart into one side neighbour that is turned to `label` at the same
+// time (-1 chart: none better than the flood dissolve).
+struct RedirectedMerge {
+  int chart = -1;           // the neighbour that absorbs the small chart
+  int label = -1;           // the side label both then carry
+  double hidden_gain = 0.0;  // hidden area saved against the flood dissolve, mesh units squared
+};
+
+// Scores of a chart, computed once per chart and pass (label_scores of its faces).
+class ScoreCache {
+ public:
+  ScoreCache(const Context& context, const std::vector<Chart>& charts) : context_(context), charts_(charts) {}
+  const std::vector<LabelScore>& of(int chart);
+
+ private:
+  const Context& context_;
+  const std::vector<Chart>& charts_;
+  std::vector<std::vector<LabelScore>> scores_;
+};
+
+// The best merge of `small` (a side chart) into one of its side neighbours whose label may be
+// changed to any side label within max_turn labels of its own: the least hidden area over the two
+// charts, then the largest fidelity, then the lowest chart id and label. It is returned only when it
+// hides less area than `flood` (the score of the small chart's faces after the flood dissolve, the
+// neighbours keeping their labels).
+[[nodiscard]] RedirectedMerge best_redirected_merge(const Context& context, const std::vector<Chart>& charts,
+                                                    const Chart& small, const LabelScore& flood, int max_turn,
+                                                    ScoreCache& cache);
+
+}  // namespace rotomill::cleanup_detail

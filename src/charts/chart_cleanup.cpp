@@ -80,8 +80,7 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
   result.threshold_area = options.min_chart_area * total;
   std::vector<Chart> charts = charts_of(working, adjacency, labels, side_count);
   result.charts_before = static_cast<int>(charts.size());
-  std::vector<int> stamp(num, -1);
-  int face_stamp = 0;
+  cleanup_detail::Marks marks(num);
 
   auto side_neighbor = [&](int n) { return charts[n].kind == ChartKind::side; };
   // Each pass dissolves at least its first candidate, so the chart count drops every pass (the
@@ -108,19 +107,19 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
       if (touched[c] || (max_turn >= 0 && std::any_of(chart.neighbors.begin(), chart.neighbors.end(),
                                                       [&](int n) { return touched[n]; })))
         continue;
-      cleanup_detail::dissolve(context, chart, labels, stamp, face_stamp++);
+      cleanup_detail::dissolve(context, chart, labels, marks);
       ++result.removed_charts;
       touched[c] = 1;
       for (int n : chart.neighbors) touched[n] = 1;
       const cleanup_detail::LabelScore flood = cleanup_detail::current_score(context, chart.faces, labels);
       if (max_turn < 0 || flood.hidden <= 0.0) continue;
       const cleanup_detail::RedirectedMerge merge =
-          cleanup_detail::best_redirected_merge(context, charts, chart, flood, max_turn, cache);
+          cleanup_detail::best_redirected_merge(context, charts, chart, flood, max_turn, result.threshold_area, cache,
+                                                labels, marks);
       if (merge.chart < 0) continue;
-      // The small chart joins the neighbour whole and both take the new label; the neighbour's own
-      // neighbours now border a changed chart.
-      for (int f : chart.faces) labels[f] = merge.label;
-      for (int f : charts[merge.chart].faces) labels[f] = merge.label;
+      // The small chart joins the neighbour, both turned to the new label, and hand the faces it
+      // does not see to the charts around them: the neighbour's own neighbours change too.
+      for (const auto& [f, label] : merge.relabel) labels[f] = label;
       for (int n : charts[merge.chart].neighbors) touched[n] = 1;
       ++result.redirected_merges;
       result.redirected_hidden_gain += merge.hidden_gain;

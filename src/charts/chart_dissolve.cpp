@@ -14,9 +14,9 @@ namespace rotomill::cleanup_detail {
 // its neighbours offers a label that sees it (the largest n . d among those, then the lowest
 // label). Phase 2 sweeps the faces left (no adjacent label sees them) breadth-first with the
 // largest n . d, then the lowest label.
-void dissolve(const Context& context, const Chart& chart, std::vector<int>& labels, std::vector<int>& stamp,
-              int pass_stamp) {
+void dissolve(const Context& context, const Chart& chart, std::vector<int>& labels, Marks& marks) {
   const int old = chart.label;
+  std::vector<int>& stamp = marks.queued;
   auto offers = [&](int g) { return g >= 0 && labels[g] != old && is_side_label(labels[g], context.side_count); };
   // Best label offered to f by its neighbours; `visible_only` skips labels that do not see f.
   auto best_label = [&](int f, bool visible_only) {
@@ -33,12 +33,13 @@ void dissolve(const Context& context, const Chart& chart, std::vector<int>& labe
   };
   for (int phase = 0; phase < 2; ++phase) {
     const bool visible_only = phase == 0;
+    const int mark = marks.next++;
     std::vector<int> queue;
     // Seeds in face order: chart faces with an offering neighbour (stamp marks queued faces).
     for (int f : chart.faces)
       if (labels[f] == old && best_label(f, visible_only) >= 0) {
         queue.push_back(f);
-        stamp[f] = pass_stamp * 2 + phase;
+        stamp[f] = mark;
       }
     for (std::size_t head = 0; head < queue.size(); ++head) {
       const int f = queue[head];
@@ -48,8 +49,8 @@ void dissolve(const Context& context, const Chart& chart, std::vector<int>& labe
       labels[f] = label;
       for (int g : context.adjacency[f]) {
         if (g < 0 || labels[g] != old) continue;
-        if (visible_only ? context.visibility[label].test(g) : stamp[g] != pass_stamp * 2 + phase) {
-          stamp[g] = pass_stamp * 2 + phase;
+        if (visible_only ? context.visibility[label].test(g) : stamp[g] != mark) {
+          stamp[g] = mark;
           queue.push_back(g);
         }
       }

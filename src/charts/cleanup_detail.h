@@ -39,17 +39,27 @@ struct LabelScore {
 [[nodiscard]] LabelScore current_score(const Context& context, const std::vector<int>& faces,
                                        const std::vector<int>& labels);
 
+// Per-face marks for the floods, so that no flood has to clear an array: a flood takes a fresh
+// value from `next` and a face is marked when its entry equals that value.
+struct Marks {
+  explicit Marks(int num_faces) : queued(num_faces, -1), visited(num_faces, -1) {}
+  std::vector<int> queued;   // dissolve(): faces queued in the current phase
+  std::vector<int> visited;  // connectivity checks
+  int next = 0;
+};
+
 // Flood dissolve of one chart into its side neighbours (the paper's border-inwards reassignment,
 // seeing labels first). Changes only the faces of `chart`.
-void dissolve(const Context& context, const Chart& chart, std::vector<int>& labels, std::vector<int>& stamp,
-              int pass_stamp);
+void dissolve(const Context& context, const Chart& chart, std::vector<int>& labels, Marks& marks);
 
 // A merge of a whole small chart into one side neighbour that is turned to `label` at the same
-// time (-1 chart: none better than the flood dissolve).
+// time; the faces of the two that `label` does not see are handed over to the charts around them
+// that see them (the flood of dissolve()) (-1 chart: none better than the flood dissolve).
 struct RedirectedMerge {
-  int chart = -1;           // the neighbour that absorbs the small chart
-  int label = -1;           // the side label both then carry
+  int chart = -1;            // the neighbour that absorbs the small chart
+  int label = -1;            // the side label it then carries
   double hidden_gain = 0.0;  // hidden area saved against the flood dissolve, mesh units squared
+  std::vector<std::array<int, 2>> relabel;  // (face, new label) for every face of the two charts
 };
 
 // Scores of a chart, computed once per chart and pass (label_scores of its faces).
@@ -64,13 +74,16 @@ class ScoreCache {
   std::vector<std::vector<LabelScore>> scores_;
 };
 
-// The best merge of `small` (a side chart) into one of its side neighbours whose label may be
-// changed to any side label within max_turn labels of its own: the least hidden area over the two
-// charts, then the largest fidelity, then the lowest chart id and label. It is returned only when it
-// hides less area than `flood` (the score of the small chart's faces after the flood dissolve, the
-// neighbours keeping their labels).
+// The best redirected merge of `small` (a side chart, already flood-dissolved in `labels`) into
+// one of its side neighbours, turned to a side label within max_turn labels of its own that sees
+// more of the small chart than the flood does: the least hidden area over the two charts, then the
+// largest fidelity, then the lowest chart id and label. The absorbing chart must stay connected
+// and keep at least min(min_area, its area). It is returned only when it hides less area than
+// `flood` (the score of the small chart's faces after the flood, the neighbours keeping their
+// labels). `labels` is used as scratch and given back unchanged.
 [[nodiscard]] RedirectedMerge best_redirected_merge(const Context& context, const std::vector<Chart>& charts,
                                                     const Chart& small, const LabelScore& flood, int max_turn,
-                                                    ScoreCache& cache);
+                                                    double min_area, ScoreCache& cache, std::vector<int>& labels,
+                                                    Marks& marks);
 
 }  // namespace rotomill::cleanup_detail

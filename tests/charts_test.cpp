@@ -313,6 +313,17 @@ TEST_F(HandLabelledBox, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
     }
 }
 
+// The box [-1,1] x [-2,2] x [-0.5,0.5] (28 units of area: +-Z sides 8, +-Y sides 2, ends 4), 8 x 8
+// quads per side, with its end regions (the +-X sides) and side visibility.
+class FlatBox : public ::testing::Test {
+ protected:
+  const Mesh box = test::make_subdivided_box(Vec3(-1, -2, -0.5), Vec3(1, 2, 0.5), 8);
+  const VisibilityScene scene{box};
+  const EndRegions ends = end_regions_of(box, scene);
+  const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
+  const std::vector<Vec3> normals = face_normals(box);
+};
+
 // A small chart that no neighbour's direction sees, on the box [-1,1] x [-2,2] x [-0.5,0.5] (28
 // units of area): the +Y side (2 units, label 30) between the +Z side (8 units, label 0) and a
 // chart made of the -Z and -Y sides (10 units, label 63 = 189 deg, which sees both). Labels 0
@@ -320,12 +331,7 @@ TEST_F(HandLabelledBox, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
 // direction sees -Y and +Y together, so the redirected merge joins the +Y side to the +Z side,
 // turned to the best-aligned direction that sees both: 8 cos t + 2 sin t is largest at 14.04 deg,
 // label 5 (15 deg). Limited to 10 deg of turn, label 3 (9 deg); limited to 0 deg, the flood.
-TEST(Charts, RedirectedMergeTurnsTheNeighbourThatSeesBoth) {
-  const Mesh box = test::make_subdivided_box(Vec3(-1, -2, -0.5), Vec3(1, 2, 0.5), 8);
-  const VisibilityScene scene(box);
-  const EndRegions ends = end_regions_of(box, scene);
-  const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
-  const std::vector<Vec3> normals = face_normals(box);
+TEST_F(FlatBox, RedirectedMergeTurnsTheNeighbourThatSeesBoth) {
   std::vector<int> before = end_labels(box, ends);
   for (int f = 0; f < box.num_faces(); ++f)
     if (before[f] < 0) before[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 30 : 63;
@@ -376,6 +382,38 @@ TEST(Charts, RedirectedMergeTurnsTheNeighbourThatSeesBoth) {
   (void)run(options, again);
   EXPECT_EQ(again, any_turn);
   EXPECT_EQ(remove_small_charts(box, visibility, any_turn, options, kSides).removed_charts, 0);
+}
+
+// The hand-over of a redirected merge, on the same box: the +Y side (label 30) lies between the
+// +Z side and the -Z side. The +Z side forms one chart with the -Y side on label 105 (315 deg,
+// sees both); the -Z side is on label 63 (189 deg). Neither sees +Y. The +Z chart turned to
+// label 5 (15 deg) sees +Y and +Z, and hands its -Y faces to the -Z chart, whose label sees them:
+// nothing is hidden. Turning the -Z chart to 165 deg would hide nothing either, but gains less
+// fidelity (the +Z chart was the worse aligned one). Without the hand-over the +Z chart could not
+// take the +Y side without hiding its -Y faces.
+TEST_F(FlatBox, RedirectedMergeHandsUnseenFacesToTheChartsAround) {
+  std::vector<int> labels = end_labels(box, ends);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (labels[f] < 0) labels[f] = normals[f].z() > 0.5 || normals[f].y() < -0.5 ? 105 : normals[f].y() > 0.5 ? 30 : 63;
+  const std::vector<int> before = labels;
+  ChartOptions options;
+  options.min_chart_area = 0.1;  // only the +Y side (2 of 28 units) is below it
+  const CleanupResult r = remove_small_charts(box, visibility, labels, options, kSides);
+  EXPECT_EQ(r.charts_before, 5);
+  EXPECT_EQ(r.removed_charts, 1);
+  EXPECT_EQ(r.redirected_merges, 1);
+  EXPECT_NEAR(r.redirected_hidden_gain, 2.0, 1e-9);
+  EXPECT_EQ(r.lost_visibility_faces, 0);
+  EXPECT_EQ(r.charts_after, 4);  // (+Y, +Z), (-Z, -Y), top, bottom
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (before[f] > kSides - 1) {
+      EXPECT_EQ(labels[f], before[f]) << f;  // end regions untouched
+    } else {
+      const int expected = normals[f].z() > 0.5 || normals[f].y() > 0.5 ? 5 : 63;
+      EXPECT_EQ(labels[f], expected) << f;
+      EXPECT_TRUE(visibility[labels[f]].test(f)) << f;
+    }
+  }
 }
 
 TEST(Charts, RejectsBadInput) {

@@ -25,7 +25,9 @@ TEST(StepTransform, TurnsEveryLabelDirectionToPlusZ) {
     EXPECT_NEAR(r.determinant(), 1.0, 1e-12);
     EXPECT_LT((r * r.transpose() - Mat3::Identity()).norm(), 1e-12);
     EXPECT_LT((r * dirs[label] - Vec3::UnitZ()).norm(), 1e-12) << "label " << label;
-    if (label < n) EXPECT_LT((r * Vec3::UnitX() - Vec3::UnitX()).norm(), 1e-12) << "side steps keep the rotary axis";
+    if (label < n) {
+      EXPECT_LT((r * Vec3::UnitX() - Vec3::UnitX()).norm(), 1e-12) << "side steps keep the rotary axis";
+    }
   }
 }
 
@@ -107,7 +109,6 @@ TEST(PlanFabrication, BoxGivesFourSidesTwoEndsAndAMold) {
   StockOptions stock;  // 60 x 100 mm
   FabricationOptions options;
   options.grid_spacing = 0.5;
-  if (std::getenv("PAD")) options.pad = std::atof(std::getenv("PAD"));
   const FabricationPlan plan = plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, options);
   ASSERT_EQ(plan.steps.size(), 7u);
   std::vector<double> angles;

@@ -32,6 +32,7 @@ struct DetailResult {
   int constrained_faces = 0;         // faces that entered the active set at some iteration
   int fallback_vertices = 0;         // vertices moved by the fallback blend toward the smoothed positions
   int iterations = 0;                // linearise-and-solve rounds run
+  int untangled_vertices = 0;        // vertices moved back toward the smoothed surface to remove self-intersections
   double seconds = 0.0;              // wall-clock time of the call
 };
 
@@ -51,6 +52,12 @@ struct DetailResult {
 [[nodiscard]] DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& detail_targets,
                                            const std::vector<int>& face_label, const std::vector<Vec3>& label_dirs,
                                            const DetailOptions& options = {});
+
+// Moves the vertices of self-intersecting faces of `restored` back toward `smoothed` (same
+// connectivity): halfway per round, fully in the last of `max_rounds`. The reconstruction may fold
+// thin features through each other; the smoothed mesh is taken to be free of self-intersections.
+// Returns the number of vertices moved. Throws Error when the connectivities differ.
+int untangle_self_intersections(Mesh& restored, const Mesh& smoothed, int max_rounds = 4);
 
 // The faces of `mesh` with unit normal . label_dirs[face_label[f]] < sin(min_draft_angle_deg), or
 // degenerate, ascending.

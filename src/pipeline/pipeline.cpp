@@ -226,7 +226,18 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     const std::vector<Vec3> targets = detail_targets(result.detail, result.charted.vertex_origin);
     result.details = recover_details(result.charted.mesh, targets, result.face_label,
                                      label_directions(options.segmentation.side_directions), options.details);
-    result.restored = result.details.restored;
+    DetailResult& d = result.details;
+    d.untangled_vertices = untangle_self_intersections(d.restored, result.charted.mesh);
+    if (d.untangled_vertices > 0) {  // the moved faces are counted again
+      d.unfixable_faces = height_field_violations(d.restored, result.face_label,
+                                                  label_directions(options.segmentation.side_directions),
+                                                  options.details.min_draft_angle_deg);
+      d.violating_faces = static_cast<int>(d.unfixable_faces.size());
+      const std::vector<double> areas = face_areas(d.restored);
+      d.violating_area = 0.0;
+      for (int f : d.unfixable_faces) d.violating_area += areas[f];
+    }
+    result.restored = d.restored;
   });
   // Charts measured on the final geometry: areas, and the area each chart's direction cannot see.
   timed("chart check", [&] {

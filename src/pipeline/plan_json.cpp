@@ -207,7 +207,8 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                     {"violating_area_fraction", restored_area > 0 ? r.details.violating_area / restored_area : 0.0},
                     {"constrained_faces", r.details.constrained_faces},
                     {"fallback_vertices", r.details.fallback_vertices},
-                    {"iterations", r.details.iterations}};
+                    {"iterations", r.details.iterations},
+                    {"untangled_vertices", r.details.untangled_vertices}};
   if (r.fabricated) {
     doc["fabrication"] = pipeline_internal::fabrication_json(r.fabrication, o.fabrication);
     doc["steps"] = pipeline_internal::steps_json(r.fabrication);

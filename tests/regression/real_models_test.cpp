@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Long real-model regression (ctest label "regression"): the whole pipeline with default options
 // on every shared model, checked by invariants rather than golden numbers.
+#include "rotomill/fabrication.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/pipeline.h"
@@ -74,10 +75,41 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   for (double a : plan.chart_hidden_area) hidden += a;
   RecordProperty("charts", static_cast<int>(plan.charts.size()));
   RecordProperty("hidden_percent", std::to_string(100.0 * hidden / total_area));
+  // Fabrication (paper 3.5): every step's solids are valid, each step only removes stock, one
+  // step's target is the next step's stock, the part is never cut, little stock is left on it.
+  ASSERT_TRUE(plan.fabricated);
+  const FabricationPlan& fab = plan.fabrication;
+  ASSERT_GE(fab.steps.size(), 3u);
+  const double part_volume = signed_volume(plan.restored);
+  double previous_target_volume = -1.0;
+  for (const FabricationStep& step : fab.steps) {
+    // Closed, manifold, outward. (Rounding the exact results to doubles can leave a few sliver
+    // faces crossing, so self-intersection is not asserted; docs/fabrication.md.)
+    const MeshReport target_report = inspect_mesh(step.target);
+    EXPECT_TRUE(target_report.closed() && target_report.manifold() && target_report.oriented()) << step.name;
+    EXPECT_GT(target_report.signed_volume, 0.0) << step.name;
+    if (step.kind == StepKind::mold) continue;
+    const MeshReport stock_report = inspect_mesh(step.stock);
+    EXPECT_TRUE(stock_report.closed() && stock_report.manifold() && stock_report.oriented()) << step.name;
+    const double stock_volume = signed_volume(step.stock), target_volume = signed_volume(step.target);
+    EXPECT_LE(target_volume, stock_volume + 1e-6) << step.name;
+    EXPECT_GE(target_volume, part_volume - 1e-6 * part_volume) << step.name << " cuts into the part";
+    if (previous_target_volume >= 0.0) EXPECT_NEAR(stock_volume, previous_target_volume, 1e-6 * stock_volume) << step.name;
+    previous_target_volume = target_volume;
+  }
+  EXPECT_LE(fab.waste_volume, 0.05 * fab.model_volume) << "stock left on the part";
+  EXPECT_GE(fab.waste_volume, -1e-6 * fab.model_volume);
+  RecordProperty("wrong_direction_percent", std::to_string(100.0 * fab.wrong_direction_area / fab.surface_area));
+  RecordProperty("waste_percent", std::to_string(100.0 * fab.waste_volume / fab.model_volume));
   // Outputs are written and readable.
   const auto dir = rotomill::test::fresh_temp_dir("regression-" + GetParam());
   write_plan(plan, options, dir);
   EXPECT_EQ(read_ply_face_int_property(dir / "segmentation.ply", "label"), plan.face_label);
+  for (const FabricationStep& step : fab.steps) {
+    const auto target = dir / "steps" / (step.kind == StepKind::mold ? step.name + ".stl" : step.name + "_target.stl");
+    EXPECT_EQ(read_mesh(target).num_faces(), step.target.num_faces()) << target;
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir / "setup.md"));
   std::filesystem::remove_all(dir);
 }
 

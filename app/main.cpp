@@ -4,10 +4,12 @@
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
 #include "rotomill/pipeline.h"
+#include "rotomill/simulation.h"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -82,6 +84,52 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
   plan.add_flag("--segment-only", o.segment_only, "Stop before the fabrication sequence");
 }
 
+// `rotomill verify DIR`: simulates the plan in DIR with real cutters (simulation.h).
+struct VerifyCommand {
+  CLI::App* command = nullptr;
+  std::string dir;
+  std::string tool = "ball:1";
+  std::string holder = "20x40";
+  VerifyOptions options;
+  bool quiet = false;
+  int threads = 0;
+};
+
+void add_verify_subcommand(CLI::App& app, VerifyCommand& v) {
+  v.command = app.add_subcommand("verify", "Simulate the milling of the plan in DIR; write verify.json, verify_deviation.ply, simulated.stl");
+  CLI::App& c = *v.command;
+  c.add_option("dir", v.dir, "Plan directory written by `rotomill plan` (contains plan.json)")->required();
+  c.add_option("--tool", v.tool, "Cutter KIND:DIAMETER[:FLUTE_LENGTH], KIND ball or flat [mm] (flute length default 20)")->capture_default_str();
+  c.add_option("--holder", v.holder, "Tool holder DIAMETERxLENGTH above the flutes, or none [mm]")->capture_default_str();
+  c.add_option("--resolution", v.options.simulation.resolution, "Voxel size and drop-cutter grid spacing [mm]")
+      ->capture_default_str()->check(CLI::Range(0.005, 10.0));
+  c.add_option("--tolerance", v.options.deviation.tolerance, "Deviation within +-tolerance counts as on target [mm]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
+  c.add_flag("-q,--quiet", v.quiet, "No progress output on stderr");
+  c.add_option("--threads", v.threads, "Worker threads, 0 = all cores (results do not depend on it)")
+      ->capture_default_str()->check(CLI::Range(0, 1024));
+}
+
+int run_verify(VerifyCommand& v) {
+  v.options.tool = parse_holder(v.holder, parse_tool(v.tool));
+  std::unique_ptr<tbb::global_control> thread_limit;
+  if (v.threads > 0)
+    thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, v.threads);
+  Progress progress(v.quiet);
+  const VerifySummary s = verify_plan(v.dir, v.options, progress);
+  for (const std::string& line : s.problems) std::fprintf(stderr, "rotomill: warning: %s\n", line.c_str());
+  if (!v.quiet) {
+    const DeviationReport& d = s.deviation;
+    std::fprintf(stderr, "[rotomill] material left: mean %.3f p95 %.3f max %.3f mm; gouge: mean %.3f p95 %.3f max %.3f mm; "
+                 "within %.3g mm: %.1f%% of the area; %d collision(s)\n",
+                 d.material_left.mean_mm, d.material_left.p95_mm, d.material_left.max_mm, d.gouge.mean_mm, d.gouge.p95_mm,
+                 d.gouge.max_mm, v.options.deviation.tolerance, 100.0 * d.within_tolerance_mm2 / std::max(d.area_mm2, 1e-300),
+                 s.simulation.collision_count());
+    std::fprintf(stderr, "[rotomill] wrote %s\n", (std::filesystem::path(v.dir) / "verify.json").string().c_str());
+  }
+  return 0;
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"RotoMill: automatic 4-axis milling plans from triangle meshes"};
   app.require_subcommand(1);
@@ -92,6 +140,8 @@ int run(int argc, char** argv) {
   double model_length = 0.0;
   int threads = 0;
   add_plan_options(*plan, options, input, output, quiet, model_length, no_scale);
+  VerifyCommand verify;
+  add_verify_subcommand(app, verify);
   plan->add_option("--threads", threads, "Worker threads, 0 = all cores (results do not depend on it)")
       ->capture_default_str()->check(CLI::Range(0, 1024));
   try {
@@ -102,6 +152,7 @@ int run(int argc, char** argv) {
     app.exit(e);
     return static_cast<int>(ExitCode::usage);
   }
+  if (verify.command->parsed()) return run_verify(verify);
   if (model_length > 0.0) {
     options.scale.mode = ScaleMode::model_length;
     options.scale.model_length = model_length;

@@ -28,6 +28,12 @@ add_library(rotomill
   pipeline/progress.cpp
   pipeline/pipeline.cpp
   pipeline/plan_json.cpp
+  simulation/tool.cpp
+  simulation/drop_cutter.cpp
+  simulation/voxel_milling.cpp
+  simulation/surface.cpp
+  simulation/deviation.cpp
+  simulation/verify_report.cpp
 )
 # CGAL-heavy translation units live in their own library so CGAL headers stay out of the rest.
 add_library(rotomill_cgal OBJECT

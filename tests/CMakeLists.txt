@@ -40,3 +40,6 @@ rotomill_add_test(cli_test)
 add_dependencies(cli_test rotomill_cli)
 # The long real-model regression (label "regression"), run by `make test` after the unit suite.
 rotomill_add_test(real_models_test regression)
+rotomill_add_test(simulation_test)
+target_link_libraries(simulation_test PRIVATE TBB::tbb)
+add_dependencies(simulation_test rotomill_cli)

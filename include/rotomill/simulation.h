@@ -1,0 +1,231 @@
+// RotoMill stage "simulation": verifies a plan by simulating the milling with real cutters.
+// A voxel bit grid in the machine frame starts as the stock cylinder; each step (in its own frame,
+// tool from +Z) removes every voxel above the swept surface of a ball or flat end mill that is
+// dropped onto the step's target (drop-cutter). The result is compared with the model.
+// Details, error bounds and the collision rules: docs/simulation.md.
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/progress.h"
+#include "rotomill/types.h"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace rotomill {
+
+// ---------------------------------------------------------------------------------------------
+// Tool model.
+
+enum class CutterShape { ball, flat };
+
+// An end mill: the cutter (flutes) of `diameter` and `flute_length`, then a cylindrical holder.
+struct Tool {
+  CutterShape shape = CutterShape::ball;  // ball or flat end (--tool ball:1, --tool flat:3)
+  double diameter = 1.0;         // cutter diameter, mm (--tool KIND:DIAMETER)
+  double flute_length = 20.0;    // length from the tip to the holder, mm (--tool KIND:DIAMETER:FLUTE)
+  double holder_diameter = 20.0; // holder cylinder diameter, mm; 0 = no holder (--holder 20x40, --holder none)
+  double holder_length = 40.0;   // holder length above the flutes, mm (the spindle above is not modelled)
+  [[nodiscard]] double radius() const { return 0.5 * diameter; }
+};
+
+// Parses "ball:1", "flat:3" or "ball:1:25" (kind, diameter mm, optional flute length mm) into a
+// copy of `tool` (the holder is kept). Throws UsageError naming the bad value.
+[[nodiscard]] Tool parse_tool(const std::string& spec, Tool tool = {});
+// Parses "20x40" (holder diameter x length, mm) or "none" into a copy of `tool`. Throws UsageError.
+[[nodiscard]] Tool parse_holder(const std::string& spec, Tool tool = {});
+// Height of the cutter's lower surface above its tip at horizontal distance rho from its axis
+// (0 <= rho <= radius): r - sqrt(r^2 - rho^2) for a ball, 0 for a flat end.
+[[nodiscard]] double cutter_profile(const Tool& tool, double rho);
+// "ball:1:20 holder 20x40" style one-line description.
+[[nodiscard]] std::string describe(const Tool& tool);
+
+// ---------------------------------------------------------------------------------------------
+// Height maps and the drop-cutter envelope (in a step frame, the tool comes from +Z).
+
+// A regular grid of heights: node (i, j) is at (x0 + i * spacing, y0 + j * spacing).
+struct HeightMap {
+  static constexpr double empty = -1.0e6;  // "nothing here": the tool may go down without limit
+  double x0 = 0.0, y0 = 0.0;  // position of node (0, 0), mm
+  double spacing = 0.1;       // node spacing, mm
+  int nx = 0, ny = 0;         // node counts
+  std::vector<double> z;      // nx * ny heights, node (i, j) at i + nx * j, mm
+
+  [[nodiscard]] double at(int i, int j) const { return z[static_cast<std::size_t>(i) + static_cast<std::size_t>(nx) * j]; }
+  [[nodiscard]] double x(int i) const { return x0 + i * spacing; }
+  [[nodiscard]] double y(int j) const { return y0 + j * spacing; }
+  // Bilinear interpolation; positions outside the grid are clamped to it.
+  [[nodiscard]] double sample(double px, double py) const;
+};
+
+// A grid covering [xmin, xmax] x [ymin, ymax] whose nodes are integer multiples of `spacing`
+// (so that grids of different steps and the voxel centres line up), filled with HeightMap::empty.
+[[nodiscard]] HeightMap make_height_map(double xmin, double xmax, double ymin, double ymax, double spacing);
+
+// Drop-cutter: sets every node of `tip` to the lowest tool-tip height at which the cutter (with
+// its shank going up) touches but does not penetrate any triangle of `target` (exact vertex, edge
+// and facet contacts; the triangles are bucketed on the grid so each node tests only nearby ones).
+// Nodes that no triangle can reach stay HeightMap::empty. `target` is in the grid's frame.
+void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip);
+
+// Swept surface: at each node, the lowest height of the cutter's lower surface over all tool
+// positions on the grid (erosion of `tip` by the cutter profile). Everything above it is removed.
+[[nodiscard]] HeightMap swept_surface(const HeightMap& tip, const Tool& tool);
+
+// ---------------------------------------------------------------------------------------------
+// Material model and simulation.
+
+// The stock cylinder about X centred at the origin (machine frame), as plan.json describes it.
+struct SimulationStock {
+  double diameter = 60.0;  // mm
+  double length = 100.0;   // mm, spans x in [-length/2, length/2]
+  double margin = 1.0;     // mm; the held end zones are |x| > length/2 - margin
+};
+
+// One milling step, in plan order.
+struct SimulationStep {
+  int index = 0;               // plan step index
+  std::string kind = "side";   // "side", "top" or "bottom" (mold steps are not simulated)
+  int label = -1;              // segmentation label (reported only)
+  Mat4 machine_to_step = Mat4::Identity();  // rigid: machine frame -> step frame (tool from +Z)
+  Mesh target;                 // solid that must remain after the step, step frame, mm
+};
+
+struct SimulationOptions {
+  double resolution = 0.1;          // voxel size and drop-cutter grid spacing, mm (--resolution)
+  double collision_tolerance = -1;  // holder penetrations shallower than this are ignored, mm; < 0 = resolution
+};
+
+// A bit grid of voxels in the machine frame, stored in 8x8x8 bricks. Voxel (i, j, k) has its
+// centre at ((first[0] + i) * spacing, (first[1] + j) * spacing, (first[2] + k) * spacing).
+struct VoxelGrid {
+  double spacing = 0.1;                 // mm
+  std::array<int, 3> first = {0, 0, 0}; // lattice index of voxel (0, 0, 0)
+  std::array<int, 3> size = {0, 0, 0};  // voxels along x, y, z
+  std::array<int, 3> bricks = {0, 0, 0};  // bricks along x, y, z (size rounded up to 8)
+  std::vector<std::uint64_t> words;     // 8 words per brick (one per z layer), bit x + 8 y
+
+  [[nodiscard]] bool solid(int i, int j, int k) const;
+  [[nodiscard]] Vec3 center(int i, int j, int k) const;
+  [[nodiscard]] long long count() const;  // solid voxels
+  [[nodiscard]] double volume() const { return static_cast<double>(count()) * spacing * spacing * spacing; }
+  // Trilinear interpolation of the 0/1 occupancy at p (mm); the part surface is the 0.5 level.
+  [[nodiscard]] double occupancy(const Vec3& p) const;
+};
+
+// Per-step outcome. A collision is an event the plan must not contain; it is reported, not fixed.
+struct StepReport {
+  int index = 0;
+  std::string kind;
+  int label = -1;
+  double removed_mm3 = 0.0;              // volume this step removed
+  long holder_collisions = 0;            // tool positions where the holder would cut the target
+  double holder_collision_area_mm2 = 0;  // those positions' area on the grid
+  double holder_max_depth_mm = 0.0;      // deepest holder penetration into the target
+  double end_zone_removed_mm3 = 0.0;     // side steps: volume cut inside the held end zones
+  double end_zone_max_depth_mm = 0.0;    // how far into an end zone the tool cut (along X)
+  double target_outside_stock_mm = 0.0;  // largest distance of a target vertex outside the stock
+  int target_faces = 0;
+  double seconds = 0.0;
+  [[nodiscard]] bool holder_collided() const { return holder_collisions > 0; }
+  [[nodiscard]] bool end_zone_collided() const { return end_zone_removed_mm3 > 0.0; }
+};
+
+struct SimulationResult {
+  VoxelGrid part;                 // the simulated part after all steps (machine frame)
+  double stock_mm3 = 0.0;         // voxelised stock volume
+  std::vector<StepReport> steps;  // one per simulated step, in order
+  [[nodiscard]] int collision_count() const;  // steps with a holder or end-zone collision (each counted per kind)
+};
+
+// Simulates the steps in order on the voxelised stock. Deterministic (independent of the thread
+// count). Throws InputError if a step's target is empty or its transform is not rigid.
+[[nodiscard]] SimulationResult simulate_plan(const SimulationStock& stock, const std::vector<SimulationStep>& steps,
+                                             const Tool& tool, const SimulationOptions& options,
+                                             Progress* progress = nullptr);
+
+// Closed, outward-oriented surface of the solid voxels (voxel faces, vertices split where voxels
+// touch only along an edge or a corner, then `smoothing_iterations` of Laplacian smoothing that
+// keeps every vertex within half a voxel of its lattice corner). Machine frame, mm.
+[[nodiscard]] Mesh extract_surface(const VoxelGrid& voxels, int smoothing_iterations = 4);
+
+// ---------------------------------------------------------------------------------------------
+// Deviation of the simulated part from the model.
+
+struct DeviationOptions {
+  double tolerance = 0.1;     // surface within +-tolerance counts as on target, mm (--tolerance)
+  double max_distance = 0.0;  // longest search along a normal, mm; 0 = the stock diameter
+};
+
+// Area-weighted statistics of one sign of the deviation (all values >= 0).
+struct DeviationStats {
+  double mean_mm = 0.0;  // mean over the area of that sign
+  double p95_mm = 0.0;   // 95th percentile by area
+  double max_mm = 0.0;
+  double area_mm2 = 0.0; // model area with this sign (beyond the tolerance or not)
+};
+
+struct DeviationReport {
+  std::vector<double> vertex_deviation;  // one per model vertex, mm: + material left, - gouge
+  DeviationStats material_left;          // deviation > 0
+  DeviationStats gouge;                  // deviation < 0 (magnitudes)
+  double area_mm2 = 0.0;                 // model surface area
+  double within_tolerance_mm2 = 0.0;     // area with |deviation| <= tolerance
+  double diagonal_mm = 0.0;              // model bounding-box diagonal
+  int unresolved_vertices = 0;           // no surface found within max_distance (deviation clamped)
+  double model_mm3 = 0.0;                // voxels inside the model
+  double left_beyond_model_mm3 = 0.0;    // solid voxels outside the model
+  double left_beyond_model_inner_mm3 = 0.0;  // the same, outside the held end zones
+  double gouged_mm3 = 0.0;               // empty voxels inside the model
+};
+
+// Signed deviation of the simulated part from `model` (machine frame, closed and outward oriented):
+// at each vertex, the distance along its normal to the 0.5 level of the voxel occupancy, positive
+// when the vertex is inside the simulated solid (material left), negative when outside (gouge).
+[[nodiscard]] DeviationReport measure_deviation(const SimulationResult& simulation, const Mesh& model,
+                                                const SimulationStock& stock, const DeviationOptions& options);
+
+// ---------------------------------------------------------------------------------------------
+// Verifying a plan directory written by `rotomill plan`.
+
+// What the simulation needs from DIR/plan.json (schema in docs/plan-json.md).
+struct PlanForVerify {
+  std::filesystem::path plan_file;
+  std::filesystem::path input_path;  // the input mesh as resolved
+  Mat4 transform = Mat4::Identity(); // input -> machine frame
+  SimulationStock stock;
+  std::vector<SimulationStep> steps; // side, top and bottom steps in plan order, targets loaded
+  int mold_steps = 0;                // skipped fixture steps
+};
+
+// Reads DIR/plan.json and every step target. Throws InputError (naming the file) for a missing or
+// malformed plan.json, a plan without steps, or a missing or unreadable STL; IoError as read_mesh.
+[[nodiscard]] PlanForVerify read_plan_for_verify(const std::filesystem::path& dir);
+
+struct VerifyOptions {
+  Tool tool;                     // --tool, --holder
+  SimulationOptions simulation;  // --resolution
+  DeviationOptions deviation;    // --tolerance
+};
+
+struct VerifySummary {
+  SimulationResult simulation;
+  DeviationReport deviation;
+  std::vector<std::string> problems;  // one line each: collisions, targets outside the stock
+};
+
+// Simulates the plan in DIR and writes DIR/verify.json, DIR/verify_deviation.ply (the model in
+// the machine frame with a per-vertex `deviation` property and colours) and DIR/simulated.stl,
+// each atomically. Throws as read_plan_for_verify, read_mesh, simulate_plan; IoError on writing.
+VerifySummary verify_plan(const std::filesystem::path& dir, const VerifyOptions& options, Progress& progress);
+
+// Writes a binary PLY of `mesh` with a per-vertex float property `deviation` (mm) and per-vertex
+// colours: green within +-tolerance, towards red for material left, towards blue for gouges
+// (saturated at 10 x tolerance). Atomic. Throws IoError.
+void write_deviation_ply(const std::filesystem::path& path, const Mesh& mesh, const std::vector<double>& deviation,
+                         double tolerance);
+
+}  // namespace rotomill

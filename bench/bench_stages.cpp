@@ -9,6 +9,7 @@
 //
 // Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [model.obj ...]   (default: ../shared/models)
 #include "rotomill/axis.h"
+#include "bench_timing.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/pipeline.h"
@@ -31,16 +32,8 @@ namespace {
 
 using namespace rotomill;
 
-double seconds_of(const std::function<void()>& work) {
-  const auto start = std::chrono::steady_clock::now();
-  work();
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
+using bench::median;
+using bench::seconds_of;
 
 struct Row {
   std::string stage;

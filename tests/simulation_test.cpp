@@ -4,6 +4,7 @@
 // hits the part, the closed simulated surface, determinism, and `rotomill verify` on a plan dir.
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
+#include "rotomill/mesh.h"
 #include "rotomill/simulation.h"
 #include "support/models.h"
 #include "support/shapes.h"
@@ -54,12 +55,6 @@ Mat4 bottom_frame() {
   m(2, 0) = -1;
   m(3, 3) = 1;
   return m;
-}
-
-Mesh transformed(const Mesh& mesh, const Mat4& t) {
-  Mesh out = mesh;
-  for (Vec3& v : out.vertices) v = t.topLeftCorner<3, 3>() * v + t.topRightCorner<3, 1>();
-  return out;
 }
 
 SimulationStep make_step(int index, const std::string& kind, const Mat4& frame, const Mesh& target_machine) {

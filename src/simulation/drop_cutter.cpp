@@ -230,6 +230,29 @@ void sliding_extreme(const double* in, int n, int h, double* out, bool maximum) 
   }
 }
 
+double swept_height_at(const HeightMap& tip, const Tool& tool, double x, double y, double stop) {
+  const double r = tool.radius() + 1e-9;
+  const int i0 = std::max(0, static_cast<int>(std::ceil((x - r - tip.x0) / tip.spacing)));
+  const int i1 = std::min(tip.nx - 1, static_cast<int>(std::floor((x + r - tip.x0) / tip.spacing)));
+  const int j0 = std::max(0, static_cast<int>(std::ceil((y - r - tip.y0) / tip.spacing)));
+  const int j1 = std::min(tip.ny - 1, static_cast<int>(std::floor((y + r - tip.y0) / tip.spacing)));
+  const bool ball = tool.shape == CutterShape::ball;
+  double best = std::numeric_limits<double>::infinity();
+  for (int j = j0; j <= j1; ++j) {
+    const double dy = tip.y(j) - y;
+    for (int i = i0; i <= i1; ++i) {
+      const double dx = tip.x(i) - x;
+      const double d2 = dx * dx + dy * dy;
+      if (d2 > r * r) continue;
+      const double t = tip.at(i, j);
+      if (t >= best) continue;
+      best = std::min(best, ball ? t + cutter_profile(tool, std::sqrt(std::min(d2, tool.radius() * tool.radius()))) : t);
+      if (best < stop) return best;
+    }
+  }
+  return std::isfinite(best) ? best : tip.sample(x, y);
+}
+
 HolderEnvelope holder_envelope(const Mesh& target, const HeightMap& grid, double radius) {
   HolderEnvelope env;
   env.factor = std::max(1, static_cast<int>(std::floor(radius / (25.0 * grid.spacing))));

@@ -3,6 +3,7 @@
 // verify_deviation.ply and simulated.stl.
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
+#include "rotomill/mesh.h"
 #include "rotomill/simulation.h"
 
 #include <nlohmann/json.hpp>
@@ -31,14 +32,6 @@ Mat4 read_matrix(const json& rows, const std::string& where) {
   }
   if (!m.allFinite()) throw std::runtime_error(where + " is not finite");
   return m;
-}
-
-Mesh transformed(const Mesh& mesh, const Mat4& t) {
-  Mesh out = mesh;
-  for (Vec3& v : out.vertices) v = t.topLeftCorner<3, 3>() * v + t.topRightCorner<3, 1>();
-  if (t.topLeftCorner<3, 3>().determinant() < 0.0)
-    for (Face& f : out.faces) std::swap(f[1], f[2]);
-  return out;
 }
 
 ordered_json stats_json(const DeviationStats& s, double diagonal) {
@@ -159,7 +152,9 @@ VerifySummary verify_plan(const fs::path& dir, const VerifyOptions& options, Pro
   std::vector<std::pair<std::string, double>> timings;
   progress.stage("read plan");
   const PlanForVerify plan = read_plan_for_verify(dir);
-  const Mesh model = transformed(read_mesh(plan.input_path), plan.transform);
+  Mesh model = transformed(read_mesh(plan.input_path), plan.transform);
+  if (plan.transform.topLeftCorner<3, 3>().determinant() < 0.0)
+    for (Face& f : model.faces) std::swap(f[1], f[2]);
   if (model.empty()) throw InputError(plan.input_path.string() + ": the input mesh has no faces");
   timings.emplace_back("read", progress.finish_stage());
 

@@ -230,27 +230,46 @@ void sliding_extreme(const double* in, int n, int h, double* out, bool maximum) 
   }
 }
 
-double swept_height_at(const HeightMap& tip, const Tool& tool, double x, double y, double stop) {
+TipIndex make_tip_index(const HeightMap& tip) {
+  TipIndex index;
+  index.tip = &tip;
+  index.bx = (tip.nx + TipIndex::block - 1) / TipIndex::block;
+  index.by = (tip.ny + TipIndex::block - 1) / TipIndex::block;
+  index.min.assign(static_cast<std::size_t>(index.bx) * index.by, std::numeric_limits<double>::infinity());
+  for (int j = 0; j < tip.ny; ++j)
+    for (int i = 0; i < tip.nx; ++i) {
+      double& m = index.min[static_cast<std::size_t>(i / TipIndex::block) + static_cast<std::size_t>(index.bx) * (j / TipIndex::block)];
+      m = std::min(m, tip.at(i, j));
+    }
+  return index;
+}
+
+bool swept_below(const TipIndex& index, const Tool& tool, double x, double y, double z) {
+  const HeightMap& tip = *index.tip;
   const double r = tool.radius() + 1e-9;
+  const bool ball = tool.shape == CutterShape::ball;
   const int i0 = std::max(0, static_cast<int>(std::ceil((x - r - tip.x0) / tip.spacing)));
   const int i1 = std::min(tip.nx - 1, static_cast<int>(std::floor((x + r - tip.x0) / tip.spacing)));
   const int j0 = std::max(0, static_cast<int>(std::ceil((y - r - tip.y0) / tip.spacing)));
   const int j1 = std::min(tip.ny - 1, static_cast<int>(std::floor((y + r - tip.y0) / tip.spacing)));
-  const bool ball = tool.shape == CutterShape::ball;
-  double best = std::numeric_limits<double>::infinity();
-  for (int j = j0; j <= j1; ++j) {
-    const double dy = tip.y(j) - y;
-    for (int i = i0; i <= i1; ++i) {
-      const double dx = tip.x(i) - x;
-      const double d2 = dx * dx + dy * dy;
-      if (d2 > r * r) continue;
-      const double t = tip.at(i, j);
-      if (t >= best) continue;
-      best = std::min(best, ball ? t + cutter_profile(tool, std::sqrt(std::min(d2, tool.radius() * tool.radius()))) : t);
-      if (best < stop) return best;
+  constexpr int b = TipIndex::block;
+  for (int bj = j0 / b; bj <= j1 / b; ++bj)
+    for (int bi = i0 / b; bi <= i1 / b; ++bi) {
+      if (index.min[static_cast<std::size_t>(bi) + static_cast<std::size_t>(index.bx) * bj] >= z) continue;
+      for (int j = std::max(j0, bj * b); j <= std::min(j1, bj * b + b - 1); ++j) {
+        const double dy = tip.y(j) - y;
+        for (int i = std::max(i0, bi * b); i <= std::min(i1, bi * b + b - 1); ++i) {
+          const double t = tip.at(i, j);
+          if (t >= z) continue;
+          const double dx = tip.x(i) - x;
+          const double d2 = dx * dx + dy * dy;
+          if (d2 > r * r) continue;
+          const double lift = ball ? cutter_profile(tool, std::sqrt(std::min(d2, tool.radius() * tool.radius()))) : 0.0;
+          if (t + lift < z) return true;
+        }
+      }
     }
-  }
-  return std::isfinite(best) ? best : tip.sample(x, y);
+  return false;
 }
 
 HolderEnvelope holder_envelope(const Mesh& target, const HeightMap& grid, double radius) {

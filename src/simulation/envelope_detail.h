@@ -11,10 +11,18 @@ namespace rotomill::simulation_detail {
 // Sliding minimum (or maximum) over the window [i - h, i + h] clipped to [0, n).
 void sliding_extreme(const double* in, int n, int h, double* out, bool maximum);
 
-// The swept surface at an arbitrary point (x, y): min over the tool positions q on the nodes of
-// `tip` within the cutter radius of tip(q) + profile(|(x, y) - q|). Exact for tools on the grid.
-// Returns early with a value below `stop` as soon as one is found (the caller only compares).
-[[nodiscard]] double swept_height_at(const HeightMap& tip, const Tool& tool, double x, double y, double stop);
+// Minimum tip height per block of 4 x 4 nodes, to skip blocks when testing a point.
+struct TipIndex {
+  static constexpr int block = 4;
+  const HeightMap* tip = nullptr;
+  int bx = 0, by = 0;
+  std::vector<double> min;  // bx * by block minima
+};
+[[nodiscard]] TipIndex make_tip_index(const HeightMap& tip);
+
+// True when the swept surface at (x, y) is below z: some tool position q on the nodes within the
+// cutter radius has tip(q) + profile(|(x, y) - q|) < z. Exact for tools on the grid.
+[[nodiscard]] bool swept_below(const TipIndex& index, const Tool& tool, double x, double y, double z);
 
 // Upper bound of the target's height under a holder disc of `radius` centred at each node of a
 // coarsened copy of `grid` (factor fine nodes per coarse cell): the highest rasterised target

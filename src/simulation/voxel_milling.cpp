@@ -157,18 +157,21 @@ void mill_step(VoxelGrid& part, const SimulationStock& stock, const SimulationSt
   std::vector<std::atomic<double>> zlow(tmin.size());
   for (auto& z : zlow) z.store(std::numeric_limits<double>::infinity(), std::memory_order_relaxed);
 
-  // The swept height under a voxel centre: bilinear between the four nodes around it where they
-  // agree within a node spacing; where they differ more (a wall of the swept surface passes
-  // between them) and the centre's height lies between them, evaluated exactly from the tip
+  // Whether a voxel centre is above the swept surface: bilinear between the four nodes around it
+  // where they agree within a node spacing; where they differ more (a wall of the swept surface
+  // passes between them) and the centre's height lies between them, decided exactly from the tip
   // heights of every tool position within reach.
-  const auto height_at = [&](double px, double py, double pz) {
+  const simulation_detail::TipIndex tip_index = simulation_detail::make_tip_index(tip);
+  const auto above = [&](double px, double py, double pz) {
     const double u = std::clamp((px - surface.x0) / res, 0.0, static_cast<double>(surface.nx - 1));
     const double v = std::clamp((py - surface.y0) / res, 0.0, static_cast<double>(surface.ny - 1));
     const int i = std::min(static_cast<int>(u), surface.nx - 2), j = std::min(static_cast<int>(v), surface.ny - 2);
     const double a = surface.at(i, j), b = surface.at(i + 1, j), c = surface.at(i, j + 1), d = surface.at(i + 1, j + 1);
     const double lo = std::min({a, b, c, d}), hi = std::max({a, b, c, d});
-    if (hi - lo <= res || pz > hi + kEps || pz <= lo + kEps) return surface.sample(px, py);
-    return simulation_detail::swept_height_at(tip, tool, px, py, pz - kEps);
+    if (pz > hi + kEps) return true;
+    if (pz <= lo + kEps) return false;
+    if (hi - lo <= res) return pz > surface.sample(px, py) + kEps;
+    return simulation_detail::swept_below(tip_index, tool, px, py, pz - kEps);
   };
   const double zone = half - stock.margin;
   const bool zones_apply = step.kind == "side";
@@ -214,7 +217,7 @@ void mill_step(VoxelGrid& part, const SimulationStock& stock, const SimulationSt
             const int bit = std::countr_zero(w);
             w &= w - 1;
             const Vec3 p = base + (bit & 7) * ex + (bit >> 3) * ey + z * ez;
-            if (p.z() > height_at(p.x(), p.y(), p.z()) + kEps) {
+            if (above(p.x(), p.y(), p.z())) {
               removed[z] |= std::uint64_t{1} << bit;
               lowest = std::min(lowest, p.z());
             }

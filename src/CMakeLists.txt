@@ -25,9 +25,14 @@ add_library(rotomill
   charts/boundary_topology.cpp
   details/detail_recovery.cpp
   details/distance_cgal.cpp
+  fabrication/removal_heights.cpp
+  fabrication/ordering.cpp
+  fabrication/frames.cpp
+  fabrication/fabrication.cpp
   pipeline/progress.cpp
   pipeline/pipeline.cpp
   pipeline/plan_json.cpp
+  pipeline/steps_output.cpp
   simulation/tool.cpp
   simulation/drop_cutter.cpp
   simulation/voxel_milling.cpp
@@ -40,6 +45,7 @@ add_library(rotomill_cgal OBJECT
   mesh/fill_holes_cgal.cpp
   prefilter/remesh_cgal.cpp
   placement/convex_hull_cgal.cpp
+  fabrication/boolean_cgal.cpp
 )
 target_include_directories(rotomill_cgal PRIVATE ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotomill_cgal PRIVATE CGAL::CGAL Eigen3::Eigen)

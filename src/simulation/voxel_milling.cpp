@@ -234,18 +234,17 @@ void mill_step(VoxelGrid& part, const SimulationStock& stock, const SimulationSt
       for (int u = u0; u <= u1; ++u)
         for (int t = t0; t <= t1; ++t) atomic_min(zlow[static_cast<std::size_t>(t) + static_cast<std::size_t>(tx) * u], lowest);
       if (zones_apply && (std::abs(origin.x()) > zone - 8 * res || std::abs(origin.x() + 7 * res) > zone - 8 * res)) {
-        for (int x = 0; x < 8; ++x) {
-          const double px = origin.x() + x * res;
-          const double depth = std::abs(px) - zone;
-          if (depth <= kEps) continue;
-          const std::uint64_t column = 0x0101010101010101ULL << x;
-          long long in_zone = 0;
-          for (int z = 0; z < 8; ++z) in_zone += std::popcount(removed[z] & column);
-          if (in_zone) {
-            tally.zone_removed += in_zone;
+        // Voxels of the stock's outer skin (within one voxel of the cylinder) do not count: a
+        // target whose cylinder is a polygon inscribed in the stock lets the tool shave them.
+        for (int z = 0; z < 8; ++z)
+          for (std::uint64_t m = removed[z]; m; m &= m - 1) {
+            const int bit = std::countr_zero(m);
+            const Vec3 p = origin + Vec3((bit & 7) * res, (bit >> 3) * res, z * res);
+            const double depth = std::abs(p.x()) - zone;
+            if (depth <= kEps || std::hypot(p.y(), p.z()) > radius - res) continue;
+            ++tally.zone_removed;
             tally.zone_depth = std::max(tally.zone_depth, depth);
           }
-        }
       }
     }
   });

@@ -230,6 +230,24 @@ void sliding_extreme(const double* in, int n, int h, double* out, bool maximum) 
   }
 }
 
+void disc_filter(const std::vector<double>& in, int nx, int ny, double radius, bool round_up, bool maximum,
+                 std::vector<double>& out) {
+  out = in;
+  const int w = static_cast<int>(round_up ? std::ceil(radius) : std::floor(radius + 1e-9));
+  tbb::parallel_for(0, ny, [&](int j) {
+    std::vector<double> row(static_cast<std::size_t>(nx));
+    double* target = &out[static_cast<std::size_t>(nx) * j];
+    for (int dj = -w; dj <= w; ++dj) {
+      const int jj = j + dj;
+      if (jj < 0 || jj >= ny) continue;
+      const double half = std::sqrt(std::max(0.0, radius * radius - static_cast<double>(dj) * dj));
+      sliding_extreme(&in[static_cast<std::size_t>(nx) * jj], nx, static_cast<int>(round_up ? std::ceil(half) : std::floor(half + 1e-9)),
+                      row.data(), maximum);
+      for (int i = 0; i < nx; ++i) target[i] = maximum ? std::max(target[i], row[i]) : std::min(target[i], row[i]);
+    }
+  });
+}
+
 TipIndex make_tip_index(const HeightMap& tip) {
   TipIndex index;
   index.tip = &tip;
@@ -304,20 +322,7 @@ HolderEnvelope holder_envelope(const Mesh& target, const HeightMap& grid, double
   }
   // Disc maximum filter, radius grown by a coarse cell diagonal so the bound is conservative.
   const double rc = radius / coarse.spacing + std::sqrt(2.0);
-  const int w = static_cast<int>(std::ceil(rc));
-  coarse.z.assign(cell.size(), HeightMap::empty);
-  tbb::parallel_for(0, coarse.ny, [&](int j) {
-    std::vector<double> row(static_cast<std::size_t>(coarse.nx));
-    double* out = &coarse.z[static_cast<std::size_t>(coarse.nx) * j];
-    for (int dj = -w; dj <= w; ++dj) {
-      const int jj = j + dj;
-      if (jj < 0 || jj >= coarse.ny) continue;
-      const double half = std::sqrt(std::max(0.0, rc * rc - static_cast<double>(dj) * dj));
-      sliding_extreme(&cell[static_cast<std::size_t>(coarse.nx) * jj], coarse.nx, static_cast<int>(std::ceil(half)),
-                      row.data(), true);
-      for (int i = 0; i < coarse.nx; ++i) out[i] = std::max(out[i], row[i]);
-    }
-  });
+  disc_filter(cell, coarse.nx, coarse.ny, rc, true, true, coarse.z);
   return env;
 }
 
@@ -329,18 +334,7 @@ HeightMap swept_surface(const HeightMap& tip, const Tool& tool) {
   const int w = static_cast<int>(std::floor(rn + 1e-9));
   if (w == 0) return surface;
   if (tool.shape == CutterShape::flat) {
-    // Disc minimum filter, one sliding minimum per row offset.
-    tbb::parallel_for(0, tip.ny, [&](int j) {
-      std::vector<double> row(static_cast<std::size_t>(tip.nx));
-      double* out = &surface.z[static_cast<std::size_t>(tip.nx) * j];
-      for (int dj = -w; dj <= w; ++dj) {
-        const int jj = j + dj;
-        if (jj < 0 || jj >= tip.ny) continue;
-        const int half = static_cast<int>(std::floor(std::sqrt(std::max(0.0, rn * rn - static_cast<double>(dj) * dj)) + 1e-9));
-        simulation_detail::sliding_extreme(&tip.z[static_cast<std::size_t>(tip.nx) * jj], tip.nx, half, row.data(), false);
-        for (int i = 0; i < tip.nx; ++i) out[i] = std::min(out[i], row[i]);
-      }
-    });
+    simulation_detail::disc_filter(tip.z, tip.nx, tip.ny, rn, false, false, surface.z);
     return surface;
   }
   // Ball: min over the disc of tip + profile, offsets by increasing profile, pruned with a lower

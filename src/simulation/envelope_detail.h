@@ -11,6 +11,11 @@ namespace rotomill::simulation_detail {
 // Sliding minimum (or maximum) over the window [i - h, i + h] clipped to [0, n).
 void sliding_extreme(const double* in, int n, int h, double* out, bool maximum);
 
+// Disc filter on an nx x ny grid: out(i, j) = extreme of `in` over the nodes within `radius`
+// node spacings, row half-widths rounded up (a conservative bound) or down (the lattice disc).
+void disc_filter(const std::vector<double>& in, int nx, int ny, double radius, bool round_up, bool maximum,
+                 std::vector<double>& out);
+
 // Minimum tip height per block of 4 x 4 nodes, to skip blocks when testing a point.
 struct TipIndex {
   static constexpr int block = 4;

@@ -2,6 +2,8 @@
 // plan.json: the machine-readable plan (schema in docs/plan-json.md).
 #include "rotomill/pipeline.h"
 
+#include "pipeline/steps_output.h"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -148,7 +150,11 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                           {"reassigned_faces", r.cleanup.reassigned_faces},
                           {"lost_visibility_faces", r.cleanup.lost_visibility_faces},
                           {"lost_visibility_area_mm2", r.cleanup.lost_visibility_area},
-                          {"kept_small_charts", r.cleanup.kept_small_charts}};
+                          {"kept_small_charts", r.cleanup.kept_small_charts},
+                          {"redirect_merges", o.charts.redirect_merges},
+                          {"merge_max_turn_deg", o.charts.merge_max_turn_deg},
+                          {"redirected_merges", r.cleanup.redirected_merges},
+                          {"redirected_hidden_gain_mm2", r.cleanup.redirected_hidden_gain}};
   doc["chart_reaim"] = {{"enabled", o.reaim_charts},
                         {"max_turn_deg", o.reaim_max_turn_deg},
                         {"reaimed_charts", r.reaim.reaimed_charts},
@@ -202,6 +208,10 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                     {"constrained_faces", r.details.constrained_faces},
                     {"fallback_vertices", r.details.fallback_vertices},
                     {"iterations", r.details.iterations}};
+  if (r.fabricated) {
+    doc["fabrication"] = pipeline_internal::fabrication_json(r.fabrication, o.fabrication);
+    doc["steps"] = pipeline_internal::steps_json(r.fabrication);
+  }
   ordered_json timings = ordered_json::object();
   double total_time = 0.0;
   for (const auto& [name, seconds] : r.timings) {

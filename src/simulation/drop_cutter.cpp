@@ -8,6 +8,7 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <array>
 #include <cassert>
 #include <cmath>
 #include <limits>
@@ -18,8 +19,32 @@ namespace {
 constexpr double kNone = -std::numeric_limits<double>::infinity();
 constexpr int kTile = 8;  // nodes per bucket side
 
+// An edge's constants for the ball contact: start, horizontal unit direction, horizontal length,
+// slope and 1 / sqrt(1 + slope^2); len = 0 for vertical or degenerate edges.
+struct Edge {
+  double x0 = 0, y0 = 0, z0 = 0;
+  double ux = 0, uy = 0, len = 0, m = 0, k = 1;
+};
+
+Edge make_edge(const Vec3& p0, const Vec3& p1) {
+  Edge e;
+  e.x0 = p0.x();
+  e.y0 = p0.y();
+  e.z0 = p0.z();
+  const double ex = p1.x() - p0.x(), ey = p1.y() - p0.y();
+  const double len2 = ex * ex + ey * ey;
+  if (len2 < 1e-24) return e;
+  e.len = std::sqrt(len2);
+  e.ux = ex / e.len;
+  e.uy = ey / e.len;
+  e.m = (p1.z() - p0.z()) / e.len;
+  e.k = 1.0 / std::sqrt(1.0 + e.m * e.m);
+  return e;
+}
+
 struct Triangle {
   Vec3 a, b, c;
+  std::array<Edge, 3> edges;  // ab, bc, ca
   Vec3 n;  // unit normal with n.z >= 0 (orientation does not matter for the drop-cutter)
   double zmax = 0.0;
   double xmin = 0.0, xmax = 0.0, ymin = 0.0, ymax = 0.0;
@@ -47,24 +72,19 @@ double ball_vertex(const Vec3& v, double px, double py, double r) {
   return v.z() + std::sqrt(r * r - d2) - r;
 }
 
-// Ball of radius r touching the interior of segment p0-p1: in the vertical plane of the edge the
-// ball's section is a circle of radius s = sqrt(r^2 - d^2), d the horizontal distance to the edge.
-double ball_edge(const Vec3& p0, const Vec3& p1, double px, double py, double r) {
-  const double ex = p1.x() - p0.x(), ey = p1.y() - p0.y();
-  const double len2 = ex * ex + ey * ey;
-  if (len2 < 1e-24) return kNone;
-  const double len = std::sqrt(len2);
-  const double ux = ex / len, uy = ey / len;
-  const double wx = px - p0.x(), wy = py - p0.y();
-  const double d = wx * uy - wy * ux;
+// Ball of radius r touching the interior of edge e: in the vertical plane of the edge the ball's
+// section is a circle of radius s = sqrt(r^2 - d^2), d the horizontal distance to the edge.
+double ball_edge(const Edge& e, double px, double py, double r) {
+  if (e.len == 0.0) return kNone;
+  const double wx = px - e.x0, wy = py - e.y0;
+  const double d = wx * e.uy - wy * e.ux;
   if (std::abs(d) >= r) return kNone;
+  const double t0 = wx * e.ux + wy * e.uy;
+  if (t0 < -r || t0 > e.len + r) return kNone;
   const double s = std::sqrt(r * r - d * d);
-  const double t0 = wx * ux + wy * uy;
-  const double m = (p1.z() - p0.z()) / len;
-  const double k = 1.0 / std::sqrt(1.0 + m * m);
-  const double tc = t0 + s * m * k;  // contact point along the edge
-  if (tc < 0.0 || tc > len) return kNone;
-  return p0.z() + m * tc + s * k - r;
+  const double tc = t0 + s * e.m * e.k;  // contact point along the edge
+  if (tc < 0.0 || tc > e.len) return kNone;
+  return e.z0 + e.m * tc + s * e.k - r;
 }
 
 double ball_facet(const Triangle& t, double px, double py, double r) {
@@ -108,7 +128,7 @@ double contact(const Triangle& t, double px, double py, double r, bool ball) {
   double z = kNone;
   if (ball) {
     z = std::max({ball_vertex(t.a, px, py, r), ball_vertex(t.b, px, py, r), ball_vertex(t.c, px, py, r)});
-    z = std::max({z, ball_edge(t.a, t.b, px, py, r), ball_edge(t.b, t.c, px, py, r), ball_edge(t.c, t.a, px, py, r)});
+    z = std::max({z, ball_edge(t.edges[0], px, py, r), ball_edge(t.edges[1], px, py, r), ball_edge(t.edges[2], px, py, r)});
     z = std::max(z, ball_facet(t, px, py, r));
   } else {
     for (const Vec3* v : {&t.a, &t.b, &t.c}) {
@@ -138,6 +158,7 @@ std::vector<Triangle> make_triangles(const Mesh& mesh) {
       if (n.z() < 0.0) n = -n;
     }
     t.n = n;
+    t.edges = {make_edge(t.a, t.b), make_edge(t.b, t.c), make_edge(t.c, t.a)};
     t.zmax = std::max({t.a.z(), t.b.z(), t.c.z()});
     t.xmin = std::min({t.a.x(), t.b.x(), t.c.x()});
     t.xmax = std::max({t.a.x(), t.b.x(), t.c.x()});

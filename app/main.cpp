@@ -154,7 +154,7 @@ int run_verify(VerifyCommand& v) {
 int run(int argc, char** argv) {
   CLI::App app{"RotoMill: automatic 4-axis milling plans from triangle meshes"};
   app.require_subcommand(1);
-  auto* plan = app.add_subcommand("plan", "Plan the milling of MESH into DIR (plan.json, segmentation.ply)");
+  auto* plan = app.add_subcommand("plan", "Plan the milling of MESH into DIR (plan.json, segmentation.ply, steps/*.stl, setup.md)");
   PlanOptions options;
   std::string input, output;
   bool quiet = false, no_scale = false;

@@ -55,7 +55,8 @@ void expect_error(const RunResult& r, int code, const std::string& file, const s
   EXPECT_NE(line.find(fragment), std::string::npos) << line;
 }
 
-std::string quick() { return " -q --axis-candidates 64 --smooth-iterations 20"; }
+// Fast options: a coarse axis search, light smoothing and a coarse fabrication grid.
+std::string quick() { return " -q --axis-candidates 64 --smooth-iterations 20 --fabrication-grid 1"; }
 
 }  // namespace
 
@@ -218,9 +219,21 @@ TEST(Cli, SameInputSameOutputWhateverTheThreadCount) {
   EXPECT_EQ(slurp(dir / "a" / "segmentation.ply"), slurp(dir / "b" / "segmentation.ply"));
   nlohmann::json a = nlohmann::json::parse(slurp(dir / "a" / "plan.json"));
   nlohmann::json b = nlohmann::json::parse(slurp(dir / "b" / "plan.json"));
-  a.erase("timings_s");
-  b.erase("timings_s");
+  for (nlohmann::json* doc : {&a, &b}) {
+    doc->erase("timings_s");
+    if (doc->contains("fabrication")) {
+      (*doc)["fabrication"].erase("timings_s");
+      (*doc)["fabrication"].erase("seconds");
+    }
+  }
   EXPECT_EQ(a, b);
+  // The fabrication steps too, byte for byte.
+  int compared = 0;
+  for (const auto& entry : fs::directory_iterator(dir / "a" / "steps")) {
+    EXPECT_EQ(slurp(entry.path()), slurp(dir / "b" / "steps" / entry.path().filename())) << entry.path().filename();
+    ++compared;
+  }
+  EXPECT_GT(compared, 0);
 }
 
 TEST(Cli, UserSaliencyFileIsCheckedAndUsed) {

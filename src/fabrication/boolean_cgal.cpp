@@ -14,6 +14,8 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/boost/graph/helpers.h>
 
+#include <algorithm>
+
 namespace rotomill {
 namespace fabrication_internal {
 namespace {
@@ -23,6 +25,40 @@ using ExactKernel = CGAL::Exact_predicates_exact_constructions_kernel;
 using ExactMesh = CGAL::Surface_mesh<ExactKernel::Point_3>;
 
 enum class Operation { unite, intersect, subtract };
+
+// Corefinement numbers its output through pointer-keyed containers, so the order of vertices
+// and faces differs between runs. Sorting vertices by position and faces by their (rotated)
+// vertex triples makes the output, and every sum over it, the same whatever the run.
+Mesh canonical_order(Mesh mesh) {
+  const int n = mesh.num_vertices();
+  std::vector<int> order(n);
+  for (int i = 0; i < n; ++i) order[i] = i;
+  auto less = [&](int a, int b) {
+    const Vec3& p = mesh.vertices[a];
+    const Vec3& q = mesh.vertices[b];
+    if (p.x() != q.x()) return p.x() < q.x();
+    if (p.y() != q.y()) return p.y() < q.y();
+    if (p.z() != q.z()) return p.z() < q.z();
+    return a < b;
+  };
+  std::sort(order.begin(), order.end(), less);
+  std::vector<int> rank(n);
+  Mesh out;
+  out.vertices.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    rank[order[i]] = i;
+    out.vertices.push_back(mesh.vertices[order[i]]);
+  }
+  out.faces.reserve(mesh.faces.size());
+  for (const Face& f : mesh.faces) {
+    Face t{rank[f[0]], rank[f[1]], rank[f[2]]};
+    // Rotate (keeping the orientation) so that the smallest index comes first.
+    while (t[0] > t[1] || t[0] > t[2]) t = {t[1], t[2], t[0]};
+    out.faces.push_back(t);
+  }
+  std::sort(out.faces.begin(), out.faces.end());
+  return out;
+}
 
 }  // namespace
 
@@ -78,7 +114,9 @@ Mesh ExactSolid::to_mesh() const {
   std::vector<int> index(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
   for (auto v : sm.vertices()) {
     index[v.idx()] = static_cast<int>(out.vertices.size());
-    const auto& p = sm.point(v);
+    // Round the exact value: the lazy kernel's own approximation depends on which predicates
+    // happened to force exact evaluation, so it would differ between runs and thread counts.
+    const auto& p = CGAL::exact(sm.point(v));
     out.vertices.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
   }
   for (auto f : sm.faces()) {
@@ -90,7 +128,7 @@ Mesh ExactSolid::to_mesh() const {
     }
     if (k == 3) out.faces.push_back(t);
   }
-  return out;
+  return canonical_order(std::move(out));
 }
 
 ExactSolid ExactSolid::unite(const ExactSolid& a, const ExactSolid& b, const std::string& what) {

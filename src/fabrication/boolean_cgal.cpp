@@ -109,26 +109,12 @@ ExactSolid::~ExactSolid() = default;
 int ExactSolid::num_faces() const { return static_cast<int>(impl_->mesh.number_of_faces()); }
 
 Mesh ExactSolid::to_mesh() const {
-  const ExactMesh& sm = impl_->mesh;
-  Mesh out;
-  std::vector<int> index(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
-  for (auto v : sm.vertices()) {
-    index[v.idx()] = static_cast<int>(out.vertices.size());
-    // Round the exact value: the lazy kernel's own approximation depends on which predicates
-    // happened to force exact evaluation, so it would differ between runs and thread counts.
-    const auto& p = CGAL::exact(sm.point(v));
-    out.vertices.emplace_back(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
-  }
-  for (auto f : sm.faces()) {
-    Face t{};
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(sm.halfedge(f), sm)) {
-      if (k < 3) t[k] = index[v.idx()];
-      ++k;
-    }
-    if (k == 3) out.faces.push_back(t);
-  }
-  return canonical_order(std::move(out));
+  // Round the exact value: the lazy kernel's own approximation depends on which predicates
+  // happened to force exact evaluation, so it would differ between runs and thread counts.
+  return canonical_order(cgal::from_any_surface_mesh(impl_->mesh, [](const ExactKernel::Point_3& point) {
+    const auto& p = CGAL::exact(point);
+    return Vec3(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
+  }));
 }
 
 ExactSolid ExactSolid::unite(const ExactSolid& a, const ExactSolid& b, const std::string& what) {

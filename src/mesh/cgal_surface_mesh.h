@@ -25,14 +25,15 @@ inline bool to_surface_mesh(const Mesh& mesh, SurfaceMesh& out) {
   return ok;
 }
 
-// Copies the live vertices and triangles of `sm` (garbage skipped, indices compacted).
-inline Mesh from_surface_mesh(const SurfaceMesh& sm) {
+// Copies the live vertices and triangles of any CGAL surface mesh (garbage skipped, indices
+// compacted); `to_vec3` turns one of its points into doubles.
+template <class AnySurfaceMesh, class ToVec3>
+Mesh from_any_surface_mesh(const AnySurfaceMesh& sm, ToVec3 to_vec3) {
   Mesh out;
   std::vector<int> index(sm.number_of_vertices() + sm.number_of_removed_vertices(), -1);
   for (auto v : sm.vertices()) {
     index[v.idx()] = static_cast<int>(out.vertices.size());
-    const auto& p = sm.point(v);
-    out.vertices.emplace_back(p.x(), p.y(), p.z());
+    out.vertices.push_back(to_vec3(sm.point(v)));
   }
   for (auto f : sm.faces()) {
     Face t{};
@@ -44,6 +45,11 @@ inline Mesh from_surface_mesh(const SurfaceMesh& sm) {
     if (k == 3) out.faces.push_back(t);
   }
   return out;
+}
+
+// Copies the live vertices and triangles of `sm` (garbage skipped, indices compacted).
+inline Mesh from_surface_mesh(const SurfaceMesh& sm) {
+  return from_any_surface_mesh(sm, [](const Kernel::Point_3& p) { return Vec3(p.x(), p.y(), p.z()); });
 }
 
 }  // namespace rotomill::cgal

@@ -69,6 +69,75 @@ TEST(HeightGridSolid, IsClosedOutwardAndHasTheIntegralAsVolume) {
   EXPECT_NEAR(grid.height(-5.0 + 0.5 * 5.25, -3.0 + 0.5 * 2.5), 1.0 + 0.1 * 5.25 + 0.05 * 2.5, 1e-12);
 }
 
+TEST(RemovalHeights, FloorWallsAndClearanceOnABox) {
+  // A box whose top (z = 5) is the floor.
+  const Mesh box = test::make_subdivided_box(Vec3(-10, -10, -5), Vec3(10, 10, 5), 8);
+  const std::vector<Vec3> normals = face_normals(box);
+  std::vector<int> floor;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (normals[f].z() > 0.9) floor.push_back(f);
+  RemovalDomain domain;
+  domain.x_min = domain.y_min = -30;
+  domain.x_max = domain.y_max = 30;
+  domain.z_bottom = -30;
+  domain.z_top = 30;
+  domain.clear_x_min = -100;
+  domain.clear_x_max = 100;
+  domain.clear_floor = -2;
+  FabricationOptions options;
+  options.grid_spacing = 0.1;
+  const double rise = 1.0 / std::tan(options.wall_angle_deg * M_PI / 180.0);
+  {
+    const HeightGrid h = removal_heights(box, floor, {}, domain, options);
+    EXPECT_NEAR(h.height(0.0, 0.0), 5.0 - options.floor_offset, 1e-9) << "the floor sits just inside the part";
+    EXPECT_NEAR(h.height(3.0, -4.0), 5.0 - options.floor_offset, 1e-9);
+    // Just outside the border the wall rises at the wall angle; the clearance caps it.
+    EXPECT_NEAR(h.height(10.1, 0.0), 5.0 + 0.1 * rise, 0.02);
+    EXPECT_NEAR(h.height(10.4, 0.0), 5.0 + options.clearance, 1e-9);
+    // Farther out nothing of the part is near: the column is cleared down to the floor of clearing.
+    EXPECT_NEAR(h.height(15.0, 0.0), -2.0, 1e-9);
+    EXPECT_NEAR(h.height(0.0, 25.0), -2.0, 1e-9);
+  }
+  {
+    // Outside the clearing range only the walls remove stock.
+    domain.clear_x_min = -10;
+    domain.clear_x_max = 10;
+    const HeightGrid h = removal_heights(box, floor, {}, domain, options);
+    EXPECT_NEAR(h.height(14.0, 0.0), 5.0 + 4.0 * rise, 0.05);
+    EXPECT_NEAR(h.height(25.0, 0.0), 30.0, 1e-9) << "far from the floor the walls are above the stock";
+  }
+}
+
+TEST(RemovalHeights, CoverKeepsOtherChartsUnderStock) {
+  // A valley along y: the floor is the gentle +x face (rising 0.4 per mm); the -x face belongs to
+  // another chart and rises 3 per mm, steeper than the walls (1/tan 25 deg = 2.14 per mm), so the
+  // walls alone would expose it; with cover it stays under protect_offset of stock.
+  Mesh valley;
+  valley.vertices = {{-10, -10, 30}, {0, -10, 0}, {10, -10, 4}, {-10, 10, 30}, {0, 10, 0}, {10, 10, 4}};
+  valley.faces = {{0, 1, 4}, {0, 4, 3}, {1, 2, 5}, {1, 5, 4}};
+  RemovalDomain domain;
+  domain.x_min = domain.y_min = -20;
+  domain.x_max = domain.y_max = 20;
+  domain.z_bottom = -20;
+  domain.z_top = 40;
+  domain.clear_x_min = -100;
+  domain.clear_x_max = 100;
+  domain.clear_floor = -20;
+  FabricationOptions options;
+  options.grid_spacing = 0.1;
+  options.clearance = 20.0;  // so large that only the walls and the cover decide
+  const std::vector<int> floor{2, 3}, other{0, 1};
+  const HeightGrid open = removal_heights(valley, floor, {}, domain, options);
+  const HeightGrid covered = removal_heights(valley, floor, other, domain, options);
+  EXPECT_NEAR(open.height(5.0, 0.0), 2.0 - options.floor_offset, 1e-6);
+  EXPECT_NEAR(covered.height(5.0, 0.0), 2.0 - options.floor_offset, 1e-6);
+  for (double x = -9.0; x <= -1.0; x += 1.0) {
+    const double surface = -3.0 * x;
+    EXPECT_LT(open.height(x, 1.0), surface - 0.5) << "walls alone expose the steep face at x = " << x;
+    EXPECT_NEAR(covered.height(x, 1.0), surface + options.protect_offset, 1e-6) << x;
+  }
+}
+
 TEST(ConflictOrder, FollowsEquationEightAndItsTieBreak) {
   // Milling 0 before 1 would take 5 mm2 of chart 1; milling 1 first costs nothing.
   const std::vector<std::vector<double>> m = {{0, 5, 0}, {0, 0, 0}, {0, 0, 0}};

@@ -124,6 +124,37 @@ Mesh box_mesh(const Vec3& lo, const Vec3& hi) {
   return m;
 }
 
+// File stem of a step: "03_side_A132", "05_top", "06_mold".
+std::string step_name(int index, StepKind kind, double a_deg) {
+  std::ostringstream name;
+  name.width(2);
+  name.fill('0');
+  name << index;
+  name.width(0);
+  name << '_' << step_kind_name(kind);
+  if (kind == StepKind::side) name << "_A" << format_angle(a_deg);
+  return name.str();
+}
+
+// The mold of the first end (paper 3.5.3): the stock's square section beyond that end's level,
+// minus the part, in the second end's frame, where it sits under the part.
+FabricationStep make_mold(const Group& first, const Group& second, const Mesh& part, const StockOptions& stock,
+                          const FabricationOptions& options, int index) {
+  const double a = 0.5 * stock.length, r = 0.5 * stock.diameter;
+  const double level = first.domain.clear_floor + options.clearance;  // first end's level, its step-frame height
+  const Vec3 lo = first.kind == StepKind::top ? Vec3(level, -r, -r) : Vec3(-a, -r, -r);
+  const Vec3 hi = first.kind == StepKind::top ? Vec3(a, r, r) : Vec3(-level, r, r);
+  FabricationStep mold;
+  mold.index = index;
+  mold.kind = StepKind::mold;
+  mold.label = -1;
+  mold.direction = group_direction(second);
+  mold.machine_to_step = second.to_step;
+  mold.name = step_name(index, StepKind::mold, 0.0);
+  mold.target = transformed(mesh_difference(box_mesh(lo, hi), part, "mold of the first end"), second.to_step);
+  return mold;
+}
+
 }  // namespace
 
 FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_label, const std::vector<Chart>& charts,
@@ -296,25 +327,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     const int k = sequence[i];
     const Group& g = groups[k];
     if (k == second_group && first_group >= 0) {
-      // The mold of the first end, in the second end's frame (it sits under the part).
-      const Group& first = groups[first_group];
-      const double a = 0.5 * stock.length, r = 0.5 * stock.diameter;
-      const double level = first.domain.clear_floor + options.clearance;  // step-frame height of the first end's level
-      const Vec3 lo = first.kind == StepKind::top ? Vec3(level, -r, -r) : Vec3(-a, -r, -r);
-      const Vec3 hi = first.kind == StepKind::top ? Vec3(a, r, r) : Vec3(-level, r, r);
-      FabricationStep mold;
-      mold.index = index;
-      mold.kind = StepKind::mold;
-      mold.label = -1;
-      mold.direction = group_direction(g);
-      mold.machine_to_step = g.to_step;
-      std::ostringstream name;
-      name.width(2);
-      name.fill('0');
-      name << index << "_mold";
-      mold.name = name.str();
-      mold.target = transformed(mesh_difference(box_mesh(lo, hi), part, "mold of the first end"), g.to_step);
-      plan.steps.push_back(std::move(mold));
+      plan.steps.push_back(make_mold(groups[first_group], g, part, stock, options, index));
       ++index;
     }
     FabricationStep step;
@@ -326,14 +339,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     step.a_deg = g.kind == StepKind::side ? label_angle_deg(g.label, side_count) : 0.0;
     step.direction = group_direction(g);
     step.machine_to_step = g.to_step;
-    std::ostringstream name;
-    name.width(2);
-    name.fill('0');
-    name << index;
-    name.width(0);
-    name << '_' << step_kind_name(g.kind);
-    if (g.kind == StepKind::side) name << "_A" << format_angle(step.a_deg);
-    step.name = name.str();
+    step.name = step_name(index, g.kind, step.a_deg);
     for (int f = 0; f < part.num_faces(); ++f) {
       if (!g.reached[f] || milled[f]) continue;
       milled[f] = 1;

@@ -46,6 +46,15 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
   plan.add_option("--stock-diameter", o.stock.diameter, "Stock cylinder diameter [mm]")->capture_default_str()->check(CLI::PositiveNumber);
   plan.add_option("--stock-length", o.stock.length, "Stock cylinder length along the rotation axis [mm]")->capture_default_str()->check(CLI::PositiveNumber);
   plan.add_option("--stock-margin", o.stock.margin, "Clearance between model and stock surface and ends [mm]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--stock", o.stock_file, "Closed stock mesh used instead of the cylinder (the cylinder still sets the fit) [mm]");
+  plan.add_option_function<std::vector<double>>(
+          "--stock-transform",
+          [&o](const std::vector<double>& m) {
+            for (int i = 0; i < 16; ++i) o.stock_transform(i / 4, i % 4) = m[i];
+          },
+          "Stock file coordinates -> machine frame: 16 numbers, row by row")
+      ->expected(16)
+      ->delimiter(',');
   auto* length = plan.add_option("--model-length", model_length,
                                  "Scale the model so its extent along the chosen axis is this [mm] (default: largest that fits)")
                      ->check(CLI::PositiveNumber);
@@ -186,6 +195,7 @@ int run(int argc, char** argv) {
   if (std::filesystem::exists(output_dir, ec) && !std::filesystem::is_directory(output_dir, ec))
     throw UsageError(output + ": output path exists and is not a directory");
   protect_input_file(input_path);
+  if (!options.stock_file.empty()) protect_input_file(options.stock_file);
 
   std::unique_ptr<tbb::global_control> thread_limit;
   if (threads > 0)

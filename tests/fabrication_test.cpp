@@ -219,5 +219,26 @@ TEST(PlanFabrication, RejectsAPartThatDoesNotFitTheStock) {
   EXPECT_THROW((void)plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, {}), InfeasibleError);
 }
 
+TEST(PlanFabrication, StartsFromAStockMeshAndChecksItsMargin) {
+  const LabelledBox box = labelled_box();  // 40 x 24 x 24 mm
+  StockOptions stock;
+  FabricationOptions options;
+  options.grid_spacing = 0.5;
+  // A square bar stock, 2 mm around the box: 1 mm margin fits.
+  const Mesh bar = test::make_box(Vec3(-30, -14, -14), Vec3(30, 14, 14));
+  const FabricationPlan plan = plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, options, nullptr, &bar);
+  ASSERT_EQ(plan.steps.size(), 7u);
+  EXPECT_NEAR(signed_volume(plan.steps[0].stock), signed_volume(bar), 1e-6) << "the chain starts from the given stock";
+  EXPECT_LT(plan.waste_volume, 0.01 * plan.model_volume);
+  // A 3 mm margin does not: the message says by how much (1 mm).
+  stock.margin = 3.0;
+  try {
+    (void)plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, options, nullptr, &bar);
+    FAIL() << "expected InfeasibleError";
+  } catch (const InfeasibleError& e) {
+    EXPECT_NE(std::string(e.what()).find("by 1.000 mm"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace rotomill

@@ -98,6 +98,8 @@ struct RemovalDomain {
 [[nodiscard]] Mesh mesh_union(const Mesh& a, const Mesh& b, const std::string& what);
 [[nodiscard]] Mesh mesh_intersection(const Mesh& a, const Mesh& b, const std::string& what);
 [[nodiscard]] Mesh mesh_difference(const Mesh& a, const Mesh& b, const std::string& what);
+// For each point, whether it lies inside the closed solid `solid` (CGAL side-of-mesh test).
+[[nodiscard]] std::vector<char> points_inside(const Mesh& solid, const std::vector<Vec3>& points);
 // True when `mesh` bounds a volume: closed, manifold, no self-intersections, outward oriented.
 [[nodiscard]] bool is_valid_solid(const Mesh& mesh, std::string* problem = nullptr);
 
@@ -136,12 +138,14 @@ struct FabricationPlan {
 };
 
 // The whole fabrication sequence for `part` (machine frame, mm, closed) with one label per face
-// and its charts. Throws InfeasibleError (exit 4) when the part does not fit the stock with the
-// margin, Error (exit 1) naming the step when a Boolean fails.
+// and its charts, from the cylinder of `stock` or, when given, from `stock_mesh` (a closed solid
+// in the machine frame; `stock.margin` still applies). Throws InfeasibleError (exit 4) when the
+// part does not fit the stock with the margin, saying by how much, InputError for a stock mesh
+// that is not a valid solid, Error (exit 1) naming the step when a Boolean fails.
 [[nodiscard]] FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_label,
                                                const std::vector<Chart>& charts, int side_count,
                                                const StockOptions& stock, const FabricationOptions& options,
-                                               Progress* progress = nullptr);
+                                               Progress* progress = nullptr, const Mesh* stock_mesh = nullptr);
 
 [[nodiscard]] const char* step_kind_name(StepKind kind);
 // One line for the workshop, e.g. "rotate A to 132 deg, mill 03_side_A132_target.stl from stock 03_side_A132_stock.stl".

@@ -28,6 +28,8 @@ struct PlanOptions {
   PrefilterOptions prefilter;    // --smooth-iterations, --remesh-edge (mm)
   AxisOptions axis;              // --axis-candidates
   StockOptions stock;            // --stock-diameter, --stock-length, --stock-margin
+  std::filesystem::path stock_file;         // a closed stock mesh used instead of the cylinder (--stock FILE); the cylinder still sets the fit
+  Mat4 stock_transform = Mat4::Identity();  // stock file coordinates -> machine frame (--stock-transform, 16 numbers row by row)
   ScaleOptions scale;            // --model-length, --no-scale
   SaliencyOptions saliency;      // automatic saliency (Lee et al. 2005)
   bool auto_saliency = true;     // compute the automatic field (--no-auto-saliency turns it off)

@@ -12,6 +12,7 @@
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
+#include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
 
 #include <algorithm>
@@ -142,6 +143,16 @@ Mesh mesh_intersection(const Mesh& a, const Mesh& b, const std::string& what) {
 }
 Mesh mesh_difference(const Mesh& a, const Mesh& b, const std::string& what) {
   return ExactSolid::subtract(ExactSolid(a, what + " (first operand)"), ExactSolid(b, what + " (second operand)"), what).to_mesh();
+}
+
+std::vector<char> points_inside(const Mesh& solid, const std::vector<Vec3>& points) {
+  cgal::SurfaceMesh sm;
+  if (!cgal::to_surface_mesh(solid, sm) || !CGAL::is_closed(sm)) throw Error("points_inside: not a closed surface");
+  const CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel> side(sm);
+  std::vector<char> inside(points.size(), 0);
+  for (std::size_t i = 0; i < points.size(); ++i)
+    inside[i] = side(cgal::Kernel::Point_3(points[i].x(), points[i].y(), points[i].z())) != CGAL::ON_UNBOUNDED_SIDE;
+  return inside;
 }
 
 bool is_valid_solid(const Mesh& mesh, std::string* problem) {

@@ -40,6 +40,39 @@ std::string format_angle(double degrees) {
   return out.str();
 }
 
+// The stock as the chain starts from it, with the extent the removal grids must cover.
+struct StockShape {
+  Mesh mesh;                 // machine frame, closed
+  double radius = 0.0;       // largest distance of the stock from the X axis, mm
+  double half_length = 0.0;  // largest |x| of the stock, mm
+};
+
+StockShape stock_shape(const StockOptions& stock, const Mesh* stock_mesh, int segments) {
+  StockShape shape;
+  shape.mesh = stock_mesh ? *stock_mesh : stock_cylinder(stock, segments);
+  for (const Vec3& p : shape.mesh.vertices) {
+    shape.radius = std::max(shape.radius, std::hypot(p.y(), p.z()));
+    shape.half_length = std::max(shape.half_length, std::abs(p.x()));
+  }
+  return shape;
+}
+
+// A stock given as a mesh must hold every part vertex at least `margin` inside.
+void check_fits_mesh(const Mesh& part, const Mesh& stock, double margin) {
+  const std::vector<char> inside = points_inside(stock, part.vertices);
+  const std::vector<double> clearance = details_internal::nearest_distances(stock, part.vertices);
+  double worst = 0.0;  // how far the part falls short of the margin, mm
+  for (std::size_t v = 0; v < part.vertices.size(); ++v)
+    worst = std::max(worst, inside[v] ? margin - clearance[v] : margin + clearance[v]);
+  if (worst > 1e-9) {
+    std::ostringstream msg;
+    msg.precision(3);
+    msg << std::fixed << "the model does not fit the stock mesh with the " << margin << " mm margin: it misses it by "
+        << worst << " mm";
+    throw InfeasibleError(msg.str());
+  }
+}
+
 void check_fits(const Mesh& part, const StockOptions& stock) {
   double radius = 0.0, x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
   for (const Vec3& p : part.vertices) {
@@ -77,8 +110,8 @@ double end_level(const Mesh& step_part, const std::vector<std::array<int, 3>>& a
   return level;
 }
 
-RemovalDomain side_domain(const StockOptions& stock, const FabricationOptions& o, double part_x_min, double part_x_max) {
-  const double r = 0.5 * stock.diameter, a = 0.5 * stock.length;
+RemovalDomain side_domain(const StockShape& stock, const FabricationOptions& o, double part_x_min, double part_x_max) {
+  const double r = stock.radius, a = stock.half_length;
   RemovalDomain d;
   d.x_min = -a - o.pad;
   d.x_max = a + o.pad;
@@ -93,8 +126,8 @@ RemovalDomain side_domain(const StockOptions& stock, const FabricationOptions& o
   return d;
 }
 
-RemovalDomain end_domain(const StockOptions& stock, const FabricationOptions& o, double level) {
-  const double r = 0.5 * stock.diameter, a = 0.5 * stock.length;
+RemovalDomain end_domain(const StockShape& stock, const FabricationOptions& o, double level) {
+  const double r = stock.radius, a = stock.half_length;
   RemovalDomain d;
   d.x_min = -r - o.pad;
   d.x_max = r + o.pad;
@@ -138,9 +171,9 @@ std::string step_name(int index, StepKind kind, double a_deg) {
 
 // The mold of the first end (paper 3.5.3): the stock's square section beyond that end's level,
 // minus the part, in the second end's frame, where it sits under the part.
-FabricationStep make_mold(const Group& first, const Group& second, const Mesh& part, const StockOptions& stock,
+FabricationStep make_mold(const Group& first, const Group& second, const Mesh& part, const StockShape& stock,
                           const FabricationOptions& options, int index) {
-  const double a = 0.5 * stock.length, r = 0.5 * stock.diameter;
+  const double a = stock.half_length, r = stock.radius;
   const double level = first.domain.clear_floor + options.clearance;  // first end's level, its step-frame height
   const Vec3 lo = first.kind == StepKind::top ? Vec3(level, -r, -r) : Vec3(-a, -r, -r);
   const Vec3 hi = first.kind == StepKind::top ? Vec3(a, r, r) : Vec3(-level, r, r);
@@ -158,8 +191,8 @@ FabricationStep make_mold(const Group& first, const Group& second, const Mesh& p
 }  // namespace
 
 FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_label, const std::vector<Chart>& charts,
-                                 int side_count, const StockOptions& stock, const FabricationOptions& options,
-                                 Progress* progress) {
+                                 int side_count, const StockOptions& stock_options, const FabricationOptions& options,
+                                 Progress* progress, const Mesh* stock_mesh) {
   const auto start = std::chrono::steady_clock::now();
   FabricationPlan plan;
   auto lap = [&plan, last = start](const char* name) mutable {
@@ -171,7 +204,14 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     throw Error("plan_fabrication: one label per face is required");
   std::string problem;
   if (!is_valid_solid(part, &problem)) throw Error("fabrication: the part cannot be milled as a solid: " + problem);
-  check_fits(part, stock);
+  if (stock_mesh) {
+    std::string why;
+    if (!is_valid_solid(*stock_mesh, &why)) throw InputError("the stock mesh cannot be used: " + why);
+    check_fits_mesh(part, *stock_mesh, stock_options.margin);
+  } else {
+    check_fits(part, stock_options);
+  }
+  const StockShape stock = stock_shape(stock_options, stock_mesh, options.stock_segments);
   const BoundingBox box = bounding_box(part);
 
   // One group per milling direction in use; end groups last.
@@ -302,7 +342,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   };
   std::vector<ExactSolid> envelope(sequence.size());
   {
-    ExactSolid current(stock_cylinder(stock, options.stock_segments), "stock");
+    ExactSolid current(stock.mesh, "stock");
     for (std::size_t i = 0; i < sequence.size(); ++i) {
       current = ExactSolid::intersect(current, ExactSolid(kept[sequence[i]], step_what(i, "removal region")),
                                       step_what(i, "stock with the removal region"));
@@ -320,7 +360,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   lap("unions");
 
   std::vector<char> milled(part.num_faces(), 0);
-  Mesh previous = stock_cylinder(stock, options.stock_segments);
+  Mesh previous = stock.mesh;
   double previous_volume = signed_volume(previous);
   int index = 0;
   for (std::size_t i = 0; i < sequence.size(); ++i) {

@@ -269,9 +269,22 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
       // The margin was checked on the model; the restored part may stray from it by its distance.
       StockOptions stock = options.stock;
       stock.margin = std::max(0.0, stock.margin - result.restored_distance.hausdorff);
-      result.fabrication = plan_fabrication(result.restored, result.face_label, result.charts,
-                                            options.segmentation.side_directions, stock, options.fabrication,
-                                            &progress);
+      Mesh stock_mesh;
+      if (!options.stock_file.empty()) {
+        stock_mesh = read_mesh(options.stock_file);
+        validate_solid(stock_mesh, options.stock_file.string(), {}, result.warnings);
+        stock_mesh = transformed(stock_mesh, options.stock_transform);
+      }
+      try {
+        result.fabrication = plan_fabrication(result.restored, result.face_label, result.charts,
+                                              options.segmentation.side_directions, stock, options.fabrication,
+                                              &progress, options.stock_file.empty() ? nullptr : &stock_mesh);
+      } catch (const InfeasibleError& e) {
+        throw InfeasibleError(input.string() + ": " + e.what());
+      } catch (const InputError& e) {
+        if (options.stock_file.empty()) throw;
+        throw InputError(options.stock_file.string() + ": " + e.what());
+      }
       result.fabricated = true;
     });
     const FabricationPlan& plan = result.fabrication;

@@ -81,7 +81,9 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
   doc["working_mesh"] = {{"vertices", r.working.num_vertices()}, {"faces", r.working.num_faces()}};
   doc["warnings"] = r.warnings;
   doc["transform"] = matrix_rows(r.placement.transform);
-  doc["stock"] = {{"shape", "cylinder"},
+  if (!o.stock_file.empty())
+    doc["stock_mesh"] = {{"file", o.stock_file.string()}, {"transform", matrix_rows(o.stock_transform)}};
+  doc["stock"] = {{"shape", o.stock_file.empty() ? "cylinder" : "mesh"},
                   {"axis", "X"},
                   {"diameter", o.stock.diameter},
                   {"length", o.stock.length},

@@ -236,6 +236,21 @@ TEST(Cli, SameInputSameOutputWhateverTheThreadCount) {
   EXPECT_GT(compared, 0);
 }
 
+TEST(Cli, StockMeshIsCheckedFirstAndMustHoldTheModel) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-stock");
+  {
+    std::ofstream garbage(dir / "garbage.stl", std::ios::binary);
+    garbage << "solid\x01\x02 not a mesh";
+  }
+  const std::string base = "plan " + rotomill::test::bundled_kitten().string() + quick();
+  expect_error(run_cli(base + " -o " + (dir / "a").string() + " --stock " + (dir / "garbage.stl").string(), dir), 3,
+               "garbage.stl", "");
+  // A bar half the size of the stock cylinder cannot hold the scaled kitten: exit 4, by how much.
+  write_obj(dir / "bar.obj", rotomill::test::make_box(Vec3(-25, -15, -15), Vec3(25, 15, 15)));
+  expect_error(run_cli(base + " -o " + (dir / "b").string() + " --stock " + (dir / "bar.obj").string(), dir), 4,
+               "stock mesh", "misses it by");
+}
+
 TEST(Cli, UserSaliencyFileIsCheckedAndUsed) {
   const fs::path dir = rotomill::test::fresh_temp_dir("cli-saliency");
   const Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 24, 12);

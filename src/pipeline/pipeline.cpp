@@ -156,8 +156,15 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     result.timings.emplace_back(name, progress.finish_stage());
   };
 
-  Mesh mesh;
-  timed("read", [&] { mesh = read_mesh(input); });
+  Mesh mesh, stock_mesh;
+  timed("read", [&] {
+    mesh = read_mesh(input);
+    if (!options.stock_file.empty()) {  // read first, so that a bad stock file fails fast
+      stock_mesh = read_mesh(options.stock_file);
+      validate_solid(stock_mesh, options.stock_file.string(), {}, result.warnings);
+      stock_mesh = transformed(stock_mesh, options.stock_transform);
+    }
+  });
   result.input_vertices = mesh.num_vertices();
   result.input_faces = mesh.num_faces();
   timed("validate", [&] { validate_solid(mesh, input.string(), options.validation, result.warnings); });
@@ -269,12 +276,6 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
       // The margin was checked on the model; the restored part may stray from it by its distance.
       StockOptions stock = options.stock;
       stock.margin = std::max(0.0, stock.margin - result.restored_distance.hausdorff);
-      Mesh stock_mesh;
-      if (!options.stock_file.empty()) {
-        stock_mesh = read_mesh(options.stock_file);
-        validate_solid(stock_mesh, options.stock_file.string(), {}, result.warnings);
-        stock_mesh = transformed(stock_mesh, options.stock_transform);
-      }
       try {
         result.fabrication = plan_fabrication(result.restored, result.face_label, result.charts,
                                               options.segmentation.side_directions, stock, options.fabrication,

@@ -15,6 +15,7 @@ add_library(rotomill
   placement/placement.cpp
   saliency/curvature.cpp
   saliency/saliency.cpp
+  saliency/user_saliency.cpp
   segmentation/segmentation.cpp
   charts/charts.cpp
   charts/chart_cleanup.cpp

@@ -345,7 +345,13 @@ void write_plan(const PlanResult& result, const PlanOptions& options, const std:
   for (int f = 0; f < mesh.num_faces(); ++f) colors[f] = palette[result.charted.face_chart[f]];
   write_ply(directory / "segmentation.ply", result.restored, {{"label", result.face_label}, {"chart", result.charted.face_chart}},
             colors);
-  if (result.fabricated) pipeline_internal::write_fabrication(result.fabrication, directory);
+  if (result.fabricated) {
+    pipeline_internal::write_fabrication(result.fabrication, directory);
+  } else {
+    // Steps left by an earlier plan in this directory would not match the new plan.json.
+    std::filesystem::remove_all(directory / "steps", ec);
+    std::filesystem::remove(directory / "setup.md", ec);
+  }
   const std::string json = plan_json(result, options);
   write_file_atomically(directory / "plan.json", [&](std::ostream& out) { out << json << '\n'; });
 }

@@ -174,6 +174,9 @@ int run(int argc, char** argv) {
   add_verify_subcommand(app, verify);
   plan->add_option("--threads", threads, "Worker threads, 0 = all cores (results do not depend on it)")
       ->capture_default_str()->check(CLI::Range(0, 1024));
+  bool verify_after = false;
+  plan->add_flag("--verify", verify_after,
+                 "Then simulate the plan as `rotomill verify DIR` does with its default tool (ball:1, holder 20x40)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -183,6 +186,7 @@ int run(int argc, char** argv) {
     return static_cast<int>(ExitCode::usage);
   }
   if (verify.command->parsed()) return run_verify(verify);
+  if (verify_after && options.segment_only) throw UsageError("--verify needs the fabrication steps: drop --segment-only");
   if (model_length > 0.0) {
     options.scale.mode = ScaleMode::model_length;
     options.scale.model_length = model_length;
@@ -220,6 +224,12 @@ int run(int argc, char** argv) {
       std::fputc('\n', stderr);
     }
     std::fprintf(stderr, "[rotomill] wrote %s\n", (output_dir / "plan.json").string().c_str());
+  }
+  if (verify_after) {
+    VerifyCommand after;
+    after.dir = output_dir.string();
+    after.quiet = quiet;
+    return run_verify(after);
   }
   return 0;
 }

@@ -251,6 +251,16 @@ TEST(Cli, StockMeshIsCheckedFirstAndMustHoldTheModel) {
                "stock mesh", "misses it by");
 }
 
+TEST(Cli, PlanWithVerifySimulatesTheSteps) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-plan-verify");
+  const std::string base = "plan " + rotomill::test::bundled_kitten().string() + quick();
+  expect_error(run_cli(base + " -o " + (dir / "x").string() + " --segment-only --verify", dir), 2, "--verify", "segment-only");
+  ASSERT_EQ(run_cli(base + " -o " + (dir / "out").string() + " --verify", dir).exit_code, 0);
+  const nlohmann::json report = nlohmann::json::parse(std::ifstream(dir / "out" / "verify.json"));
+  EXPECT_GT(report["deviation"]["within_tolerance"]["area_fraction"].get<double>(), 0.5);
+  EXPECT_TRUE(fs::exists(dir / "out" / "simulated.stl"));
+}
+
 TEST(Cli, UserSaliencyFileIsCheckedAndUsed) {
   const fs::path dir = rotomill::test::fresh_temp_dir("cli-saliency");
   const Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 24, 12);

@@ -10,6 +10,7 @@
 #include "rotomill/visibility.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
@@ -340,23 +341,30 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     return std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) + ", label " +
            std::to_string(g.label) + "): " + operation;
   };
+  // Each union with the part starts as soon as its envelope is ready, so the unions overlap the
+  // rest of the chain (which is sequential) on the other cores.
   std::vector<ExactSolid> envelope(sequence.size());
-  {
+  std::vector<Mesh> results(sequence.size());
+  const ExactSolid exact_part(part, "fabrication: the part");
+  tbb::task_group unions;
+  try {
     ExactSolid current(stock.mesh, "stock");
     for (std::size_t i = 0; i < sequence.size(); ++i) {
       current = ExactSolid::intersect(current, ExactSolid(kept[sequence[i]], step_what(i, "removal region")),
                                       step_what(i, "stock with the removal region"));
       envelope[i] = current;
       if (progress) progress->advance();
+      unions.run([&, i] {
+        results[i] = ExactSolid::unite(exact_part, envelope[i], step_what(i, "part with the remaining stock")).to_mesh();
+        if (progress) progress->advance();
+      });
     }
+  } catch (...) {
+    unions.wait();  // no task may outlive the data it uses
+    throw;
   }
   lap("chain");
-  const ExactSolid exact_part(part, "fabrication: the part");
-  std::vector<Mesh> results(sequence.size());
-  tbb::parallel_for(std::size_t{0}, sequence.size(), [&](std::size_t i) {
-    results[i] = ExactSolid::unite(exact_part, envelope[i], step_what(i, "part with the remaining stock")).to_mesh();
-    if (progress) progress->advance();
-  });
+  unions.wait();  // rethrows a failed union
   lap("unions");
 
   std::vector<char> milled(part.num_faces(), 0);

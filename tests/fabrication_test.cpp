@@ -69,6 +69,19 @@ TEST(HeightGridSolid, IsClosedOutwardAndHasTheIntegralAsVolume) {
   EXPECT_NEAR(grid.height(-5.0 + 0.5 * 5.25, -3.0 + 0.5 * 2.5), 1.0 + 0.1 * 5.25 + 0.05 * 2.5, 1e-12);
 }
 
+// A removal domain [-half, half]^2 x [z_bottom, z_top] that clears everywhere down to `clear_floor`.
+RemovalDomain open_domain(double half, double z_bottom, double z_top, double clear_floor) {
+  RemovalDomain domain;
+  domain.x_min = domain.y_min = -half;
+  domain.x_max = domain.y_max = half;
+  domain.z_bottom = z_bottom;
+  domain.z_top = z_top;
+  domain.clear_x_min = -100;
+  domain.clear_x_max = 100;
+  domain.clear_floor = clear_floor;
+  return domain;
+}
+
 TEST(RemovalHeights, FloorWallsAndClearanceOnABox) {
   // A box whose top (z = 5) is the floor.
   const Mesh box = test::make_subdivided_box(Vec3(-10, -10, -5), Vec3(10, 10, 5), 8);
@@ -76,14 +89,7 @@ TEST(RemovalHeights, FloorWallsAndClearanceOnABox) {
   std::vector<int> floor;
   for (int f = 0; f < box.num_faces(); ++f)
     if (normals[f].z() > 0.9) floor.push_back(f);
-  RemovalDomain domain;
-  domain.x_min = domain.y_min = -30;
-  domain.x_max = domain.y_max = 30;
-  domain.z_bottom = -30;
-  domain.z_top = 30;
-  domain.clear_x_min = -100;
-  domain.clear_x_max = 100;
-  domain.clear_floor = -2;
+  RemovalDomain domain = open_domain(30, -30, 30, -2);
   FabricationOptions options;
   options.grid_spacing = 0.1;
   const double rise = 1.0 / std::tan(options.wall_angle_deg * M_PI / 180.0);
@@ -115,14 +121,7 @@ TEST(RemovalHeights, CoverKeepsOtherChartsUnderStock) {
   Mesh valley;
   valley.vertices = {{-10, -10, 30}, {0, -10, 0}, {10, -10, 4}, {-10, 10, 30}, {0, 10, 0}, {10, 10, 4}};
   valley.faces = {{0, 1, 4}, {0, 4, 3}, {1, 2, 5}, {1, 5, 4}};
-  RemovalDomain domain;
-  domain.x_min = domain.y_min = -20;
-  domain.x_max = domain.y_max = 20;
-  domain.z_bottom = -20;
-  domain.z_top = 40;
-  domain.clear_x_min = -100;
-  domain.clear_x_max = 100;
-  domain.clear_floor = -20;
+  const RemovalDomain domain = open_domain(20, -20, 40, -20);
   FabricationOptions options;
   options.grid_spacing = 0.1;
   options.clearance = 20.0;  // so large that only the walls and the cover decide

@@ -111,15 +111,21 @@ double end_level(const Mesh& step_part, const std::vector<std::array<int, 3>>& a
   return level;
 }
 
-RemovalDomain side_domain(const StockShape& stock, const FabricationOptions& o, double part_x_min, double part_x_max) {
-  const double r = stock.radius, a = stock.half_length;
+// A removal grid centred on the axis of the step frame, `pad` beyond the half extents given.
+RemovalDomain centred_domain(double half_x, double half_y, double half_z, double pad) {
   RemovalDomain d;
-  d.x_min = -a - o.pad;
-  d.x_max = a + o.pad;
-  d.y_min = -r - o.pad;
-  d.y_max = r + o.pad;
-  d.z_bottom = -r - o.pad;
-  d.z_top = r + o.pad;
+  d.x_min = -half_x - pad;
+  d.x_max = half_x + pad;
+  d.y_min = -half_y - pad;
+  d.y_max = half_y + pad;
+  d.z_bottom = -half_z - pad;
+  d.z_top = half_z + pad;
+  return d;
+}
+
+RemovalDomain side_domain(const StockShape& stock, const FabricationOptions& o, double part_x_min, double part_x_max) {
+  // Side frames keep the rotary axis on X: the stock is long in x and round in y, z.
+  RemovalDomain d = centred_domain(stock.half_length, stock.radius, stock.radius, o.pad);
   // Side steps clear around the part only along its length: beyond it the stock holds the part.
   d.clear_x_min = part_x_min;
   d.clear_x_max = part_x_max;
@@ -128,14 +134,8 @@ RemovalDomain side_domain(const StockShape& stock, const FabricationOptions& o, 
 }
 
 RemovalDomain end_domain(const StockShape& stock, const FabricationOptions& o, double level) {
-  const double r = stock.radius, a = stock.half_length;
-  RemovalDomain d;
-  d.x_min = -r - o.pad;
-  d.x_max = r + o.pad;
-  d.y_min = -r - o.pad;
-  d.y_max = r + o.pad;
-  d.z_bottom = -a - o.pad;
-  d.z_top = a + o.pad;
+  // End frames turn the axis to Z: the stock is round in x, y and long in z.
+  RemovalDomain d = centred_domain(stock.radius, stock.radius, stock.half_length, o.pad);
   d.clear_x_min = -std::numeric_limits<double>::infinity();
   d.clear_x_max = std::numeric_limits<double>::infinity();
   // Slightly below the level, so the stub comes off entirely and no face of the cut lies in the

@@ -29,6 +29,7 @@ add_library(rotomill
   details/detail_recovery.cpp
   details/distance_cgal.cpp
   fabrication/removal_heights.cpp
+  fabrication/height_solid.cpp
   fabrication/ordering.cpp
   fabrication/frames.cpp
   fabrication/fabrication.cpp

@@ -43,30 +43,63 @@ TEST(Stock, CylinderIsAValidSolidOfTheRightVolume) {
   EXPECT_NEAR(signed_volume(m), polygon_area * 80.0, 1e-6);
 }
 
-TEST(HeightGridSolid, IsClosedOutwardAndHasTheIntegralAsVolume) {
+// A square grid of 2^k + 1 points a side with heights f(x, y).
+template <class F>
+HeightGrid square_grid(int cells, double spacing, F f) {
   HeightGrid grid;
-  grid.x0 = -5.0;
-  grid.y0 = -3.0;
-  grid.spacing = 0.5;
-  grid.nx = 21;
-  grid.ny = 13;
-  grid.z.resize(grid.nx * grid.ny);
-  // A tilted plane (integrated exactly by the piecewise-linear surface), clamped to the top on
-  // the first and last columns so that column merging is exercised.
+  grid.x0 = -0.5 * cells * spacing;
+  grid.y0 = -0.5 * cells * spacing + 0.1;
+  grid.spacing = spacing;
+  grid.nx = grid.ny = cells + 1;
   for (int j = 0; j < grid.ny; ++j)
-    for (int i = 0; i < grid.nx; ++i) grid.z[i + grid.nx * j] = (i < 3 || i > 17) ? 4.0 : 1.0 + 0.1 * i + 0.05 * j;
-  const Mesh solid = height_grid_solid(grid, -2.0, 4.0);
+    for (int i = 0; i < grid.nx; ++i) grid.z.push_back(f(grid.x0 + spacing * i, grid.y0 + spacing * j));
+  return grid;
+}
+
+TEST(HeightGridSolid, APlaneTakesTwoTrianglesAndHasTheExactVolume) {
+  const HeightGrid grid = square_grid(32, 0.5, [](double x, double y) { return 1.0 + 0.1 * x + 0.05 * y; });
+  const HeightSolid k = height_grid_solid(grid, -2.0);
   std::string problem;
-  ASSERT_TRUE(is_valid_solid(solid, &problem)) << problem;
-  double expected = 0.0;  // cell by cell: the mean of the two triangles' corner averages
-  for (int j = 0; j + 1 < grid.ny; ++j)
-    for (int i = 0; i + 1 < grid.nx; ++i) {
-      const double z00 = grid.at(i, j), z10 = grid.at(i + 1, j), z01 = grid.at(i, j + 1), z11 = grid.at(i + 1, j + 1);
-      const double mean = 0.5 * ((z00 + z10 + z11) / 3.0 + (z00 + z11 + z01) / 3.0);
-      expected += (mean + 2.0) * grid.spacing * grid.spacing;
-    }
-  EXPECT_NEAR(signed_volume(solid), expected, 1e-9);
-  EXPECT_NEAR(grid.height(-5.0 + 0.5 * 5.25, -3.0 + 0.5 * 2.5), 1.0 + 0.1 * 5.25 + 0.05 * 2.5, 1e-12);
+  ASSERT_TRUE(is_valid_solid(k.solid, &problem)) << problem;
+  // Two top triangles, the four corners dropped to the bottom plus its centre: 4 walls of two
+  // triangles and a bottom fan of four.
+  EXPECT_EQ(k.solid.num_faces(), 2 + 8 + 4);
+  const double side = 32 * 0.5;
+  const double cx = grid.x0 + 0.5 * side, cy = grid.y0 + 0.5 * side;
+  EXPECT_NEAR(signed_volume(k.solid), (1.0 + 0.1 * cx + 0.05 * cy + 2.0) * side * side, 1e-9);
+  for (std::size_t p = 0; p < grid.z.size(); ++p) EXPECT_NEAR(k.surface.z[p], grid.z[p], 1e-12);
+}
+
+TEST(HeightGridSolid, StaysInItsBandsAndCoarsensWhereTheyAreWide) {
+  // A bump with a sharp crease in a flat plain; exact on the left half, a 0.3 band on the right.
+  auto bump = [](double x, double y) { return std::max(0.0, 3.0 - std::hypot(x - 2.0, y) - 0.2 * std::abs(x - 2.0)); };
+  HeightGrid grid = square_grid(64, 0.25, bump);
+  const HeightSolid exact = height_grid_solid(grid, -1.0);
+  grid.z_low = grid.z;
+  grid.z_high = grid.z;
+  for (int j = 0; j < grid.ny; ++j)
+    for (int i = grid.nx / 2; i < grid.nx; ++i) grid.z_high[i + grid.nx * j] += 0.3;
+  const HeightSolid banded = height_grid_solid(grid, -1.0);
+  for (const HeightSolid* k : {&exact, &banded}) {
+    std::string problem;
+    ASSERT_TRUE(is_valid_solid(k->solid, &problem)) << problem;
+  }
+  for (std::size_t p = 0; p < grid.z.size(); ++p) {
+    EXPECT_NEAR(exact.surface.z[p], grid.z[p], 1e-9);
+    EXPECT_GE(banded.surface.z[p], grid.z_low[p] - 1e-9);
+    EXPECT_LE(banded.surface.z[p], grid.z_high[p] + 1e-9);
+  }
+  // The flat plain needs few triangles: far fewer than the 2 * 64^2 of the full grid.
+  EXPECT_LT(exact.solid.num_faces(), 2 * 64 * 64 / 2);
+  EXPECT_LT(banded.solid.num_faces(), exact.solid.num_faces());
+  EXPECT_GT(signed_volume(banded.solid), signed_volume(exact.solid));
+}
+
+TEST(HeightGridSolid, RejectsGridsItCannotTriangulate) {
+  HeightGrid grid = square_grid(32, 0.5, [](double, double) { return 1.0; });
+  EXPECT_THROW((void)height_grid_solid(grid, 2.0), Error) << "heights below the bottom";
+  grid.nx = 31;
+  EXPECT_THROW((void)height_grid_solid(grid, -2.0), Error) << "not square";
 }
 
 // A removal domain [-half, half]^2 x [z_bottom, z_top] that clears everywhere down to `clear_floor`.
@@ -79,6 +112,8 @@ RemovalDomain open_domain(double half, double z_bottom, double z_top, double cle
   domain.clear_x_min = -100;
   domain.clear_x_max = 100;
   domain.clear_floor = clear_floor;
+  domain.phase_x = 0.3819;  // grid points off the box's round coordinates
+  domain.phase_y = 0.2361;
   return domain;
 }
 
@@ -97,9 +132,12 @@ TEST(RemovalHeights, FloorWallsAndClearanceOnABox) {
     const HeightGrid h = removal_heights(box, floor, {}, domain, options);
     EXPECT_NEAR(h.height(0.0, 0.0), 5.0 - options.floor_offset, 1e-9) << "the floor sits just inside the part";
     EXPECT_NEAR(h.height(3.0, -4.0), 5.0 - options.floor_offset, 1e-9);
-    // Just outside the border the wall rises at the wall angle; the clearance caps it.
+    // Just outside the border the wall rises at the wall angle; the clearance caps it: the centre
+    // of a ball of the clearance radius resting on the box's edge.
     EXPECT_NEAR(h.height(10.1, 0.0), 5.0 + 0.1 * rise, 0.02);
-    EXPECT_NEAR(h.height(10.4, 0.0), 5.0 + options.clearance, 1e-9);
+    const double c = options.clearance;
+    // (within the error of linear interpolation over 0.1 mm cells of a curvature of 9 per mm)
+    EXPECT_NEAR(h.height(10.4, 0.0), 5.0 + std::sqrt(c * c - 0.4 * 0.4), 0.02);
     // Farther out nothing of the part is near: the column is cleared down to the floor of clearing.
     EXPECT_NEAR(h.height(15.0, 0.0), -2.0, 1e-9);
     EXPECT_NEAR(h.height(0.0, 25.0), -2.0, 1e-9);

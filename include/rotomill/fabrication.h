@@ -37,6 +37,10 @@ struct FabricationOptions {
   double floor_offset = 0.05;        // mm > 0: chart floors of the removal region sit this far inside the part, so the part's own surface is what remains
   double protect_offset = 0.05;      // mm > 0: surfaces of other charts that their own direction mills stay covered by this much stock
   double conflict_tolerance = 0.02;  // mm, below both offsets: a face counts as milled by a step when its centroid lies within this of the step's removal region
+  double surface_tolerance = 0.01;   // mm, below floor_offset - conflict_tolerance: the removal solids' top stays this close to H where it shapes the part
+  double floor_sink = 0.5;           // mm >= 0: under chart floors the removal solids' top may sink this far into the part (never past half its thickness)
+  double clearance_tolerance = 0.04; // mm >= 0: where the clearance decides H, the removal solids' top stays this close to it
+  double clearance_step = 0.1;       // mm > 2 * clearance_tolerance: each step in the milling order keeps this much more clearance than the one before, so that their clearance surfaces never cross
   double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side
   int stock_segments = 256;          // >= 16: facets around the stock cylinder (256 on a 60 mm stock: 0.002 mm chord error)
   FirstEnd first_end = FirstEnd::larger;  // --first-end top|bottom; larger = the end region of larger area first
@@ -51,13 +55,15 @@ struct FabricationOptions {
 [[nodiscard]] Mesh stock_cylinder(const StockOptions& stock, int segments);
 
 // A height field z = H(x, y) on a regular grid; between grid points it is the piecewise-linear
-// surface of the cells split along their (i, j)-(i+1, j+1) diagonal, exactly the surface that
-// height_grid_solid() triangulates.
+// surface of the cells split along their (i, j)-(i+1, j+1) diagonal.
 struct HeightGrid {
   double x0 = 0.0, y0 = 0.0;  // position of grid point (0, 0), mm
   double spacing = 1.0;       // mm
   int nx = 0, ny = 0;         // grid points along x and y (>= 2 each)
   std::vector<double> z;      // nx * ny heights, index i + nx * j
+  // Empty, or nx * ny each: a surface standing for H may pass grid point p anywhere in
+  // [z_low[p], z_high[p]] (which holds z[p]) and still remove what the step must, mm.
+  std::vector<double> z_low, z_high;
   [[nodiscard]] double at(int i, int j) const { return z[static_cast<std::size_t>(i) + static_cast<std::size_t>(nx) * j]; }
   // The height at (x, y), clamped into the grid.
   [[nodiscard]] double height(double x, double y) const;
@@ -71,20 +77,46 @@ struct RemovalDomain {
   double z_top = 0.0;               // top of the target solid (above the stock), mm
   double clear_x_min = 0.0, clear_x_max = 0.0;  // the clearance envelope applies only to these columns
   double clear_floor = 0.0;         // the clearance envelope never goes below this height (z), mm
+  double clearance_extra = 0.0;     // mm >= 0: this step keeps options.clearance plus this from the part
+  double phase_x = 0.0, phase_y = 0.0;  // in [0, 1): the grid's shift off the centred position, in cells
 };
 
-// H for a step: cones from the faces `floor_faces` of `part` (already in the step frame), the
-// clearance envelope of the whole part, and the cover over `protected_faces`, per the header
-// comment. Deterministic.
+// The parts of a step's H that its clearance does not change, on a square grid of 2^k + 1 points
+// a side covering the domain (what the adaptive removal solid needs): cones from the faces
+// `floor_faces` of `part` (already in the step frame), the cover over `protected_faces`, per the
+// header comment, and where the stock is (`stock` in the step frame; may be null).
+struct RemovalField {
+  HeightGrid walls;                // max(cones, cover): H without the clearance, which decides what the step reaches
+  std::vector<double> cone;        // per grid point: lower envelope of the wall cones, mm (+inf where none)
+  std::vector<double> cover;       // highest protected surface, mm (-inf where none)
+  std::vector<double> floor;       // highest chart floor, mm (-inf where none)
+  std::vector<double> under;       // highest part surface below the floor, mm (-inf where none)
+  std::vector<double> ceiling;     // highest stock within a cell, mm (-inf where none); empty without a stock
+};
+[[nodiscard]] RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces,
+                                         const std::vector<int>& protected_faces, const RemovalDomain& domain,
+                                         const FabricationOptions& options, const Mesh* stock = nullptr);
+// H for a step: the field and the clearance envelope of the whole part (options.clearance plus
+// domain.clearance_extra). The bands say how far a surface may stray from H: `surface_tolerance`
+// where walls and floors decide, `clearance_tolerance` where clearance or cover do, `floor_sink`
+// down into the part under the chart floors, and anything above the stock. Deterministic.
+[[nodiscard]] HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const RemovalDomain& domain,
+                                         const FabricationOptions& options);
+// Both at once.
 [[nodiscard]] HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces,
                                          const std::vector<int>& protected_faces, const RemovalDomain& domain,
-                                         const FabricationOptions& options);
+                                         const FabricationOptions& options, const Mesh* stock = nullptr);
 
-// The closed, outward-oriented solid {z_bottom <= z <= H(x, y)} over the grid: the grid surface
-// on top, vertical sides and a flat bottom. Columns of x whose heights are all at `z_top` beyond
-// the first and last column that is not are merged into one wide cell each, to keep it small.
-// Requires H > z_bottom everywhere.
-[[nodiscard]] Mesh height_grid_solid(const HeightGrid& grid, double z_bottom, double z_top);
+// The removal solid {z_bottom <= z <= S(x, y)} of a square grid (2^k + 1 points a side): S is the
+// coarsest right-triangulated irregular network over the grid points (a binary triangle
+// hierarchy without T-junctions) whose plane at every grid point lies within its band (exactly
+// H where the grid has no bands); vertical walls and a flat bottom close it. Closed, outward
+// oriented, free of self-intersections. Requires H > z_bottom everywhere.
+struct HeightSolid {
+  Mesh solid;          // closed, outward oriented
+  HeightGrid surface;  // S at the grid points (no bands): what the solid's top removes
+};
+[[nodiscard]] HeightSolid height_grid_solid(const HeightGrid& grid, double z_bottom);
 
 // Greedy chart order of paper eq. 8: repeatedly take the step c minimising the sum of M(c, d) over
 // the steps d not yet placed; ties (within 1e-9 of the total) go to the largest sum of M(d, c),

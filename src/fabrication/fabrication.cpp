@@ -29,7 +29,9 @@ struct Group {
   std::vector<int> faces;
   Mat4 to_step = Mat4::Identity();
   RemovalDomain domain;
-  HeightGrid heights;
+  RemovalField field;  // walls, floors and cover, until the solid is made
+  HeightGrid heights;  // the top of `solid` sampled on the grid
+  Mesh solid;          // machine frame: what the step keeps, {z <= H} in its own frame
   std::vector<char> reached;  // per part face: lies in this step's removal region and is exposed to it
 };
 
@@ -129,7 +131,10 @@ RemovalDomain side_domain(const StockShape& stock, const FabricationOptions& o, 
   // Side steps clear around the part only along its length: beyond it the stock holds the part.
   d.clear_x_min = part_x_min;
   d.clear_x_max = part_x_max;
-  d.clear_floor = 0.0;  // each side clears down to the axis plane; the opposite sides do the rest
+  // Each side clears down to just below its axis plane; the opposite sides do the rest. Below,
+  // not at: the planes of all sides would share the axis, and every triple of them meeting on one
+  // line makes the exact Booleans fall back to slow exact arithmetic.
+  d.clear_floor = -o.clearance;
   return d;
 }
 
@@ -249,34 +254,43 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   for (std::size_t k = 0; k < groups.size(); ++k)
     for (int f : groups[k].faces) seen_by_own[f] = visible[k].test(f);
 
-  if (progress) progress->start_bar(static_cast<long>(4 * groups.size()));
+  // Faces a step mills: exposed to its direction and inside its removal region {z >= H}.
+  auto reached_faces = [&](const Group& g, const HeightGrid& heights, const FaceBitset& seen) {
+    std::vector<char> reached(part.num_faces(), 0);
+    const Mat3 r = g.to_step.block<3, 3>(0, 0);
+    for (int f = 0; f < part.num_faces(); ++f) {
+      if (!seen.test(f)) continue;
+      const Vec3 c = r * scene.centroids()[f];
+      reached[f] = c.z() >= heights.height(c.x(), c.y()) - options.conflict_tolerance;
+    }
+    return reached;
+  };
+  if (progress) progress->start_bar(static_cast<long>(3 * groups.size()));
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
     Group& g = groups[k];
     const Mesh step_part = transformed(part, g.to_step);
     g.domain = g.kind == StepKind::side
                    ? side_domain(stock, options, box.min.x(), box.max.x())
                    : end_domain(stock, options, end_level(step_part, adjacency, face_label, g.faces));
+    // Each step's grid sits at its own fraction of a cell (golden-ratio steps), so that no two
+    // removal solids, nor a solid and the stock's round coordinates, share vertex coordinates:
+    // coincidences make corefinement slow.
+    g.domain.phase_x = std::fmod(0.3819 + 0.6180 * static_cast<double>(k), 1.0);
+    g.domain.phase_y = std::fmod(0.2361 + 0.7549 * static_cast<double>(k), 1.0);
     // Surfaces of other charts that their own step mills stay covered; the rest (hidden from
     // their own direction) may be milled from here rather than not at all (paper 3.5.3).
     std::vector<int> covered;
     for (int f = 0; f < part.num_faces(); ++f)
       if (face_label[f] != g.label && seen_by_own[f]) covered.push_back(f);
-    g.heights = removal_heights(step_part, g.faces, covered, g.domain, options);
+    const Mesh step_stock = transformed(stock.mesh, g.to_step);
+    g.field = removal_field(step_part, g.faces, covered, g.domain, options, &step_stock);
     if (progress) progress->advance();
   });
-  lap("heights");
+  lap("walls");
 
-  // Which faces each step mills: exposed to its direction and inside its removal region.
-  for (std::size_t k = 0; k < groups.size(); ++k) {
-    Group& g = groups[k];
-    g.reached.assign(part.num_faces(), 0);
-    const Mat3 r = g.to_step.block<3, 3>(0, 0);
-    for (int f = 0; f < part.num_faces(); ++f) {
-      if (!visible[k].test(f)) continue;
-      const Vec3 c = r * scene.centroids()[f];
-      g.reached[f] = c.z() >= g.heights.height(c.x(), c.y()) - options.conflict_tolerance;
-    }
-  }
+  // Which faces each step reaches, for the order: the clearance keeps every step away from the
+  // faces it does not mill, so the walls, floors and cover alone decide.
+  for (std::size_t k = 0; k < groups.size(); ++k) groups[k].reached = reached_faces(groups[k], groups[k].field.walls, visible[k]);
 
   plan.surface_area = 0.0;
   for (double a : areas) plan.surface_area += a;
@@ -318,22 +332,35 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     second_group = top_first ? bottom : top;
     plan.first_end = top_first ? FirstEnd::top : FirstEnd::bottom;
   }
-  lap("reach");
+  lap("order");
   std::vector<int> sequence;
   for (int c : side_order) sequence.push_back(side_groups[c]);
   if (first_group >= 0) sequence.push_back(first_group);
   if (second_group >= 0) sequence.push_back(second_group);
 
+  // The removal solids, now that the order is known. Nested clearances: each step keeps
+  // clearance_step more clearance than the one before, so that the clearance surfaces of two
+  // steps over the same region are offsets of the part at different distances, which never cross
+  // (crossing copies of one offset make the chain's Booleans cut them into countless pieces), and
+  // each lies above what the earlier steps left, which the Boolean then passes by.
+  tbb::parallel_for(std::size_t{0}, sequence.size(), [&](std::size_t i) {
+    Group& g = groups[sequence[i]];
+    g.domain.clearance_extra = options.clearance_step * static_cast<double>(i);
+    const HeightSolid kept = height_grid_solid(removal_heights(g.field, transformed(part, g.to_step), g.domain, options),
+                                               g.domain.z_bottom);
+    g.field = {};
+    g.heights = kept.surface;
+    g.solid = transformed(kept.solid, g.to_step.inverse());
+    // What the step really mills, for the accounting of each step.
+    g.reached = reached_faces(g, g.heights, visible[sequence[i]]);
+    if (progress) progress->advance();
+  });
+  lap("solids");
+
   // The stock chain (paper 3.5.3): result_i = stock_i ∩ (part ∪ K_i) with K_i = {z <= H_i}; since the
   // part lies in the stock this is part ∪ E_i with E_i = stock ∩ K_1 ∩ ... ∩ K_i. The E_i chain
   // never meets the part's own faces twice (coplanar overlaps would make corefinement crawl), and
   // the unions with the part are independent, so they run in parallel.
-  std::vector<Mesh> kept(groups.size());
-  tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
-    const Group& g = groups[k];
-    kept[k] = transformed(height_grid_solid(g.heights, g.domain.z_bottom, g.domain.z_top), g.to_step.inverse());
-    if (progress) progress->advance();
-  });
   // Exact coordinates along the chain; rounded to doubles only for the outputs.
   using fabrication_internal::ExactSolid;
   auto step_what = [&](std::size_t i, const char* operation) {
@@ -350,7 +377,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   try {
     ExactSolid current(stock.mesh, "stock");
     for (std::size_t i = 0; i < sequence.size(); ++i) {
-      current = ExactSolid::intersect(current, ExactSolid(kept[sequence[i]], step_what(i, "removal region")),
+      current = ExactSolid::intersect(current, ExactSolid(groups[sequence[i]].solid, step_what(i, "removal region")),
                                       step_what(i, "stock with the removal region"));
       envelope[i] = current;
       if (progress) progress->advance();

@@ -3,6 +3,7 @@
 // chart floors and the clearance envelope of the whole part, on a regular grid.
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
+#include "rotomill/simulation.h"  // the ball drop-cutter gives the clearance offset
 
 #include <algorithm>
 #include <cmath>
@@ -32,27 +33,6 @@ struct Grid {
     return {lo, hi};
   }
 };
-
-// Distance in the plane from p to the segment ab.
-double segment_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  const Eigen::Vector2d ab = b - a;
-  const double len2 = ab.squaredNorm();
-  const double t = len2 > 0.0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-  return (p - (a + t * ab)).norm();
-}
-
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
-
-// Distance in the plane from p to the triangle abc (0 inside), any orientation or degeneracy.
-double triangle_distance(const Eigen::Vector2d& p, const Eigen::Vector2d& a, const Eigen::Vector2d& b,
-                         const Eigen::Vector2d& c) {
-  const double area = cross2(b - a, c - a);
-  if (area != 0.0) {
-    const double s = area > 0.0 ? 1.0 : -1.0;
-    if (s * cross2(b - a, p - a) >= 0.0 && s * cross2(c - b, p - b) >= 0.0 && s * cross2(a - c, p - c) >= 0.0) return 0.0;
-  }
-  return std::min({segment_distance(p, a, b), segment_distance(p, b, c), segment_distance(p, c, a)});
-}
 
 // Highest point of the chart floors at each grid point they cover (their upper envelope, so a part
 // of a chart hidden under another part of it never lowers the floor); -inf elsewhere.
@@ -134,27 +114,55 @@ void spread_cones(const Grid& grid, double rise, std::vector<double>& height, st
   }
 }
 
-// The clearance envelope: at each grid point, `clearance` above the highest vertex of every part
-// face passing within `clearance` of it (conservative: a whole face's top counts); -inf where no
-// face is near.
+// The clearance envelope: at each grid point, the height of the centre of a ball of radius
+// `clearance` dropped onto the part (a ball-end drop-cutter), so that the removal region keeps
+// exactly `clearance` from the part in space; -inf where no face is near. It is the smooth offset
+// surface of the part, which the adaptive removal solid takes with few triangles, and offsets of
+// different radii never cross.
 std::vector<double> clearance_envelope(const Mesh& part, const Grid& grid, double clearance) {
-  std::vector<double> top(static_cast<std::size_t>(grid.nx) * grid.ny, -kInfinity);
+  HeightMap tip;
+  tip.x0 = grid.x0;
+  tip.y0 = grid.y0;
+  tip.spacing = grid.h;
+  tip.nx = grid.nx;
+  tip.ny = grid.ny;
+  tip.z.assign(static_cast<std::size_t>(grid.nx) * grid.ny, HeightMap::empty);
+  Tool ball;
+  ball.shape = CutterShape::ball;
+  ball.diameter = 2.0 * clearance;
+  drop_cutter(part, ball, tip);
+  std::vector<double> centre(tip.z.size(), -kInfinity);
+  for (std::size_t p = 0; p < tip.z.size(); ++p)
+    if (tip.z[p] > HeightMap::empty) centre[p] = tip.z[p] + clearance;
+  return centre;
+}
+
+// At every grid point where `floor` is set, the highest surface of the part strictly below it (the
+// far side of the material under the floor); -inf where there is none.
+std::vector<double> surface_below(const Mesh& part, const Grid& grid, const std::vector<double>& floor) {
+  std::vector<double> below(floor.size(), -kInfinity);
   for (const Face& t : part.faces) {
     const Vec3& a = part.vertices[t[0]];
     const Vec3& b = part.vertices[t[1]];
     const Vec3& c = part.vertices[t[2]];
-    const double zmax = std::max({a.z(), b.z(), c.z()}) + clearance;
-    const Eigen::Vector2d a2(a.x(), a.y()), b2(b.x(), b.y()), c2(c.x(), c.y());
-    const auto [i0, i1] = grid.range_x(std::min({a.x(), b.x(), c.x()}) - clearance, std::max({a.x(), b.x(), c.x()}) + clearance);
-    const auto [j0, j1] = grid.range_y(std::min({a.y(), b.y(), c.y()}) - clearance, std::max({a.y(), b.y(), c.y()}) + clearance);
+    const double area = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
+    if (std::abs(area) < 1e-14) continue;
+    const auto [i0, i1] = grid.range_x(std::min({a.x(), b.x(), c.x()}), std::max({a.x(), b.x(), c.x()}));
+    const auto [j0, j1] = grid.range_y(std::min({a.y(), b.y(), c.y()}), std::max({a.y(), b.y(), c.y()}));
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i) {
-        double& z = top[grid.index(i, j)];
-        if (zmax <= z) continue;
-        if (triangle_distance({grid.x(i), grid.y(j)}, a2, b2, c2) <= clearance) z = zmax;
+        const std::size_t p = grid.index(i, j);
+        if (floor[p] == -kInfinity) continue;
+        const double px = grid.x(i), py = grid.y(j);
+        const double wa = ((b.x() - px) * (c.y() - py) - (c.x() - px) * (b.y() - py)) / area;
+        const double wb = ((c.x() - px) * (a.y() - py) - (a.x() - px) * (c.y() - py)) / area;
+        const double wc = 1.0 - wa - wb;
+        if (wa < -1e-9 || wb < -1e-9 || wc < -1e-9) continue;
+        const double z = wa * a.z() + wb * b.z() + wc * c.z();
+        if (z < floor[p] - 1e-6) below[p] = std::max(below[p], z);
       }
   }
-  return top;
+  return below;
 }
 
 }  // namespace
@@ -171,17 +179,24 @@ double HeightGrid::height(double x, double y) const {
   return z00 + fv * (z01 - z00) + fu * (z11 - z01);
 }
 
-HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces, const std::vector<int>& protected_faces,
-                           const RemovalDomain& domain, const FabricationOptions& options) {
+RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces, const std::vector<int>& protected_faces,
+                           const RemovalDomain& domain, const FabricationOptions& options, const Mesh* stock) {
   if (!(options.grid_spacing > 0.0) || !(options.clearance > 0.0) || !(options.wall_angle_deg >= 1.0 && options.wall_angle_deg <= 80.0))
     throw InputError("fabrication options: grid spacing and clearance must be positive and the wall angle in [1, 80] degrees");
+  if (!(options.surface_tolerance >= 0.0) || !(options.clearance_tolerance >= 0.0) || !(options.floor_sink >= 0.0) ||
+      !(options.clearance_step >= 0.0) || !(domain.clearance_extra >= 0.0))
+    throw InputError("fabrication options: the tolerances, the floor sink and the clearance step must not be negative");
   if (!(domain.x_max > domain.x_min && domain.y_max > domain.y_min && domain.z_top > domain.z_bottom))
     throw Error("removal_heights: empty domain");
   const double h = options.grid_spacing;
-  // The grid starts a fraction of a cell off the domain corner, so that its points avoid the
-  // round coordinates of the stock's vertices (coincidences slow corefinement down).
-  Grid grid{domain.x_min - 0.3819 * h, domain.y_min - 0.2361 * h, h, static_cast<int>(std::ceil((domain.x_max - domain.x_min) / h)) + 2,
-            static_cast<int>(std::ceil((domain.y_max - domain.y_min) / h)) + 2};
+  // A square grid of 2^k + 1 points a side (what the adaptive removal solid needs), centred on the
+  // domain, shifted by the domain's phase.
+  const double extent = std::max(domain.x_max - domain.x_min, domain.y_max - domain.y_min);
+  int cells = 2;
+  while (cells * h < extent + 2.0 * h) cells *= 2;
+  const double half = 0.5 * cells * h;
+  Grid grid{0.5 * (domain.x_min + domain.x_max) - half - domain.phase_x * h, 0.5 * (domain.y_min + domain.y_max) - half - domain.phase_y * h, h,
+            cells + 1, cells + 1};
   const std::size_t count = static_cast<std::size_t>(grid.nx) * grid.ny;
   // Height rise per unit of horizontal distance of a wall leaning wall_angle from the vertical.
   const double rise = 1.0 / std::tan(options.wall_angle_deg * M_PI / 180.0);
@@ -218,10 +233,56 @@ HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces
   }
   spread_cones(grid, rise, cone, source);
 
-  const std::vector<double> clear = clearance_envelope(part, grid, options.clearance);
-  const std::vector<double> cover = floor_envelope(part, protected_faces, grid);
-  HeightGrid out{grid.x0, grid.y0, h, grid.nx, grid.ny, std::vector<double>(count)};
+  RemovalField field;
+  field.under = surface_below(part, grid, floor);
+  field.cover = floor_envelope(part, protected_faces, grid);
+  // Where the stock is, with a cell's margin: above it any height removes the same (nothing).
+  std::vector<double>& ceiling = field.ceiling;
+  if (stock) {
+    ceiling.assign(count, -kInfinity);
+    std::vector<int> all(stock->num_faces());
+    for (int f = 0; f < stock->num_faces(); ++f) all[f] = f;
+    const std::vector<double> stock_top = floor_envelope(*stock, all, grid);
+    for (int j = 0; j < grid.ny; ++j)
+      for (int i = 0; i < grid.nx; ++i) {
+        double& c = ceiling[grid.index(i, j)];
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di) {
+            const int ni = i + di, nj = j + dj;
+            if (ni >= 0 && nj >= 0 && ni < grid.nx && nj < grid.ny) c = std::max(c, stock_top[grid.index(ni, nj)]);
+          }
+      }
+  }
+
+  const double lowest = domain.z_bottom + std::max(1.0, h);
+  field.walls = HeightGrid{grid.x0, grid.y0, h, grid.nx, grid.ny, std::vector<double>(count), {}, {}};
+  for (std::size_t p = 0; p < count; ++p) {
+    const double covered = field.cover[p] == -kInfinity ? -kInfinity : field.cover[p] + options.protect_offset;
+    field.walls.z[p] = std::clamp(std::max(cone[p], covered), lowest, domain.z_top);
+  }
+  field.cone = std::move(cone);
+  field.floor = floor;
+  return field;
+}
+
+HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const RemovalDomain& domain,
+                           const FabricationOptions& options) {
+  if (!(domain.clearance_extra >= 0.0)) throw InputError("fabrication: the extra clearance must not be negative");
+  const HeightGrid& w = field.walls;
+  const Grid grid{w.x0, w.y0, w.spacing, w.nx, w.ny};
+  const double h = w.spacing;
+  const std::size_t count = w.z.size();
+  const std::vector<double>& cone = field.cone;
+  const std::vector<double>& cover = field.cover;
+  const std::vector<double>& floor = field.floor;
+  const std::vector<double>& under = field.under;
+  const std::vector<double>& ceiling = field.ceiling;
+  const bool stock = !ceiling.empty();
+  const std::vector<double> clear = clearance_envelope(part, grid, options.clearance + domain.clearance_extra);
+  HeightGrid out{grid.x0, grid.y0, h, grid.nx, grid.ny, std::vector<double>(count), std::vector<double>(count), std::vector<double>(count)};
   const double lowest = domain.z_bottom + std::max(1.0, h);  // keeps the solid's top above its bottom
+  // A surface above the stock stays this far above it, so that the two never touch.
+  const double above_stock = std::max(options.floor_offset, 2.0 * options.surface_tolerance);
   for (int j = 0; j < grid.ny; ++j)
     for (int i = 0; i < grid.nx; ++i) {
       const std::size_t p = grid.index(i, j);
@@ -229,65 +290,36 @@ HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces
       const bool clearing = x >= domain.clear_x_min && x <= domain.clear_x_max;
       const double cleared = clearing ? std::max(clear[p], domain.clear_floor) : domain.z_top;
       const double covered = cover[p] == -kInfinity ? -kInfinity : cover[p] + options.protect_offset;
-      out.z[p] = std::clamp(std::max(std::min(cone[p], cleared), covered), lowest, domain.z_top);
+      const double z = std::clamp(std::max(std::min(cone[p], cleared), covered), lowest, domain.z_top);
+      out.z[p] = z;
+      // Walls, floors and cover shape the part: `surface_tolerance`. The clearance only keeps the
+      // tool off surfaces: the looser `clearance_tolerance`, less than half the step between the
+      // nested clearances of two steps, so that their surfaces still do not cross.
+      const bool clearance_decides = cleared < cone[p] && cleared > covered && z > lowest;
+      const double tol = clearance_decides ? options.clearance_tolerance : options.surface_tolerance;
+      double lo = std::max(lowest, z - tol);
+      double hi = std::min(domain.z_top, z + tol);
+      if (floor[p] > -kInfinity && z <= floor[p] - options.floor_offset) {
+        // Under a floor the material of the part lies below: the surface may sink into it, at most
+        // floor_sink and never past the middle of the part's thickness there.
+        const double middle = under[p] > -kInfinity ? 0.5 * (floor[p] + under[p]) : z;
+        lo = std::max(lowest, std::min(lo, std::max(z - options.floor_sink, middle)));
+      }
+      if (stock && ceiling[p] == -kInfinity) {
+        lo = lowest, hi = domain.z_top;  // no stock in this column or next to it
+      } else if (stock && z >= ceiling[p] + above_stock) {
+        lo = std::max(lowest, ceiling[p] + above_stock);  // <= z
+        hi = domain.z_top;
+      }
+      out.z_low[p] = lo;
+      out.z_high[p] = hi;
     }
   return out;
 }
 
-Mesh height_grid_solid(const HeightGrid& grid, double z_bottom, double z_top) {
-  if (grid.nx < 2 || grid.ny < 2 || grid.z.size() != static_cast<std::size_t>(grid.nx) * grid.ny)
-    throw Error("height_grid_solid: malformed grid");
-  // Columns kept: all between the first and last column that dips below z_top (one more each side)
-  // plus the two outermost; the flat columns between are merged into single wide cells.
-  int first = grid.nx, last = -1;
-  for (int i = 0; i < grid.nx; ++i)
-    for (int j = 0; j < grid.ny; ++j)
-      if (grid.at(i, j) < z_top) {
-        first = std::min(first, i);
-        last = std::max(last, i);
-        break;
-      }
-  std::vector<int> columns{0};
-  if (last >= 0)
-    for (int i = std::max(1, first - 1); i <= std::min(grid.nx - 2, last + 1); ++i) columns.push_back(i);
-  columns.push_back(grid.nx - 1);
-  const int m = static_cast<int>(columns.size());
-  const int ny = grid.ny;
-
-  Mesh solid;
-  solid.vertices.reserve(static_cast<std::size_t>(m) * ny + 2 * (m + ny) + 1);
-  for (int j = 0; j < ny; ++j)
-    for (int c = 0; c < m; ++c) {
-      const double z = grid.at(columns[c], j);
-      if (!(z > z_bottom)) throw Error("height_grid_solid: the height field reaches the bottom of the solid");
-      solid.vertices.emplace_back(grid.x0 + grid.spacing * columns[c], grid.y0 + grid.spacing * j, z);
-    }
-  auto top = [m](int c, int j) { return c + m * j; };
-  for (int j = 0; j + 1 < ny; ++j)
-    for (int c = 0; c + 1 < m; ++c) {
-      const int v00 = top(c, j), v10 = top(c + 1, j), v01 = top(c, j + 1), v11 = top(c + 1, j + 1);
-      solid.faces.push_back({v00, v10, v11});
-      solid.faces.push_back({v00, v11, v01});
-    }
-  // The border of the top, counter-clockwise seen from above.
-  std::vector<int> ring;
-  for (int c = 0; c < m - 1; ++c) ring.push_back(top(c, 0));
-  for (int j = 0; j < ny - 1; ++j) ring.push_back(top(m - 1, j));
-  for (int c = m - 1; c > 0; --c) ring.push_back(top(c, ny - 1));
-  for (int j = ny - 1; j > 0; --j) ring.push_back(top(0, j));
-  const int base = solid.num_vertices();
-  for (int v : ring) solid.vertices.emplace_back(solid.vertices[v].x(), solid.vertices[v].y(), z_bottom);
-  const int centre = solid.num_vertices();
-  solid.vertices.emplace_back(grid.x0 + 0.5 * grid.spacing * (grid.nx - 1), grid.y0 + 0.5 * grid.spacing * (ny - 1), z_bottom);
-  const int r = static_cast<int>(ring.size());
-  for (int k = 0; k < r; ++k) {
-    const int ta = ring[k], tb = ring[(k + 1) % r];
-    const int ba = base + k, bb = base + (k + 1) % r;
-    solid.faces.push_back({ta, ba, bb});
-    solid.faces.push_back({ta, bb, tb});
-    solid.faces.push_back({centre, bb, ba});
-  }
-  return solid;
+HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces, const std::vector<int>& protected_faces,
+                           const RemovalDomain& domain, const FabricationOptions& options, const Mesh* stock) {
+  return removal_heights(removal_field(part, floor_faces, protected_faces, domain, options, stock), part, domain, options);
 }
 
 }  // namespace rotomill

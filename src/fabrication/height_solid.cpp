@@ -1,0 +1,226 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The removal solid of a step, {z_bottom <= z <= S(x, y)}, with S an adaptive triangulation of
+// the height grid: a right-triangulated irregular network (RTIN, the binary triangle hierarchy of
+// terrain rendering), split only where a grid point would leave its band [z_low, z_high]. Flat
+// clearing, the space above the stock and the slack over waste then take a few large triangles,
+// and the exact Booleans downstream handle a fraction of the faces of the full grid.
+#include "rotomill/errors.h"
+#include "rotomill/fabrication.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace rotomill {
+namespace {
+
+struct Point2i {
+  int i = 0, j = 0;
+};
+
+Point2i midpoint(Point2i a, Point2i b) { return {(a.i + b.i) / 2, (a.j + b.j) / 2}; }
+
+// The right-angle corner of the hierarchy triangle whose hypotenuse runs from a to b: the
+// half-hypotenuse m -> a turned a quarter turn counter-clockwise about the midpoint m (in doubled
+// coordinates, since m is not a grid point on the finest level).
+Point2i corner(Point2i a, Point2i b) {
+  return {(a.i + b.i - (a.j - b.j)) / 2, (a.j + b.j + (a.i - b.i)) / 2};
+}
+
+// Violations below this are rounding, mm.
+constexpr double kRounding = 1e-9;
+
+std::int64_t cross(Point2i o, Point2i a, Point2i b) {
+  return static_cast<std::int64_t>(a.i - o.i) * (b.j - o.j) - static_cast<std::int64_t>(a.j - o.j) * (b.i - o.i);
+}
+
+class Network {
+ public:
+  explicit Network(const HeightGrid& grid) : grid_(grid), n_(grid.nx - 1) {
+    int levels = 0;
+    while ((1 << levels) < n_) ++levels;
+    // Triangles of level l have a grid point at the middle of their hypotenuse for l <= last_.
+    last_ = 2 * levels - 1;
+    error_.assign(grid.z.size(), -std::numeric_limits<double>::infinity());
+  }
+
+  // Bottom-up: the violation of every hierarchy triangle, kept at its hypotenuse midpoint (shared
+  // with the neighbour across the hypotenuse) and raised to the children's, so that a triangle
+  // splits whenever a descendant or its hypotenuse neighbour must: the result has no T-junctions.
+  void measure() {
+    for (int level = last_; level >= 0; --level) {
+      const std::int64_t count = std::int64_t{2} << level;
+      for (std::int64_t t = 0; t < count; ++t) {
+        auto [a, b] = triangle(level, t);
+        const Point2i c = corner(a, b);
+        double e = violation(a, b, c);
+        if (level < last_) e = std::max({e, error_[index(midpoint(c, a))], error_[index(midpoint(b, c))]});
+        double& stored = error_[index(midpoint(a, b))];
+        stored = std::max(stored, e);
+      }
+    }
+  }
+
+  // Top-down: the coarsest conforming triangulation whose every triangle keeps its grid points in
+  // their bands. Faces counter-clockwise seen from +Z; vertices are the grid points used.
+  [[nodiscard]] Mesh extract() const {
+    Mesh top;
+    std::vector<int> vertex(grid_.z.size(), -1);
+    auto vertex_of = [&](Point2i p) {
+      int& v = vertex[index(p)];
+      if (v < 0) {
+        v = top.num_vertices();
+        top.vertices.emplace_back(grid_.x0 + grid_.spacing * p.i, grid_.y0 + grid_.spacing * p.j, value(index(p)));
+      }
+      return v;
+    };
+    struct Item {
+      Point2i a, b;
+      int level;
+    };
+    std::vector<Item> stack{{{n_, n_}, {0, 0}, 0}, {{0, 0}, {n_, n_}, 0}};
+    while (!stack.empty()) {
+      const Item item = stack.back();
+      stack.pop_back();
+      const Point2i c = corner(item.a, item.b);
+      if (item.level <= last_ && error_[index(midpoint(item.a, item.b))] > kRounding) {
+        stack.push_back({item.b, c, item.level + 1});
+        stack.push_back({c, item.a, item.level + 1});
+        continue;
+      }
+      Face f{vertex_of(item.a), vertex_of(item.b), vertex_of(c)};
+      if (cross(item.a, item.b, c) < 0) std::swap(f[1], f[2]);
+      top.faces.push_back(f);
+    }
+    return top;
+  }
+
+ private:
+  [[nodiscard]] std::size_t index(Point2i p) const {
+    return static_cast<std::size_t>(p.i) + static_cast<std::size_t>(n_ + 1) * static_cast<std::size_t>(p.j);
+  }
+  [[nodiscard]] double low(std::size_t p) const { return grid_.z_low.empty() ? grid_.z[p] : grid_.z_low[p]; }
+  // The surface passes grid points at the middle of their bands, which leaves the most room to
+  // the planes between them whichever way the field curves.
+  [[nodiscard]] double value(std::size_t p) const { return 0.5 * (low(p) + high(p)); }
+  [[nodiscard]] double high(std::size_t p) const { return grid_.z_high.empty() ? grid_.z[p] : grid_.z_high[p]; }
+
+  // Triangle t of a level: its root (the square's two halves) and then one bit per level for the
+  // child taken, highest bit first.
+  [[nodiscard]] std::pair<Point2i, Point2i> triangle(int level, std::int64_t t) const {
+    Point2i a{0, 0}, b{n_, n_};
+    if ((t >> level) & 1) std::swap(a, b);
+    for (int bit = level - 1; bit >= 0; --bit) {
+      const Point2i c = corner(a, b);
+      if ((t >> bit) & 1) a = b, b = c;
+      else b = a, a = c;
+    }
+    return {a, b};
+  }
+
+  // How far the plane through the triangle's corners leaves the band of the grid points in it
+  // (closed triangle), mm; negative when all are inside.
+  [[nodiscard]] double violation(Point2i a, Point2i b, Point2i c) const {
+    const std::int64_t det = cross(a, b, c);
+    const double za = value(index(a)), zb = value(index(b)), zc = value(index(c));
+    const int i0 = std::min({a.i, b.i, c.i}), i1 = std::max({a.i, b.i, c.i});
+    const int j0 = std::min({a.j, b.j, c.j}), j1 = std::max({a.j, b.j, c.j});
+    double worst = -std::numeric_limits<double>::infinity();
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        const Point2i q{i, j};
+        const std::int64_t wa = cross(b, c, q), wb = cross(c, a, q), wc = cross(a, b, q);
+        if (det > 0 ? (wa < 0 || wb < 0 || wc < 0) : (wa > 0 || wb > 0 || wc > 0)) continue;
+        const double s = (static_cast<double>(wa) * za + static_cast<double>(wb) * zb + static_cast<double>(wc) * zc) /
+                         static_cast<double>(det);
+        const std::size_t p = index(q);
+        worst = std::max({worst, low(p) - s, s - high(p)});
+      }
+    return worst;
+  }
+
+  const HeightGrid& grid_;
+  int n_;
+  int last_ = 0;
+  std::vector<double> error_;  // per grid point: largest violation of the triangles split there
+};
+
+// S at every grid point, from the triangles of the top surface (vertices on grid points).
+HeightGrid sample_surface(const HeightGrid& grid, const Mesh& top) {
+  HeightGrid out{grid.x0, grid.y0, grid.spacing, grid.nx, grid.ny, grid.z, {}, {}};
+  auto to_grid = [&](const Vec3& p) {
+    return Point2i{static_cast<int>(std::lround((p.x() - grid.x0) / grid.spacing)),
+                   static_cast<int>(std::lround((p.y() - grid.y0) / grid.spacing))};
+  };
+  for (const Face& f : top.faces) {
+    const Point2i a = to_grid(top.vertices[f[0]]), b = to_grid(top.vertices[f[1]]), c = to_grid(top.vertices[f[2]]);
+    const std::int64_t det = cross(a, b, c);
+    for (int j = std::min({a.j, b.j, c.j}); j <= std::max({a.j, b.j, c.j}); ++j)
+      for (int i = std::min({a.i, b.i, c.i}); i <= std::max({a.i, b.i, c.i}); ++i) {
+        const Point2i q{i, j};
+        const std::int64_t wa = cross(b, c, q), wb = cross(c, a, q), wc = cross(a, b, q);
+        if (wa < 0 || wb < 0 || wc < 0) continue;  // faces are counter-clockwise: det > 0
+        out.z[static_cast<std::size_t>(i) + static_cast<std::size_t>(grid.nx) * j] =
+            (static_cast<double>(wa) * top.vertices[f[0]].z() + static_cast<double>(wb) * top.vertices[f[1]].z() +
+             static_cast<double>(wc) * top.vertices[f[2]].z()) /
+            static_cast<double>(det);
+      }
+  }
+  return out;
+}
+
+}  // namespace
+
+HeightSolid height_grid_solid(const HeightGrid& grid, double z_bottom) {
+  const std::size_t count = static_cast<std::size_t>(grid.nx) * static_cast<std::size_t>(grid.ny);
+  const int n = grid.nx - 1;
+  if (grid.nx != grid.ny || n < 2 || (n & (n - 1)) != 0 || grid.z.size() != count ||
+      (!grid.z_low.empty() && grid.z_low.size() != count) || (!grid.z_high.empty() && grid.z_high.size() != count))
+    throw Error("height_grid_solid: the grid must be square with 2^k + 1 points a side and bands of its size");
+  for (std::size_t p = 0; p < count; ++p) {
+    const double lo = grid.z_low.empty() ? grid.z[p] : grid.z_low[p];
+    const double hi = grid.z_high.empty() ? grid.z[p] : grid.z_high[p];
+    if (!(lo > z_bottom)) throw Error("height_grid_solid: the height field reaches the bottom of the solid");
+    if (!(lo <= grid.z[p] && grid.z[p] <= hi)) throw Error("height_grid_solid: a height lies outside its band");
+  }
+  Network network(grid);
+  network.measure();
+  HeightSolid out;
+  Mesh& solid = out.solid;
+  solid = network.extract();
+  out.surface = sample_surface(grid, solid);
+
+  // Walls and bottom: the used grid points of the square's border, counter-clockwise seen from
+  // above, each dropped to z_bottom; the bottom is a fan about the square's centre.
+  std::vector<int> at_border(count, -1);
+  for (int v = 0; v < solid.num_vertices(); ++v) {
+    const int i = static_cast<int>(std::lround((solid.vertices[v].x() - grid.x0) / grid.spacing));
+    const int j = static_cast<int>(std::lround((solid.vertices[v].y() - grid.y0) / grid.spacing));
+    if (i == 0 || j == 0 || i == n || j == n) at_border[static_cast<std::size_t>(i) + static_cast<std::size_t>(grid.nx) * j] = v;
+  }
+  std::vector<int> ring;
+  auto take = [&](int i, int j) {
+    const int v = at_border[static_cast<std::size_t>(i) + static_cast<std::size_t>(grid.nx) * j];
+    if (v >= 0) ring.push_back(v);
+  };
+  for (int i = 0; i < n; ++i) take(i, 0);
+  for (int j = 0; j < n; ++j) take(n, j);
+  for (int i = n; i > 0; --i) take(i, n);
+  for (int j = n; j > 0; --j) take(0, j);
+  const int base = solid.num_vertices();
+  for (int v : ring) solid.vertices.emplace_back(solid.vertices[v].x(), solid.vertices[v].y(), z_bottom);
+  const int centre = solid.num_vertices();
+  solid.vertices.emplace_back(grid.x0 + 0.5 * grid.spacing * n, grid.y0 + 0.5 * grid.spacing * n, z_bottom);
+  const int r = static_cast<int>(ring.size());
+  for (int k = 0; k < r; ++k) {
+    const int ta = ring[k], tb = ring[(k + 1) % r];
+    const int ba = base + k, bb = base + (k + 1) % r;
+    solid.faces.push_back({ta, ba, bb});
+    solid.faces.push_back({ta, bb, tb});
+    solid.faces.push_back({centre, bb, ba});
+  }
+  return out;
+}
+
+}  // namespace rotomill

@@ -74,6 +74,46 @@ TEST(MeshTopology, AdjacencyIsSymmetric) {
     }
 }
 
+// Splits the edge shared by faces f and g at a point `offset` mm from its first vertex.
+Mesh split_edge_near_vertex(Mesh mesh, double offset) {
+  const Face f = mesh.faces[0];
+  const int a = f[0], b = f[1];
+  const Vec3 m = mesh.vertices[a] + offset * (mesh.vertices[b] - mesh.vertices[a]).normalized();
+  const int mi = mesh.num_vertices();
+  mesh.vertices.push_back(m);
+  std::vector<Face> faces;
+  for (const Face& t : mesh.faces) {
+    int k = -1;
+    for (int e = 0; e < 3; ++e)
+      if ((t[e] == a && t[(e + 1) % 3] == b) || (t[e] == b && t[(e + 1) % 3] == a)) k = e;
+    if (k < 0) {
+      faces.push_back(t);
+      continue;
+    }
+    const int u = t[k], v = t[(k + 1) % 3], w = t[(k + 2) % 3];
+    faces.push_back({u, mi, w});
+    faces.push_back({mi, v, w});
+  }
+  mesh.faces = faces;
+  return mesh;
+}
+
+TEST(MeshTopology, CollapseShortEdgesUndoesATinySplit) {
+  const Mesh box = rotomill::test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 1, 1), 3);
+  Mesh split = split_edge_near_vertex(box, 1e-7);
+  ASSERT_EQ(split.num_faces(), box.num_faces() + 2);
+  EXPECT_EQ(collapse_short_edges(split, 1e-4), 1);
+  EXPECT_EQ(split.num_faces(), box.num_faces());
+  EXPECT_EQ(split.num_vertices(), box.num_vertices());
+  const MeshReport report = inspect_mesh(split);
+  EXPECT_TRUE(report.closed() && report.manifold() && report.oriented());
+  EXPECT_NEAR(signed_volume(split), 8.0, 1e-9);
+  // An edge above the threshold stays.
+  Mesh kept = split_edge_near_vertex(box, 1e-3);
+  EXPECT_EQ(collapse_short_edges(kept, 1e-4), 0);
+  EXPECT_EQ(kept.num_faces(), box.num_faces() + 2);
+}
+
 TEST(MeshValidation, AcceptsClosedSolidAndFlipsInvertedOne) {
   Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 16, 8);
   std::vector<std::string> warnings;

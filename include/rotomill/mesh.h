@@ -65,6 +65,12 @@ struct MeshReport {
 // Returns the number of faces removed.
 int remove_degenerate_faces(Mesh& mesh, double min_area = 0.0);
 
+// Collapses every edge shorter than `min_length` (mm) whose collapse keeps a closed manifold
+// surface manifold and turns no face over, moving its second vertex onto its first; drops the two
+// faces of each collapsed edge and the unreferenced vertices. Deterministic (face order). Returns
+// the number of edges collapsed.
+int collapse_short_edges(Mesh& mesh, double min_length);
+
 // Drops vertices no face references, renumbering faces.
 void remove_unreferenced_vertices(Mesh& mesh);
 

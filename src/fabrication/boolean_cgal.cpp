@@ -7,6 +7,7 @@
 #include "mesh/cgal_surface_mesh.h"
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
+#include "rotomill/mesh.h"
 
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
@@ -26,6 +27,9 @@ using ExactKernel = CGAL::Exact_predicates_exact_constructions_kernel;
 using ExactMesh = CGAL::Surface_mesh<ExactKernel::Point_3>;
 
 enum class Operation { unite, intersect, subtract };
+
+// Edges of output solids are at least this long, mm: 0.1 um, a dozen float steps at 100 mm.
+constexpr double kShortestEdge = 1e-4;
 
 // Corefinement numbers its output through pointer-keyed containers, so the order of vertices
 // and faces differs between runs. Sorting vertices by position and faces by their (rotated)
@@ -112,10 +116,15 @@ int ExactSolid::num_faces() const { return static_cast<int>(impl_->mesh.number_o
 Mesh ExactSolid::to_mesh() const {
   // Round the exact value: the lazy kernel's own approximation depends on which predicates
   // happened to force exact evaluation, so it would differ between runs and thread counts.
-  return canonical_order(cgal::from_any_surface_mesh(impl_->mesh, [](const ExactKernel::Point_3& point) {
+  Mesh mesh = canonical_order(cgal::from_any_surface_mesh(impl_->mesh, [](const ExactKernel::Point_3& point) {
     const auto& p = CGAL::exact(point);
     return Vec3(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
   }));
+  // Intersection curves passing close to a vertex leave sub-micron edges, which the floats of a
+  // binary STL would merge into degenerate faces: collapse them (canonical order first, so the
+  // result does not depend on the run), then order again.
+  if (collapse_short_edges(mesh, kShortestEdge) > 0) mesh = canonical_order(std::move(mesh));
+  return mesh;
 }
 
 ExactSolid ExactSolid::unite(const ExactSolid& a, const ExactSolid& b, const std::string& what) {

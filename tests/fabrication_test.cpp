@@ -152,6 +152,71 @@ TEST(RemovalHeights, FloorWallsAndClearanceOnABox) {
   }
 }
 
+// Faces of `mesh` whose normal points up: the floor of a step milling from +Z.
+std::vector<int> upward_faces(const Mesh& mesh) {
+  const std::vector<Vec3> normals = face_normals(mesh);
+  std::vector<int> up;
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    if (normals[f].z() > 0.9) up.push_back(f);
+  return up;
+}
+
+TEST(RemovalHeights, ClearanceIsTheBallOffsetAndGrowsWithTheExtra) {
+  // A wide plate whose top (z = 2) belongs to another step: over it the clearance is the plate
+  // plus the clearance radius (plus the step's extra), everywhere within the plate.
+  const Mesh plate = test::make_subdivided_box(Vec3(-10, -10, -2), Vec3(10, 10, 2), 6);
+  RemovalDomain domain = open_domain(15, -20, 20, -10);
+  FabricationOptions options;
+  options.grid_spacing = 0.2;
+  const HeightGrid base = removal_heights(plate, {}, {}, domain, options);
+  domain.clearance_extra = 0.3;
+  const HeightGrid more = removal_heights(plate, {}, {}, domain, options);
+  for (double x : {-8.0, 0.0, 5.5}) {
+    EXPECT_NEAR(base.height(x, 1.0), 2.0 + options.clearance, 1e-9);
+    EXPECT_NEAR(more.height(x, 1.0), 2.0 + options.clearance + 0.3, 1e-9);
+  }
+  // Beside the plate the ball rests on its edge: sqrt(r^2 - d^2) above the edge at distance d.
+  const double r = options.clearance + 0.3;
+  EXPECT_NEAR(more.height(10.3, 1.0), 2.0 + std::sqrt(r * r - 0.3 * 0.3), 0.02);
+  EXPECT_NEAR(more.height(12.0, 1.0), -10.0, 1e-9) << "out of reach of the ball: cleared to the floor";
+}
+
+TEST(RemovalHeights, BandsSinkIntoThickFloorsOnlyAndFreeTheSpaceAboveTheStock) {
+  FabricationOptions options;
+  options.grid_spacing = 0.2;
+  const RemovalDomain domain = open_domain(15, -20, 20, -10);
+  // A thick slab: under its floor the band reaches floor_sink down; a thin one: half its
+  // thickness at most.
+  const Mesh thick = test::make_subdivided_box(Vec3(-5, -5, -3), Vec3(5, 5, 3), 4);
+  const Mesh thin = test::make_subdivided_box(Vec3(-5, -5, -0.1), Vec3(5, 5, 0.1), 4);
+  const HeightGrid a = removal_heights(thick, upward_faces(thick), {}, domain, options);
+  const HeightGrid b = removal_heights(thin, upward_faces(thin), {}, domain, options);
+  auto index_near = [](const HeightGrid& g, double x, double y) {
+    const int i = static_cast<int>(std::lround((x - g.x0) / g.spacing)), j = static_cast<int>(std::lround((y - g.y0) / g.spacing));
+    return static_cast<std::size_t>(i) + static_cast<std::size_t>(g.nx) * j;
+  };
+  const std::size_t pa = index_near(a, 1.0, 1.0), pb = index_near(b, 1.0, 1.0);
+  EXPECT_NEAR(a.z[pa], 3.0 - options.floor_offset, 1e-9);
+  EXPECT_NEAR(a.z_low[pa], a.z[pa] - options.floor_sink, 1e-9);
+  EXPECT_NEAR(a.z_high[pa], a.z[pa] + options.surface_tolerance, 1e-9);
+  EXPECT_NEAR(b.z_low[pb], 0.0, 1e-9) << "never past the middle of the slab";
+  // With a stock, a column whose H lies above the stock may take any height above it, and a
+  // column without stock any height at all. Clearing only over |x| <= 6, so that beyond it the
+  // walls rise above the stock.
+  RemovalDomain held = domain;
+  held.clear_x_min = -6.0;
+  held.clear_x_max = 6.0;
+  const Mesh stock = test::make_subdivided_box(Vec3(-12, -12, -8), Vec3(12, 12, 4), 2);
+  const HeightGrid c = removal_heights(thick, upward_faces(thick), {}, held, options, &stock);
+  const std::size_t above = index_near(c, 9.0, 0.0), outside = index_near(c, 0.0, 13.5), beside = index_near(c, 0.0, 5.8);
+  EXPECT_GT(c.z[above], 4.0);
+  EXPECT_NEAR(c.z_high[above], held.z_top, 1e-9);
+  EXPECT_GT(c.z_low[above], 4.0);
+  EXPECT_LT(c.z_low[outside], held.clear_floor);
+  EXPECT_NEAR(c.z_high[outside], held.z_top, 1e-9);
+  EXPECT_NEAR(c.z_high[beside], c.z[beside] + options.clearance_tolerance, 1e-9) << "clearance decides beside the slab";
+}
+
 TEST(RemovalHeights, CoverKeepsOtherChartsUnderStock) {
   // A valley along y: the floor is the gentle +x face (rising 0.4 per mm); the -x face belongs to
   // another chart and rises 3 per mm, steeper than the walls (1/tan 25 deg = 2.14 per mm), so the

@@ -98,11 +98,12 @@ Mesh split_edge_near_vertex(Mesh mesh, double offset) {
   return mesh;
 }
 
-TEST(MeshTopology, CollapseShortEdgesUndoesATinySplit) {
+TEST(MeshTopology, CollapseEdgesUndoesATinySplit) {
+  auto shorter_than_1e4 = [](const Vec3& p, const Vec3& q) { return (p - q).norm() < 1e-4; };
   const Mesh box = rotomill::test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 1, 1), 3);
   Mesh split = split_edge_near_vertex(box, 1e-7);
   ASSERT_EQ(split.num_faces(), box.num_faces() + 2);
-  EXPECT_EQ(collapse_short_edges(split, 1e-4), 1);
+  EXPECT_EQ(collapse_edges(split, shorter_than_1e4), 1);
   EXPECT_EQ(split.num_faces(), box.num_faces());
   EXPECT_EQ(split.num_vertices(), box.num_vertices());
   const MeshReport report = inspect_mesh(split);
@@ -110,7 +111,7 @@ TEST(MeshTopology, CollapseShortEdgesUndoesATinySplit) {
   EXPECT_NEAR(signed_volume(split), 8.0, 1e-9);
   // An edge above the threshold stays.
   Mesh kept = split_edge_near_vertex(box, 1e-3);
-  EXPECT_EQ(collapse_short_edges(kept, 1e-4), 0);
+  EXPECT_EQ(collapse_edges(kept, shorter_than_1e4), 0);
   EXPECT_EQ(kept.num_faces(), box.num_faces() + 2);
 }
 

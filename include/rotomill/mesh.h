@@ -4,6 +4,7 @@
 
 #include "rotomill/types.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -65,11 +66,11 @@ struct MeshReport {
 // Returns the number of faces removed.
 int remove_degenerate_faces(Mesh& mesh, double min_area = 0.0);
 
-// Collapses every edge shorter than `min_length` (mm) whose collapse keeps a closed manifold
-// surface manifold and turns no face over, moving its second vertex onto its first; drops the two
-// faces of each collapsed edge and the unreferenced vertices. Deterministic (face order). Returns
-// the number of edges collapsed.
-int collapse_short_edges(Mesh& mesh, double min_length);
+// Collapses every edge (p, q) for which `collapse(p, q)` holds and whose collapse keeps a closed
+// manifold surface manifold and turns no face over, moving q onto p; drops the two faces of each
+// collapsed edge and the unreferenced vertices. Deterministic (face order). Returns the number of
+// edges collapsed.
+int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse);
 
 // Drops vertices no face references, renumbering faces.
 void remove_unreferenced_vertices(Mesh& mesh);

@@ -17,6 +17,7 @@
 #include <CGAL/boost/graph/helpers.h>
 
 #include <algorithm>
+#include <cmath>
 
 namespace rotomill {
 namespace fabrication_internal {
@@ -27,9 +28,6 @@ using ExactKernel = CGAL::Exact_predicates_exact_constructions_kernel;
 using ExactMesh = CGAL::Surface_mesh<ExactKernel::Point_3>;
 
 enum class Operation { unite, intersect, subtract };
-
-// Edges of output solids are at least this long, mm: 0.1 um, a dozen float steps at 100 mm.
-constexpr double kShortestEdge = 1e-4;
 
 // Corefinement numbers its output through pointer-keyed containers, so the order of vertices
 // and faces differs between runs. Sorting vertices by position and faces by their (rotated)
@@ -120,10 +118,17 @@ Mesh ExactSolid::to_mesh() const {
     const auto& p = CGAL::exact(point);
     return Vec3(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
   }));
-  // Intersection curves passing close to a vertex leave sub-micron edges, which the floats of a
-  // binary STL would merge into degenerate faces: collapse them (canonical order first, so the
-  // result does not depend on the run), then order again.
-  if (collapse_short_edges(mesh, kShortestEdge) > 0) mesh = canonical_order(std::move(mesh));
+  // Intersection curves passing close to a vertex leave edges so short that the floats of a binary
+  // STL can merge their ends into one point (in whichever step frame the solid is written), and
+  // the file then has degenerate faces: collapse the edges below a few float steps at the
+  // solid's largest coordinate (canonical order first, so the result does not depend on the run).
+  // Longer ones stay: collapsing them would swing the sliver faces around into their neighbours.
+  double largest = 1.0;
+  for (const Vec3& p : mesh.vertices) largest = std::max(largest, p.cwiseAbs().maxCoeff());
+  const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
+  const double shortest = 4.0 * float_step;
+  auto too_short = [shortest](const Vec3& p, const Vec3& q) { return (p - q).norm() < shortest; };
+  if (collapse_edges(mesh, too_short) > 0) mesh = canonical_order(std::move(mesh));
   return mesh;
 }
 

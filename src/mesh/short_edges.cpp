@@ -1,14 +1,15 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Collapse of edges too short to survive a file format's precision (binary STL stores floats), so
-// that a closed manifold mesh stays closed and manifold once written and read back.
+// Edge collapse for edges too short to survive a file format's precision (binary STL stores
+// floats), so that a closed manifold mesh stays closed and manifold once written and read back.
 #include "rotomill/mesh.h"
 
 #include <algorithm>
+#include <functional>
 #include <vector>
 
 namespace rotomill {
 
-int collapse_short_edges(Mesh& mesh, double min_length) {
+int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse) {
   const int n = mesh.num_vertices();
   std::vector<std::vector<int>> faces_of(n);
   for (int f = 0; f < mesh.num_faces(); ++f)
@@ -34,7 +35,7 @@ int collapse_short_edges(Mesh& mesh, double min_length) {
       if (!face_alive[f]) continue;
       for (int k = 0; k < 3 && face_alive[f]; ++k) {
         const int keep = mesh.faces[f][k], gone = mesh.faces[f][(k + 1) % 3];
-        if ((mesh.vertices[keep] - mesh.vertices[gone]).norm() >= min_length) continue;
+        if (!collapse(mesh.vertices[keep], mesh.vertices[gone])) continue;
         // Link condition: the two vertices share exactly the two apexes of the edge's faces, so
         // the collapse keeps the surface a manifold.
         std::vector<int> shared_faces;

@@ -83,18 +83,19 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   const double part_volume = signed_volume(plan.restored);
   double previous_target_volume = -1.0;
   for (const FabricationStep& step : fab.steps) {
-    // Closed, manifold, outward. (Rounding the exact results to doubles can leave a few sliver
-    // faces crossing, so self-intersection is not asserted; docs/fabrication.md.)
-    const MeshReport target_report = inspect_mesh(step.target);
-    EXPECT_TRUE(target_report.closed() && target_report.manifold() && target_report.oriented()) << step.name;
-    EXPECT_GT(target_report.signed_volume, 0.0) << step.name;
+    // Closed, manifold, outward and free of self-intersections (in doubles; docs/fabrication.md
+    // says what the floats of the written STL do).
+    std::string problem;
+    EXPECT_TRUE(is_valid_solid(step.target, &problem)) << step.name << " target: " << problem;
+    EXPECT_GT(signed_volume(step.target), 0.0) << step.name;
     if (step.kind == StepKind::mold) continue;
-    const MeshReport stock_report = inspect_mesh(step.stock);
-    EXPECT_TRUE(stock_report.closed() && stock_report.manifold() && stock_report.oriented()) << step.name;
+    EXPECT_TRUE(is_valid_solid(step.stock, &problem)) << step.name << " stock: " << problem;
     const double stock_volume = signed_volume(step.stock), target_volume = signed_volume(step.target);
     EXPECT_LE(target_volume, stock_volume + 1e-6) << step.name;
     EXPECT_GE(target_volume, part_volume - 1e-6 * part_volume) << step.name << " cuts into the part";
-    if (previous_target_volume >= 0.0) EXPECT_NEAR(stock_volume, previous_target_volume, 1e-6 * stock_volume) << step.name;
+    if (previous_target_volume >= 0.0) {
+      EXPECT_NEAR(stock_volume, previous_target_volume, 1e-6 * stock_volume) << step.name;
+    }
     previous_target_volume = target_volume;
   }
   EXPECT_LE(fab.waste_volume, 0.05 * fab.model_volume) << "stock left on the part";

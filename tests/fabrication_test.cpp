@@ -301,6 +301,10 @@ TEST(PlanFabrication, BoxGivesFourSidesTwoEndsAndAMold) {
     EXPECT_GT(s.volume_removed, 0.0) << s.name;
     EXPECT_GE(signed_volume(s.target), plan.model_volume - 1e-6) << s.name << " keeps the part";
   }
+  // Nested clearances: each milling step keeps clearance_step more than the one before.
+  int milled = 0;
+  for (const FabricationStep& s : plan.steps)
+    if (s.kind != StepKind::mold) EXPECT_NEAR(s.clearance, options.clearance + options.clearance_step * milled++, 1e-12) << s.name;
   // Consecutive steps hand over the same solid in two frames.
   for (std::size_t i = 0; i + 1 < plan.steps.size(); ++i) {
     const FabricationStep& a = plan.steps[i];

@@ -146,6 +146,7 @@ struct FabricationStep {
   std::string name;               // file stem, e.g. "03_side_A132"
   Mesh stock;                     // step frame: the solid before the step (empty for the mold)
   Mesh target;                    // step frame: the solid after the step (the mold itself for the mold)
+  double clearance = 0.0;         // mm this step keeps from surfaces it does not mill (grows along the order; 0 for the mold)
   double volume_removed = 0.0;    // mm3
   double own_area = 0.0;          // mm2 of its charts' surface that this step mills
   double wrong_direction_area = 0.0;  // mm2 of other charts' surface this step mills first (paper 3.5.3)
@@ -165,7 +166,7 @@ struct FabricationPlan {
   double waste_volume = 0.0;                      // final - model, mm3 (stock left on the part)
   double waste_max_thickness = 0.0;               // largest distance from the final part to the model, mm
   FirstEnd first_end = FirstEnd::top;             // the end milled first (top or bottom)
-  std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (heights, reach, chain, unions, mold, waste)
+  std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (walls, order, solids, chain, unions, steps, waste)
   double seconds = 0.0;
 };
 

@@ -422,6 +422,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     }
     plan.wrong_direction_area += step.wrong_direction_area;
     const double result_volume = signed_volume(results[i]);
+    step.clearance = options.clearance + g.domain.clearance_extra;
     step.volume_removed = previous_volume - result_volume;
     step.stock = transformed(previous, g.to_step);
     step.target = transformed(results[i], g.to_step);

@@ -29,7 +29,8 @@ std::string setup_sheet(const FabricationPlan& plan) {
   for (const FabricationStep& step : plan.steps) {
     out << step.index + 1 << ". " << setup_line(step, plan.first_end);
     if (step.kind != StepKind::mold)
-      out << " (removes " << fixed(step.volume_removed, 0) << " mm3"
+      out << " (removes " << fixed(step.volume_removed, 0) << " mm3, keeps " << fixed(step.clearance, 2)
+          << " mm off the surfaces of other steps"
           << (step.wrong_direction_area > 0.0 ? "; mills " + fixed(step.wrong_direction_area, 1) + " mm2 of other charts" : "")
           << ")";
     out << "\n";
@@ -77,6 +78,7 @@ nlohmann::ordered_json steps_json(const FabricationPlan& plan) {
                                    {"stock", s.kind == StepKind::mold ? nlohmann::ordered_json(nullptr)
                                                                       : nlohmann::ordered_json(step_stock_file(s))},
                                    {"target", step_target_file(s)},
+                                   {"clearance_mm", s.clearance},
                                    {"volume_removed_mm3", s.volume_removed},
                                    {"own_area_mm2", s.own_area},
                                    {"wrong_direction_area_mm2", s.wrong_direction_area},
@@ -107,6 +109,7 @@ nlohmann::ordered_json fabrication_json(const FabricationPlan& plan, const Fabri
           {"wall_angle_deg", options.wall_angle_deg},
           {"grid_spacing_mm", options.grid_spacing},
           {"clearance_mm", options.clearance},
+          {"clearance_step_mm", options.clearance_step},
           {"timings_s", timings},
           {"seconds", plan.seconds}};
 }

@@ -10,7 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <limits>
 
 namespace rotomill {
 namespace {
@@ -42,22 +41,22 @@ class Network {
     while ((1 << levels) < n_) ++levels;
     // Triangles of level l have a grid point at the middle of their hypotenuse for l <= last_.
     last_ = 2 * levels - 1;
-    error_.assign(grid.z.size(), -std::numeric_limits<double>::infinity());
+    split_.assign(grid.z.size(), 0);
   }
 
-  // Bottom-up: the violation of every hierarchy triangle, kept at its hypotenuse midpoint (shared
-  // with the neighbour across the hypotenuse) and raised to the children's, so that a triangle
-  // splits whenever a descendant or its hypotenuse neighbour must: the result has no T-junctions.
+  // Bottom-up: whether each hierarchy triangle must split, kept at its hypotenuse midpoint
+  // (shared with the neighbour across the hypotenuse) and implied by its children's, so that a
+  // triangle splits whenever a descendant or its hypotenuse neighbour must: the result has no
+  // T-junctions. A triangle whose split is already implied is not scanned at all.
   void measure() {
     for (int level = last_; level >= 0; --level) {
       const std::int64_t count = std::int64_t{2} << level;
       for (std::int64_t t = 0; t < count; ++t) {
         auto [a, b] = triangle(level, t);
+        char& split = split_[index(midpoint(a, b))];
+        if (split) continue;
         const Point2i c = corner(a, b);
-        double e = violation(a, b, c);
-        if (level < last_) e = std::max({e, error_[index(midpoint(c, a))], error_[index(midpoint(b, c))]});
-        double& stored = error_[index(midpoint(a, b))];
-        stored = std::max(stored, e);
+        split = (level < last_ && (split_[index(midpoint(c, a))] || split_[index(midpoint(b, c))])) || violates(a, b, c);
       }
     }
   }
@@ -84,7 +83,7 @@ class Network {
       const Item item = stack.back();
       stack.pop_back();
       const Point2i c = corner(item.a, item.b);
-      if (item.level <= last_ && error_[index(midpoint(item.a, item.b))] > kRounding) {
+      if (item.level <= last_ && split_[index(midpoint(item.a, item.b))]) {
         stack.push_back({item.b, c, item.level + 1});
         stack.push_back({c, item.a, item.level + 1});
         continue;
@@ -119,14 +118,13 @@ class Network {
     return {a, b};
   }
 
-  // How far the plane through the triangle's corners leaves the band of the grid points in it
-  // (closed triangle), mm; negative when all are inside.
-  [[nodiscard]] double violation(Point2i a, Point2i b, Point2i c) const {
+  // Whether the plane through the triangle's corners leaves the band of a grid point in it
+  // (closed triangle) by more than rounding.
+  [[nodiscard]] bool violates(Point2i a, Point2i b, Point2i c) const {
     const std::int64_t det = cross(a, b, c);
     const double za = value(index(a)), zb = value(index(b)), zc = value(index(c));
     const int i0 = std::min({a.i, b.i, c.i}), i1 = std::max({a.i, b.i, c.i});
     const int j0 = std::min({a.j, b.j, c.j}), j1 = std::max({a.j, b.j, c.j});
-    double worst = -std::numeric_limits<double>::infinity();
     for (int j = j0; j <= j1; ++j)
       for (int i = i0; i <= i1; ++i) {
         const Point2i q{i, j};
@@ -135,15 +133,15 @@ class Network {
         const double s = (static_cast<double>(wa) * za + static_cast<double>(wb) * zb + static_cast<double>(wc) * zc) /
                          static_cast<double>(det);
         const std::size_t p = index(q);
-        worst = std::max({worst, low(p) - s, s - high(p)});
+        if (s < low(p) - kRounding || s > high(p) + kRounding) return true;
       }
-    return worst;
+    return false;
   }
 
   const HeightGrid& grid_;
   int n_;
   int last_ = 0;
-  std::vector<double> error_;  // per grid point: largest violation of the triangles split there
+  std::vector<char> split_;  // per grid point: the triangles whose hypotenuse it halves must split
 };
 
 // S at every grid point, from the triangles of the top surface (vertices on grid points).

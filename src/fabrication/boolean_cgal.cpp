@@ -114,7 +114,11 @@ int ExactSolid::num_faces() const { return static_cast<int>(impl_->mesh.number_o
 Mesh ExactSolid::to_mesh() const {
   // Round the exact value: the lazy kernel's own approximation depends on which predicates
   // happened to force exact evaluation, so it would differ between runs and thread counts.
+  // Points whose approximation is a single double (the operands' own vertices) are that double;
+  // only constructed points need the exact value.
   Mesh mesh = canonical_order(cgal::from_any_surface_mesh(impl_->mesh, [](const ExactKernel::Point_3& point) {
+    const auto& a = CGAL::approx(point);
+    if (a.x().is_point() && a.y().is_point() && a.z().is_point()) return Vec3(a.x().inf(), a.y().inf(), a.z().inf());
     const auto& p = CGAL::exact(point);
     return Vec3(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
   }));

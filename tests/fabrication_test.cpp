@@ -217,6 +217,15 @@ TEST(RemovalHeights, BandsSinkIntoThickFloorsOnlyAndFreeTheSpaceAboveTheStock) {
   EXPECT_NEAR(c.z_high[beside], c.z[beside] + options.clearance_tolerance, 1e-9) << "clearance decides beside the slab";
 }
 
+TEST(RemovalHeights, RefusesAGridTooFineForTheStock) {
+  const Mesh box = test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 1, 1), 2);
+  FabricationOptions options;
+  options.grid_spacing = 0.04;  // 104 mm / 0.04 mm: 4097 points a side, over the 2049 allowed
+  EXPECT_THROW((void)removal_heights(box, {}, {}, open_domain(52, -40, 40, -10), options), UsageError);
+  options.grid_spacing = 0.0509;  // the spacing the message suggests
+  EXPECT_NO_THROW((void)removal_field(box, {}, {}, open_domain(52, -40, 40, -10), options));
+}
+
 TEST(RemovalHeights, CoverKeepsOtherChartsUnderStock) {
   // A valley along y: the floor is the gentle +x face (rising 0.4 per mm); the -x face belongs to
   // another chart and rises 3 per mm, steeper than the walls (1/tan 25 deg = 2.14 per mm), so the

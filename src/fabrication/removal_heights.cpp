@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <sstream>
 #include <utility>
 
 namespace rotomill {
@@ -194,6 +195,16 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
   const double extent = std::max(domain.x_max - domain.x_min, domain.y_max - domain.y_min);
   int cells = 2;
   while (cells * h < extent + 2.0 * h) cells *= 2;
+  // Each step keeps about ten arrays of the grid in memory while its solid is built, and two
+  // steps are built at once: 2049 points a side (about 0.4 GB a step) is the most allowed.
+  constexpr int kMaxCells = 2048;
+  if (cells > kMaxCells) {
+    std::ostringstream msg;
+    msg << "the fabrication grid of " << h << " mm would need " << cells + 1 << " x " << cells + 1
+        << " points per step for this stock; use --fabrication-grid "
+        << std::ceil(extent / (kMaxCells - 2) * 1e4) / 1e4 << " or more";
+    throw UsageError(msg.str());
+  }
   const double half = 0.5 * cells * h;
   Grid grid{0.5 * (domain.x_min + domain.x_max) - half - domain.phase_x * h, 0.5 * (domain.y_min + domain.y_max) - half - domain.phase_y * h, h,
             cells + 1, cells + 1};

@@ -69,14 +69,6 @@ Mesh end_zone(double x, double thickness, double radius) {
   return m;
 }
 
-Mesh concatenate(const Mesh& a, const Mesh& b) {
-  Mesh m = a;
-  const int offset = a.num_vertices();
-  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (Face f : b.faces) m.faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
-  return m;
-}
-
 struct Workload {
   SimulationStock stock;
   std::vector<SimulationStep> steps;
@@ -125,7 +117,7 @@ Workload synthetic(const std::filesystem::path& path, int sides) {
   w.input = path;
   w.transform = placement.transform;
   const double zone = 0.5 * w.stock.length - 0.5 * w.stock.margin;
-  const Mesh side_target = concatenate(concatenate(w.model, end_zone(zone, w.stock.margin, 0.5 * w.stock.diameter)),
+  const Mesh side_target = concatenated(concatenated(w.model, end_zone(zone, w.stock.margin, 0.5 * w.stock.diameter)),
                                        end_zone(-zone, w.stock.margin, 0.5 * w.stock.diameter));
   for (int k = 0; k < sides; ++k) {
     const double a = 2.0 * std::numbers::pi * k / sides;

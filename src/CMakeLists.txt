@@ -7,7 +7,7 @@ add_library(rotomill
   io/atomic_file.cpp
   mesh/geometry.cpp
   mesh/topology.cpp
-  mesh/short_edges.cpp
+  mesh/edge_collapse.cpp
   mesh/validate.cpp
   prefilter/taubin.cpp
   visibility/visibility.cpp

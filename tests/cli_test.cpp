@@ -73,7 +73,7 @@ TEST(Cli, BadInputsGiveExitCode3AndNameTheFile) {
   fin.vertices.push_back(Vec3(0.5, -1, -1));
   fin.faces.push_back({fin.faces[0][0], fin.faces[0][1], fin.num_vertices() - 1});
   write_obj(dir / "nonmanifold.obj", fin);
-  write_obj(dir / "two.obj", rotomill::test::concatenate(rotomill::test::make_sphere(Vec3::Zero(), 1, 12, 6),
+  write_obj(dir / "two.obj", concatenated(rotomill::test::make_sphere(Vec3::Zero(), 1, 12, 6),
                                                           rotomill::test::make_sphere(Vec3(4, 0, 0), 1, 12, 6)));
   const fs::path out = dir / "out";
   expect_error(run_cli("plan " + (dir / "empty.obj").string() + " -o " + out.string() + quick(), dir), 3, "empty.obj", "empty");

@@ -98,6 +98,16 @@ Mesh split_edge_near_vertex(Mesh mesh, double offset) {
   return mesh;
 }
 
+TEST(MeshGeometry, ConcatenatedKeepsBothMeshesAndAddsTheirVolumes) {
+  const Mesh a = rotomill::test::make_subdivided_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 2);
+  const Mesh b = rotomill::test::make_subdivided_box(Vec3(3, 0, 0), Vec3(5, 1, 1), 1);
+  const Mesh both = concatenated(a, b);
+  EXPECT_EQ(both.num_vertices(), a.num_vertices() + b.num_vertices());
+  EXPECT_EQ(both.num_faces(), a.num_faces() + b.num_faces());
+  EXPECT_NEAR(signed_volume(both), 3.0, 1e-12);
+  EXPECT_EQ(connected_components(both).count, 2);
+}
+
 TEST(MeshTopology, CollapseEdgesUndoesATinySplit) {
   auto shorter_than_1e4 = [](const Vec3& p, const Vec3& q) { return (p - q).norm() < 1e-4; };
   const Mesh box = rotomill::test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 1, 1), 3);
@@ -177,8 +187,8 @@ TEST(MeshValidation, InconsistentOrientationRejectedUnlessRepaired) {
 TEST(MeshValidation, SeveralComponentsRejectedUnlessLargestKept) {
   const Mesh big = make_sphere(Vec3::Zero(), 2.0, 16, 8);
   const Mesh small = make_sphere(Vec3(5, 0, 0), 0.5, 16, 8);
-  expect_rejected(rotomill::test::concatenate(big, small), {}, "2 separate components");
-  Mesh both = rotomill::test::concatenate(small, big);
+  expect_rejected(concatenated(big, small), {}, "2 separate components");
+  Mesh both = concatenated(small, big);
   std::vector<std::string> warnings;
   validate_solid(both, "shape.obj", {.largest_component = true}, warnings);
   EXPECT_EQ(both.num_faces(), big.num_faces());

@@ -23,7 +23,6 @@
 #include <sstream>
 
 using namespace rotomill;
-using rotomill::test::concatenate;
 using rotomill::test::make_box;
 namespace fs = std::filesystem;
 
@@ -80,14 +79,14 @@ const SimulationStock kStock{20.0, 30.0, 1.0};
 // The held end zones of kStock as discs (slightly circumscribed), kept by every side step.
 Mesh end_discs() {
   const double r = 10.05;
-  return concatenate(rotomill::test::make_cylinder(Vec3(14.5, 0, 0), Vec3::UnitX(), r, 1.0, 64, 1),
+  return concatenated(rotomill::test::make_cylinder(Vec3(14.5, 0, 0), Vec3::UnitX(), r, 1.0, 64, 1),
                      rotomill::test::make_cylinder(Vec3(-14.5, 0, 0), Vec3::UnitX(), r, 1.0, 64, 1));
 }
 
 // Box [-10,10]x[-5,5]x[-5,5] milled from four sides (0, 90, 180, 270 deg) and both ends.
 std::vector<SimulationStep> box_plan() {
   const Mesh box = make_box(Vec3(-10, -5, -5), Vec3(10, 5, 5));
-  const Mesh side_target = concatenate(box, end_discs());
+  const Mesh side_target = concatenated(box, end_discs());
   std::vector<SimulationStep> steps;
   for (int k = 0; k < 4; ++k) steps.push_back(make_step(k, "side", rotation_x(90.0 * k), side_target));
   steps.push_back(make_step(4, "top", top_frame(), box));
@@ -174,9 +173,9 @@ TEST(Simulation, SlotNarrowerThanTheBallLeavesARidge) {
   // both slot edges, its tip delta = r - sqrt(r^2 - w^2/4) = 0.2 below the top: material remains
   // in the slot up to z = 3.8 in the middle.
   const double res = 0.05;
-  const Mesh target = concatenate(concatenate(make_box(Vec3(-12, -6, -6), Vec3(12, -0.4, 4)),
+  const Mesh target = concatenated(concatenated(make_box(Vec3(-12, -6, -6), Vec3(12, -0.4, 4)),
                                               make_box(Vec3(-12, 0.4, -6), Vec3(12, 6, 4))),
-                                  concatenate(make_box(Vec3(-12, -6, -6), Vec3(12, 6, 1)), end_discs()));
+                                  concatenated(make_box(Vec3(-12, -6, -6), Vec3(12, 6, 1)), end_discs()));
   Tool ball;
   ball.holder_diameter = 0.0;
   const SimulationResult sim = simulate_plan(kStock, {make_step(0, "side", Mat4::Identity(), target)}, ball, {.resolution = res});
@@ -199,14 +198,14 @@ TEST(Simulation, TargetOutsideTheStockIsReported) {
   const Mesh target = make_box(Vec3(-5, -5, -5), Vec3(5, 5, 12));  // sticks 3 mm out of a 10 mm radius
   Tool ball;
   const SimulationResult sim =
-      simulate_plan(kStock, {make_step(0, "side", Mat4::Identity(), concatenate(target, end_discs()))}, ball, {.resolution = 0.2});
+      simulate_plan(kStock, {make_step(0, "side", Mat4::Identity(), concatenated(target, end_discs()))}, ball, {.resolution = 0.2});
   EXPECT_NEAR(sim.steps[0].target_outside_stock_mm, std::sqrt(25.0 + 144.0) - 10.0, 1e-9);
 }
 
 TEST(Simulation, HolderThatHitsThePartIsACollision) {
   // The tool must reach the stock's underside beside a 10 mm block; with 3 mm flutes the 20 mm
   // holder comes down onto the block's top. With 30 mm flutes it does not.
-  const Mesh target = concatenate(make_box(Vec3(-5, -5, -8), Vec3(5, 5, 5)), end_discs());
+  const Mesh target = concatenated(make_box(Vec3(-5, -5, -8), Vec3(5, 5, 5)), end_discs());
   const std::vector<SimulationStep> steps = {make_step(0, "side", Mat4::Identity(), target)};
   const SimulationResult short_flutes = simulate_plan(kStock, steps, flat_tool(3.0, 3.0, true), {.resolution = 0.2});
   EXPECT_GT(short_flutes.steps[0].holder_collisions, 0);
@@ -222,7 +221,7 @@ TEST(Simulation, HolderThatHitsThePartIsACollision) {
 }
 
 TEST(Simulation, SurfaceIsClosedAndEnclosesTheVoxels) {
-  const Mesh target = concatenate(make_box(Vec3(-12, -6, -6), Vec3(12, -0.4, 4)), make_box(Vec3(-12, 0.2, -6), Vec3(12, 6, 4)));
+  const Mesh target = concatenated(make_box(Vec3(-12, -6, -6), Vec3(12, -0.4, 4)), make_box(Vec3(-12, 0.2, -6), Vec3(12, 6, 4)));
   Tool ball;
   ball.holder_diameter = 0.0;
   const SimulationResult sim = simulate_plan(kStock, {make_step(0, "side", rotation_x(30.0), target)}, ball, {.resolution = 0.2});
@@ -250,7 +249,7 @@ TEST(Simulation, SurfaceIsClosedAndEnclosesTheVoxels) {
 TEST(Simulation, ResultDoesNotDependOnThreads) {
   std::vector<SimulationStep> steps = box_plan();
   steps[1].machine_to_step = rotation_x(37.0);
-  steps[1].target = transformed(concatenate(make_box(Vec3(-10, -5, -5), Vec3(10, 5, 5)), end_discs()), steps[1].machine_to_step);
+  steps[1].target = transformed(concatenated(make_box(Vec3(-10, -5, -5), Vec3(10, 5, 5)), end_discs()), steps[1].machine_to_step);
   Tool ball;
   const SimulationResult many = simulate_plan(kStock, steps, ball, {.resolution = 0.2});
   SimulationResult one;

@@ -10,7 +10,6 @@
 #include <numbers>
 
 using namespace rotomill;
-using rotomill::test::concatenate;
 using rotomill::test::make_box;
 using rotomill::test::make_subdivided_box;
 
@@ -34,7 +33,7 @@ TEST(Visibility, FaceUnderASlabIsOccluded) {
   // slab are hidden, the others are seen; from -Z nothing of the floor's top is seen.
   const Mesh floor = make_subdivided_box(Vec3(-2, -1, -1), Vec3(2, 1, 0), 8);
   const Mesh slab = make_box(Vec3(-3, -2, 1), Vec3(0, 2, 1.5));
-  const Mesh scene_mesh = concatenate(floor, slab);
+  const Mesh scene_mesh = concatenated(floor, slab);
   const VisibilityScene scene(scene_mesh);
   const FaceBitset up = scene.visible_faces(Vec3::UnitZ());
   const auto normals = face_normals(scene_mesh);
@@ -75,7 +74,7 @@ TEST(Visibility, CornerSamplesCatchPartialOcclusion) {
   // A slab covering only a strip of one big floor triangle pair, away from the centroids.
   const Mesh floor = make_box(Vec3(-2, -2, -1), Vec3(2, 2, 0));
   const Mesh strip = make_box(Vec3(1.4, -3, 1), Vec3(3, 3, 2));
-  const Mesh m = concatenate(floor, strip);
+  const Mesh m = concatenated(floor, strip);
   const VisibilityScene scene(m);
   const auto normals = face_normals(m);
   int centroid_only = 0, with_corners = 0;

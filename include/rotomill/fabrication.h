@@ -7,12 +7,14 @@
 // R = {z >= H(x, y)} minus the part, where H is the lower envelope of
 //   * cones of half-angle `wall_angle` opening upwards from every point of the step's charts
 //     (the tilted walls of paper Fig. 10b: the tool reaches every chart point, border included);
-//   * the clearance envelope: every column is cleared down to `clearance` above the highest part
-//     surface within `clearance` of it, so the stock between walls (the wedges the reference
-//     leaves, spec 12) comes off without the tool touching surfaces of other charts;
+//   * the clearance envelope: every column is cleared down to the centre of a ball of radius
+//     `clearance` dropped onto the part (its offset surface), so the stock between walls (the
+//     wedges the reference leaves, spec 12) comes off without the tool touching surfaces of other
+//     charts; each step in the milling order keeps `clearance_step` more than the one before;
 // raised back over the surfaces of other charts that their own direction mills (`protected`
 // faces), so a wall steeper than the cones never exposes them to the wrong direction (3.5.2).
-// The target of a step is stock ∩ (part ∪ {z <= H}), so the part itself is never cut.
+// The target of a step is stock ∩ (part ∪ K) with K = {z <= S}, S an adaptive triangulation that
+// stays within small bands around H (height_grid_solid), so the part itself is never cut.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
@@ -40,7 +42,7 @@ struct FabricationOptions {
   double surface_tolerance = 0.01;   // mm, below floor_offset - conflict_tolerance: the removal solids' top stays this close to H where it shapes the part
   double floor_sink = 0.5;           // mm >= 0: under chart floors the removal solids' top may sink this far into the part (never past half its thickness)
   double clearance_tolerance = 0.04; // mm >= 0: where the clearance decides H, the removal solids' top stays this close to it
-  double clearance_step = 0.1;       // mm > 2 * clearance_tolerance: each step in the milling order keeps this much more clearance than the one before, so that their clearance surfaces never cross
+  double clearance_step = 0.1;       // mm >= 0: each step in the milling order keeps this much more clearance than the one before; above 2 * clearance_tolerance their clearance surfaces never cross
   double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side
   int stock_segments = 256;          // >= 16: facets around the stock cylinder (256 on a 60 mm stock: 0.002 mm chord error)
   FirstEnd first_end = FirstEnd::larger;  // --first-end top|bottom; larger = the end region of larger area first

@@ -27,6 +27,8 @@ namespace rotomill {
 
 // Applies an affine 4x4 transform to every vertex.
 [[nodiscard]] Mesh transformed(const Mesh& mesh, const Mat4& transform);
+// The vertices and faces of `b` appended to those of `a` (no welding).
+[[nodiscard]] Mesh concatenated(const Mesh& a, const Mesh& b);
 
 // ---- Topology ------------------------------------------------------------------------------
 

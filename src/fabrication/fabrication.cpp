@@ -265,7 +265,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     }
     return reached;
   };
-  if (progress) progress->start_bar(static_cast<long>(3 * groups.size()));
+  // Four ticks a step: walls, solid, chain, union.
+  if (progress) progress->start_bar(static_cast<long>(4 * groups.size()));
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
     Group& g = groups[k];
     const Mesh step_part = transformed(part, g.to_step);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The removal height field of a step (paper 3.5.1, Fig. 10b): tilted-wall cones from the step's
-// chart floors and the clearance envelope of the whole part, on a regular grid.
+// chart floors, the cover over other charts and the ball-offset clearance of the whole part, on a
+// square grid, with the bands within which the removal solid may follow it.
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
 #include "rotomill/simulation.h"  // the ball drop-cutter gives the clearance offset

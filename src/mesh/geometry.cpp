@@ -72,6 +72,14 @@ double mean_edge_length(const Mesh& mesh) {
   return total / (3.0 * static_cast<double>(mesh.faces.size()));
 }
 
+Mesh concatenated(const Mesh& a, const Mesh& b) {
+  Mesh out = a;
+  const int offset = a.num_vertices();
+  out.vertices.insert(out.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (const Face& t : b.faces) out.faces.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  return out;
+}
+
 Mesh transformed(const Mesh& mesh, const Mat4& transform) {
   Mesh out = mesh;
   const Mat3 linear = transform.topLeftCorner<3, 3>();

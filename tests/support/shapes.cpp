@@ -109,12 +109,4 @@ Mesh make_capsule(const Vec3& axis_in, double radius, double length, int segment
   return m;
 }
 
-Mesh concatenate(const Mesh& a, const Mesh& b) {
-  Mesh out = a;
-  const int offset = a.num_vertices();
-  out.vertices.insert(out.vertices.end(), b.vertices.begin(), b.vertices.end());
-  for (Face t : b.faces) out.faces.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
-  return out;
-}
-
 }  // namespace rotomill::test

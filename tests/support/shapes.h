@@ -17,7 +17,5 @@ Mesh make_cylinder(const Vec3& center, const Vec3& axis, double radius, double l
 Mesh make_capsule(const Vec3& axis, double radius, double length, int segments, int rings);
 // UV sphere, outward oriented.
 Mesh make_sphere(const Vec3& center, double radius, int segments, int rings);
-// Concatenates two meshes (no welding).
-Mesh concatenate(const Mesh& a, const Mesh& b);
 
 }  // namespace rotomill::test

@@ -53,7 +53,8 @@ struct FabricationOptions {
 // stays X; the top (+X) and bottom (-X) are turned to +Z by a quarter turn about Y.
 [[nodiscard]] Mat4 step_transform(int label, int side_count);
 
-// The stock cylinder along X centred at the origin, closed and outward oriented.
+// The stock cylinder along X centred at the origin, closed and outward oriented: `segments` sides
+// around, in rings along the length (side faces at most ten times longer than wide).
 [[nodiscard]] Mesh stock_cylinder(const StockOptions& stock, int segments);
 
 // A height field z = H(x, y) on a regular grid; between grid points it is the piecewise-linear

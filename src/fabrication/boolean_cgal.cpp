@@ -68,23 +68,23 @@ Mesh canonical_order(Mesh mesh) {
 struct ExactSolid::Impl {
   ExactMesh mesh;
 
-  static ExactSolid run(const ExactSolid& a, const ExactSolid& b, const std::string& what, Operation operation) {
-    // Corefinement refines its operands, so it works on copies.
-    ExactMesh sa = a.impl_->mesh, sb = b.impl_->mesh;
-    ExactSolid out;
-    ExactMesh& result = out.impl_->mesh;
+  // Corefinement refines both operands; the result replaces the first one's mesh in place, so
+  // the parts of it the operation leaves alone are neither copied nor rebuilt.
+  static ExactSolid run(ExactSolid a, ExactSolid b, const std::string& what, Operation operation) {
+    ExactMesh& sa = a.impl_->mesh;
+    ExactMesh& sb = b.impl_->mesh;
     bool ok = false;
     try {
       switch (operation) {
-        case Operation::unite: ok = PMP::corefine_and_compute_union(sa, sb, result); break;
-        case Operation::intersect: ok = PMP::corefine_and_compute_intersection(sa, sb, result); break;
-        case Operation::subtract: ok = PMP::corefine_and_compute_difference(sa, sb, result); break;
+        case Operation::unite: ok = PMP::corefine_and_compute_union(sa, sb, sa); break;
+        case Operation::intersect: ok = PMP::corefine_and_compute_intersection(sa, sb, sa); break;
+        case Operation::subtract: ok = PMP::corefine_and_compute_difference(sa, sb, sa); break;
       }
     } catch (const std::exception& e) {
       throw Error(what + ": the Boolean failed (" + e.what() + ")");
     }
     if (!ok) throw Error(what + ": the Boolean result is not a manifold solid");
-    return out;
+    return a;
   }
 };
 
@@ -136,14 +136,14 @@ Mesh ExactSolid::to_mesh() const {
   return mesh;
 }
 
-ExactSolid ExactSolid::unite(const ExactSolid& a, const ExactSolid& b, const std::string& what) {
-  return Impl::run(a, b, what, Operation::unite);
+ExactSolid ExactSolid::unite(ExactSolid a, ExactSolid b, const std::string& what) {
+  return Impl::run(std::move(a), std::move(b), what, Operation::unite);
 }
-ExactSolid ExactSolid::intersect(const ExactSolid& a, const ExactSolid& b, const std::string& what) {
-  return Impl::run(a, b, what, Operation::intersect);
+ExactSolid ExactSolid::intersect(ExactSolid a, ExactSolid b, const std::string& what) {
+  return Impl::run(std::move(a), std::move(b), what, Operation::intersect);
 }
-ExactSolid ExactSolid::subtract(const ExactSolid& a, const ExactSolid& b, const std::string& what) {
-  return Impl::run(a, b, what, Operation::subtract);
+ExactSolid ExactSolid::subtract(ExactSolid a, ExactSolid b, const std::string& what) {
+  return Impl::run(std::move(a), std::move(b), what, Operation::subtract);
 }
 
 }  // namespace fabrication_internal

@@ -26,10 +26,11 @@ class ExactSolid {
   [[nodiscard]] Mesh to_mesh() const;
   [[nodiscard]] int num_faces() const;
 
-  // Exact Booleans (CGAL corefinement on the exact kernel); Error naming `what` on failure.
-  [[nodiscard]] static ExactSolid unite(const ExactSolid& a, const ExactSolid& b, const std::string& what);
-  [[nodiscard]] static ExactSolid intersect(const ExactSolid& a, const ExactSolid& b, const std::string& what);
-  [[nodiscard]] static ExactSolid subtract(const ExactSolid& a, const ExactSolid& b, const std::string& what);
+  // Exact Booleans (CGAL corefinement on the exact kernel); Error naming `what` on failure. The
+  // operands are consumed (corefinement refines them): move in what is no longer needed.
+  [[nodiscard]] static ExactSolid unite(ExactSolid a, ExactSolid b, const std::string& what);
+  [[nodiscard]] static ExactSolid intersect(ExactSolid a, ExactSolid b, const std::string& what);
+  [[nodiscard]] static ExactSolid subtract(ExactSolid a, ExactSolid b, const std::string& what);
 
  private:
   struct Impl;

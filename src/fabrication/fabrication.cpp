@@ -378,12 +378,12 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   try {
     ExactSolid current(stock.mesh, "stock");
     for (std::size_t i = 0; i < sequence.size(); ++i) {
-      current = ExactSolid::intersect(current, ExactSolid(groups[sequence[i]].solid, step_what(i, "removal region")),
+      current = ExactSolid::intersect(std::move(current), ExactSolid(groups[sequence[i]].solid, step_what(i, "removal region")),
                                       step_what(i, "stock with the removal region"));
       envelope[i] = current;
       if (progress) progress->advance();
       unions.run([&, i] {
-        results[i] = ExactSolid::unite(exact_part, envelope[i], step_what(i, "part with the remaining stock")).to_mesh();
+        results[i] = ExactSolid::unite(std::move(envelope[i]), exact_part, step_what(i, "part with the remaining stock")).to_mesh();
         if (progress) progress->advance();
       });
     }

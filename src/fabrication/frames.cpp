@@ -30,12 +30,19 @@ Mesh stock_cylinder(const StockOptions& stock, int segments) {
   if (segments < 16 || !(stock.diameter > 0.0) || !(stock.length > 0.0))
     throw InputError("stock: the cylinder needs a positive diameter and length and at least 16 segments");
   const double r = 0.5 * stock.diameter, a = 0.5 * stock.length;
+  // Rings along the length keep the side faces at most kAspect times as long as they are wide:
+  // one long sliver per segment would overlap the bounding boxes of countless faces of every
+  // removal solid, and corefinement pays for each overlap.
+  constexpr double kAspect = 10.0;
+  const double width = 2.0 * M_PI * r / segments;
+  const int rings = std::max(1, static_cast<int>(std::ceil(stock.length / (kAspect * width))));
   Mesh m;
-  for (int side = 0; side < 2; ++side)
+  for (int ring = 0; ring <= rings; ++ring)
     for (int i = 0; i < segments; ++i) {
       // Half a segment off the axes: no stock vertex on the planes y = 0 or z = 0 of the step frames.
       const double phi = 2.0 * M_PI * (i + 0.5) / segments;
-      m.vertices.emplace_back(side == 0 ? -a : a, r * std::cos(phi), r * std::sin(phi));
+      const double x = ring == rings ? a : -a + stock.length * ring / rings;
+      m.vertices.emplace_back(x, r * std::cos(phi), r * std::sin(phi));
     }
   const int left_centre = m.num_vertices();
   m.vertices.emplace_back(-a, 0.0, 0.0);
@@ -43,11 +50,13 @@ Mesh stock_cylinder(const StockOptions& stock, int segments) {
   m.vertices.emplace_back(a, 0.0, 0.0);
   for (int i = 0; i < segments; ++i) {
     const int next = (i + 1) % segments;
-    const int l0 = i, l1 = next, r0 = segments + i, r1 = segments + next;
-    m.faces.push_back({l0, r1, r0});
-    m.faces.push_back({l0, l1, r1});
-    m.faces.push_back({right_centre, r0, r1});
-    m.faces.push_back({left_centre, l1, l0});
+    for (int ring = 0; ring < rings; ++ring) {
+      const int l0 = ring * segments + i, l1 = ring * segments + next, r0 = l0 + segments, r1 = l1 + segments;
+      m.faces.push_back({l0, r1, r0});
+      m.faces.push_back({l0, l1, r1});
+    }
+    m.faces.push_back({right_centre, rings * segments + i, rings * segments + next});
+    m.faces.push_back({left_centre, next, i});
   }
   return m;
 }

@@ -29,6 +29,18 @@ Point2i corner(Point2i a, Point2i b) {
 
 // Violations below this are rounding, mm.
 constexpr double kRounding = 1e-9;
+// Largest jitter of a banded vertex off the middle of its band, mm: far below any tolerance of the
+// milling, far above the rounding error of the Booleans' interval filters.
+constexpr double kJitter = 1e-4;
+
+// A fixed pseudo-random value in [-1, 1] for grid point p (SplitMix64 finaliser).
+double unit_noise(std::size_t p) {
+  std::uint64_t x = static_cast<std::uint64_t>(p) + 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  x ^= x >> 31;
+  return static_cast<double>(x >> 11) * 0x1.0p-52 - 1.0;
+}
 
 std::int64_t cross(Point2i o, Point2i a, Point2i b) {
   return static_cast<std::int64_t>(a.i - o.i) * (b.j - o.j) - static_cast<std::int64_t>(a.j - o.j) * (b.i - o.i);
@@ -101,8 +113,14 @@ class Network {
   }
   [[nodiscard]] double low(std::size_t p) const { return grid_.z_low.empty() ? grid_.z[p] : grid_.z_low[p]; }
   // The surface passes grid points at the middle of their bands, which leaves the most room to
-  // the planes between them whichever way the field curves.
-  [[nodiscard]] double value(std::size_t p) const { return 0.5 * (low(p) + high(p)); }
+  // the planes between them whichever way the field curves, plus a tiny fixed jitter (below
+  // kJitter and a tenth of the half band): where H is flat (the clearing planes) neighbouring
+  // triangles would otherwise be coplanar, and another solid's surface crossing such a region
+  // meets it in exactly collinear points, each of which costs corefinement an exact evaluation.
+  [[nodiscard]] double value(std::size_t p) const {
+    const double half_band = 0.5 * (high(p) - low(p));
+    return 0.5 * (low(p) + high(p)) + std::min(kJitter, 0.1 * half_band) * unit_noise(p);
+  }
   [[nodiscard]] double high(std::size_t p) const { return grid_.z_high.empty() ? grid_.z[p] : grid_.z_high[p]; }
 
   // Triangle t of a level: its root (the square's two halves) and then one bit per level for the

@@ -41,6 +41,12 @@ TEST(Stock, CylinderIsAValidSolidOfTheRightVolume) {
   EXPECT_TRUE(is_valid_solid(m, &problem)) << problem;
   const double polygon_area = 0.5 * segments * std::sin(2.0 * M_PI / segments) * 25.0 * 25.0;
   EXPECT_NEAR(signed_volume(m), polygon_area * 80.0, 1e-6);
+  // Rings along the length: no side face more than ten times longer than a segment is wide.
+  for (const Face& f : m.faces)
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e = m.vertices[f[(k + 1) % 3]] - m.vertices[f[k]];
+      EXPECT_LE(std::abs(e.x()), 10.0 * 2.0 * M_PI * 25.0 / segments + 1e-9);
+    }
 }
 
 // A square grid of 2^k + 1 points a side with heights f(x, y).
@@ -93,6 +99,35 @@ TEST(HeightGridSolid, StaysInItsBandsAndCoarsensWhereTheyAreWide) {
   EXPECT_LT(exact.solid.num_faces(), 2 * 64 * 64 / 2);
   EXPECT_LT(banded.solid.num_faces(), exact.solid.num_faces());
   EXPECT_GT(signed_volume(banded.solid), signed_volume(exact.solid));
+}
+
+TEST(HeightGridSolid, JittersFlatBandedRegionsWithinTheirBands) {
+  // A flat plane with a +-0.04 band: its vertices leave the plane by at most 0.1 um, and no two
+  // neighbouring top triangles are coplanar (coplanar neighbours make corefinement slow).
+  HeightGrid grid = square_grid(16, 0.5, [](double, double) { return 1.0; });
+  grid.z_low.assign(grid.z.size(), 0.96);
+  grid.z_high.assign(grid.z.size(), 1.04);
+  const HeightSolid k = height_grid_solid(grid, -1.0);
+  std::string problem;
+  ASSERT_TRUE(is_valid_solid(k.solid, &problem)) << problem;
+  double largest = 0.0;
+  int off_plane = 0;
+  for (const Vec3& p : k.solid.vertices)
+    if (p.z() > 0.0) {
+      largest = std::max(largest, std::abs(p.z() - 1.0));
+      off_plane += p.z() != 1.0;
+    }
+  EXPECT_LE(largest, 1e-4 + 1e-12);
+  EXPECT_GT(off_plane, 0);
+  std::vector<Vec3> normals;
+  for (const Face& f : k.solid.faces) {
+    const Vec3& a = k.solid.vertices[f[0]];
+    const Vec3& b = k.solid.vertices[f[1]];
+    const Vec3& c = k.solid.vertices[f[2]];
+    if (a.z() > 0.0 && b.z() > 0.0 && c.z() > 0.0) normals.push_back((b - a).cross(c - a).normalized());
+  }
+  ASSERT_EQ(normals.size(), 2u) << "a band this wide takes the two coarsest triangles";
+  EXPECT_LT(normals[0].dot(normals[1]), 1.0 - 1e-15);
 }
 
 TEST(HeightGridSolid, RejectsGridsItCannotTriangulate) {
@@ -313,7 +348,9 @@ TEST(PlanFabrication, BoxGivesFourSidesTwoEndsAndAMold) {
   // Nested clearances: each milling step keeps clearance_step more than the one before.
   int milled = 0;
   for (const FabricationStep& s : plan.steps)
-    if (s.kind != StepKind::mold) EXPECT_NEAR(s.clearance, options.clearance + options.clearance_step * milled++, 1e-12) << s.name;
+    if (s.kind != StepKind::mold) {
+      EXPECT_NEAR(s.clearance, options.clearance + options.clearance_step * milled++, 1e-12) << s.name;
+    }
   // Consecutive steps hand over the same solid in two frames.
   for (std::size_t i = 0; i + 1 < plan.steps.size(); ++i) {
     const FabricationStep& a = plan.steps[i];

@@ -53,7 +53,9 @@ TEST(Visibility, FaceUnderASlabIsOccluded) {
   EXPECT_GT(seen, 0);
   // The slab's own top faces are visible.
   for (int f = floor.num_faces(); f < scene_mesh.num_faces(); ++f)
-    if (normals[f].z() > 0.5) EXPECT_TRUE(up.test(f));
+    if (normals[f].z() > 0.5) {
+      EXPECT_TRUE(up.test(f));
+    }
 }
 
 TEST(Visibility, AngleMarginRejectsGrazingFaces) {
@@ -108,5 +110,7 @@ TEST(Visibility, BatchedEqualsSingleAndIsDeterministic) {
   scene.unoccluded(dirs[0], faces, {}, free_flags);
   const auto& normals = scene.normals();
   for (int i = 0; i < 100; ++i)
-    if (normals[faces[i]].dot(dirs[0]) > 0.0) EXPECT_EQ(free_flags[i] != 0, batched[0].test(faces[i]));
+    if (normals[faces[i]].dot(dirs[0]) > 0.0) {
+      EXPECT_EQ(free_flags[i] != 0, batched[0].test(faces[i]));
+    }
 }

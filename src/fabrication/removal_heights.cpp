@@ -87,7 +87,8 @@ void spread_cones(const Grid& grid, double rise, std::vector<double>& height, st
     const std::size_t n = grid.index(ni, nj);
     if (height[n] == kInfinity) return;
     const Vec3& s = source[n];
-    const double candidate = s.z() + rise * std::hypot(grid.x(i) - s.x(), grid.y(j) - s.y());
+    const double dx = grid.x(i) - s.x(), dy = grid.y(j) - s.y();
+    const double candidate = s.z() + rise * std::sqrt(dx * dx + dy * dy);  // not hypot: 16M calls a step
     const std::size_t p = grid.index(i, j);
     if (candidate < height[p]) {
       height[p] = candidate;

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <limits>
 #include <numbers>
 
 using namespace rotomill;
@@ -123,6 +125,52 @@ TEST(MeshTopology, CollapseEdgesUndoesATinySplit) {
   Mesh kept = split_edge_near_vertex(box, 1e-3);
   EXPECT_EQ(collapse_edges(kept, shorter_than_1e4), 0);
   EXPECT_EQ(kept.num_faces(), box.num_faces() + 2);
+}
+
+// Splits face 0 (a, b, c) at a point `offset` from the middle of its edge a-b toward c: the face
+// (a, b, p) is then a cap of altitude `offset`.
+Mesh split_face_near_edge(Mesh mesh, double offset) {
+  const Face t = mesh.faces[0];
+  const Vec3& a = mesh.vertices[t[0]];
+  const Vec3& b = mesh.vertices[t[1]];
+  const Vec3& c = mesh.vertices[t[2]];
+  const Vec3 m = 0.5 * (a + b);
+  const Vec3 ab = (b - a).normalized();
+  const Vec3 towards_c = ((c - m) - (c - m).dot(ab) * ab).normalized();
+  const int p = mesh.num_vertices();
+  mesh.vertices.push_back(m + offset * towards_c);
+  mesh.faces[0] = {t[0], t[1], p};
+  mesh.faces.push_back({t[1], t[2], p});
+  mesh.faces.push_back({t[2], t[0], p});
+  return mesh;
+}
+
+double smallest_altitude(const Mesh& mesh) {
+  double smallest = std::numeric_limits<double>::infinity();
+  for (const Face& f : mesh.faces) {
+    const Vec3& a = mesh.vertices[f[0]];
+    const Vec3& b = mesh.vertices[f[1]];
+    const Vec3& c = mesh.vertices[f[2]];
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    smallest = std::min(smallest, (b - a).cross(c - a).norm() / longest);
+  }
+  return smallest;
+}
+
+TEST(MeshTopology, FlipCapsRemovesACapAndKeepsTheSolid) {
+  const Mesh box = rotomill::test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 1, 1), 3);
+  Mesh capped = split_face_near_edge(box, 1e-9);
+  ASSERT_LT(smallest_altitude(capped), 2e-9);
+  EXPECT_EQ(flip_caps(capped, 1e-6), 1);
+  EXPECT_EQ(capped.num_faces(), box.num_faces() + 2);
+  const MeshReport report = inspect_mesh(capped);
+  EXPECT_TRUE(report.closed() && report.manifold() && report.oriented());
+  EXPECT_NEAR(signed_volume(capped), 8.0, 1e-8);
+  EXPECT_GT(smallest_altitude(capped), 1e-3) << "the neighbour is split at the apex instead";
+  // A face above the threshold keeps its edges; a second pass finds nothing.
+  Mesh fat = split_face_near_edge(box, 1e-3);
+  EXPECT_EQ(flip_caps(fat, 1e-6), 0);
+  EXPECT_EQ(flip_caps(capped, 1e-6), 0);
 }
 
 TEST(MeshValidation, AcceptsClosedSolidAndFlipsInvertedOne) {

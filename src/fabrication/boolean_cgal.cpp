@@ -132,7 +132,12 @@ Mesh ExactSolid::to_mesh() const {
   const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
   const double shortest = 4.0 * float_step;
   auto too_short = [shortest](const Vec3& p, const Vec3& q) { return (p - q).norm() < shortest; };
-  if (collapse_edges(mesh, too_short) > 0) mesh = canonical_order(std::move(mesh));
+  int changed = collapse_edges(mesh, too_short);
+  // Caps (an apex a fraction of a float step from the opposite edge, typically where a cut passes
+  // next to an edge of the other solid) turn over when the coordinates are rounded to floats, in
+  // whichever frame: their long edge is flipped instead, which moves the surface by their altitude.
+  changed += flip_caps(mesh, 2.0 * float_step);
+  if (changed > 0) mesh = canonical_order(std::move(mesh));
   return mesh;
 }
 

@@ -1,10 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Edge collapse for edges too short to survive a file format's precision (binary STL stores
-// floats), so that a closed manifold mesh stays closed and manifold once written and read back.
+// Edge collapses and flips for features too small to survive a file format's precision (binary
+// STL stores floats): needles lose their short edge, caps their long one, so that a closed
+// manifold solid stays closed, manifold and free of self-intersections once written and read back.
 #include "rotomill/mesh.h"
 
 #include <algorithm>
 #include <functional>
+#include <map>
+#include <utility>
 #include <vector>
 
 namespace rotomill {
@@ -78,6 +81,57 @@ int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&
   mesh.faces = std::move(kept);
   remove_unreferenced_vertices(mesh);
   return collapsed;
+}
+
+int flip_caps(Mesh& mesh, double min_altitude) {
+  auto normal = [&](int a, int b, int c) {
+    return (mesh.vertices[b] - mesh.vertices[a]).cross(mesh.vertices[c] - mesh.vertices[a]);
+  };
+  int flips = 0;
+  // Passes over the faces; within one pass a face takes part in one flip at most, and the edge map
+  // follows every flip.
+  for (int pass = 0; pass < 8; ++pass) {
+    std::map<std::pair<int, int>, int> face_of_edge;  // directed edge -> the face that has it
+    for (int f = 0; f < mesh.num_faces(); ++f)
+      for (int k = 0; k < 3; ++k) face_of_edge[{mesh.faces[f][k], mesh.faces[f][(k + 1) % 3]}] = f;
+    std::vector<char> touched(mesh.faces.size(), 0);
+    int flipped = 0;
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      if (touched[f]) continue;
+      // The longest edge (u, v) and the apex p, in the face's own order u -> v -> p.
+      int k_long = 0;
+      double longest = -1.0;
+      for (int k = 0; k < 3; ++k) {
+        const double length = (mesh.vertices[mesh.faces[f][(k + 1) % 3]] - mesh.vertices[mesh.faces[f][k]]).norm();
+        if (length > longest) longest = length, k_long = k;
+      }
+      const int u = mesh.faces[f][k_long], v = mesh.faces[f][(k_long + 1) % 3], p = mesh.faces[f][(k_long + 2) % 3];
+      if (!(longest > 0.0) || normal(u, v, p).norm() / longest >= min_altitude) continue;
+      const auto across = face_of_edge.find({v, u});
+      if (across == face_of_edge.end() || touched[across->second]) continue;
+      const int g = across->second;
+      int w = -1;
+      for (int x : mesh.faces[g])
+        if (x != u && x != v) w = x;
+      if (w < 0 || w == p || face_of_edge.count({p, w}) || face_of_edge.count({w, p})) continue;
+      // The apex must lie over the inside of the edge: both new faces keep the neighbour's side.
+      const Vec3 n = normal(v, u, w);
+      if (normal(u, w, p).dot(n) <= 0.0 || normal(w, v, p).dot(n) <= 0.0) continue;
+      mesh.faces[f] = {u, w, p};
+      mesh.faces[g] = {w, v, p};
+      face_of_edge.erase({u, v});
+      face_of_edge.erase({v, u});
+      face_of_edge[{u, w}] = f;
+      face_of_edge[{w, p}] = f;
+      face_of_edge[{v, p}] = g;
+      face_of_edge[{p, w}] = g;
+      touched[f] = touched[g] = 1;
+      ++flipped;
+    }
+    flips += flipped;
+    if (flipped == 0) break;
+  }
+  return flips;
 }
 
 }  // namespace rotomill

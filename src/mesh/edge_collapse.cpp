@@ -6,7 +6,8 @@
 
 #include <algorithm>
 #include <functional>
-#include <map>
+#include <cstdint>
+#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -87,13 +88,26 @@ int flip_caps(Mesh& mesh, double min_altitude) {
   auto normal = [&](int a, int b, int c) {
     return (mesh.vertices[b] - mesh.vertices[a]).cross(mesh.vertices[c] - mesh.vertices[a]);
   };
+  auto is_cap = [&](int f) {
+    double longest = 0.0;
+    for (int k = 0; k < 3; ++k)
+      longest = std::max(longest, (mesh.vertices[mesh.faces[f][(k + 1) % 3]] - mesh.vertices[mesh.faces[f][k]]).norm());
+    const Face& t = mesh.faces[f];
+    return longest > 0.0 && normal(t[0], t[1], t[2]).norm() / longest < min_altitude;
+  };
+  // Caps are rare: without one, no edge map is built.
+  bool any = false;
+  for (int f = 0; f < mesh.num_faces() && !any; ++f) any = is_cap(f);
+  if (!any) return 0;
+  auto key = [](int a, int b) { return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b); };
+  std::unordered_map<std::uint64_t, int> face_of_edge;  // directed edge -> the face that has it
+  face_of_edge.reserve(3 * mesh.faces.size());
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) face_of_edge[key(mesh.faces[f][k], mesh.faces[f][(k + 1) % 3])] = f;
   int flips = 0;
   // Passes over the faces; within one pass a face takes part in one flip at most, and the edge map
   // follows every flip.
   for (int pass = 0; pass < 8; ++pass) {
-    std::map<std::pair<int, int>, int> face_of_edge;  // directed edge -> the face that has it
-    for (int f = 0; f < mesh.num_faces(); ++f)
-      for (int k = 0; k < 3; ++k) face_of_edge[{mesh.faces[f][k], mesh.faces[f][(k + 1) % 3]}] = f;
     std::vector<char> touched(mesh.faces.size(), 0);
     int flipped = 0;
     for (int f = 0; f < mesh.num_faces(); ++f) {
@@ -107,24 +121,31 @@ int flip_caps(Mesh& mesh, double min_altitude) {
       }
       const int u = mesh.faces[f][k_long], v = mesh.faces[f][(k_long + 1) % 3], p = mesh.faces[f][(k_long + 2) % 3];
       if (!(longest > 0.0) || normal(u, v, p).norm() / longest >= min_altitude) continue;
-      const auto across = face_of_edge.find({v, u});
+      const auto across = face_of_edge.find(key(v, u));
       if (across == face_of_edge.end() || touched[across->second]) continue;
       const int g = across->second;
       int w = -1;
       for (int x : mesh.faces[g])
         if (x != u && x != v) w = x;
-      if (w < 0 || w == p || face_of_edge.count({p, w}) || face_of_edge.count({w, p})) continue;
+      if (w < 0 || w == p || face_of_edge.count(key(p, w)) || face_of_edge.count(key(w, p))) continue;
       // The apex must lie over the inside of the edge: both new faces keep the neighbour's side.
       const Vec3 n = normal(v, u, w);
       if (normal(u, w, p).dot(n) <= 0.0 || normal(w, v, p).dot(n) <= 0.0) continue;
+      // Nor may a new face be a cap itself: flips would then chase each other around.
+      auto altitude = [&](int a, int b, int c) {
+        const double l = std::max({(mesh.vertices[b] - mesh.vertices[a]).norm(), (mesh.vertices[c] - mesh.vertices[b]).norm(),
+                                   (mesh.vertices[a] - mesh.vertices[c]).norm()});
+        return normal(a, b, c).norm() / l;
+      };
+      if (std::min(altitude(u, w, p), altitude(w, v, p)) < min_altitude) continue;
       mesh.faces[f] = {u, w, p};
       mesh.faces[g] = {w, v, p};
-      face_of_edge.erase({u, v});
-      face_of_edge.erase({v, u});
-      face_of_edge[{u, w}] = f;
-      face_of_edge[{w, p}] = f;
-      face_of_edge[{v, p}] = g;
-      face_of_edge[{p, w}] = g;
+      face_of_edge.erase(key(u, v));
+      face_of_edge.erase(key(v, u));
+      face_of_edge[key(u, w)] = f;
+      face_of_edge[key(w, p)] = f;
+      face_of_edge[key(v, p)] = g;
+      face_of_edge[key(p, w)] = g;
       touched[f] = touched[g] = 1;
       ++flipped;
     }

@@ -78,8 +78,8 @@ int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&
 // opposite edge, which any rounding of the coordinates (the floats of an STL) can turn over into
 // its neighbours. The flip splits the neighbour across that edge at the apex instead, so the
 // surface moves by at most the cap's altitude. Only flips that keep the surface manifold (the new
-// edge does not exist yet) and turn neither new face against the neighbour's normal are made.
-// Deterministic (face order). Returns the number of flips.
+// edge does not exist yet), turn neither new face against the neighbour's normal and make no new
+// cap are made. Deterministic (face order). Returns the number of flips.
 int flip_caps(Mesh& mesh, double min_altitude);
 
 // Drops vertices no face references, renumbering faces.

@@ -5,8 +5,8 @@
 #include "rotomill/mesh.h"
 
 #include <algorithm>
-#include <functional>
 #include <cstdint>
+#include <functional>
 #include <unordered_map>
 #include <utility>
 #include <vector>
@@ -88,12 +88,15 @@ int flip_caps(Mesh& mesh, double min_altitude) {
   auto normal = [&](int a, int b, int c) {
     return (mesh.vertices[b] - mesh.vertices[a]).cross(mesh.vertices[c] - mesh.vertices[a]);
   };
+  // Distance of the apex opposite the longest edge from that edge.
+  auto altitude = [&](int a, int b, int c) {
+    const double longest = std::max({(mesh.vertices[b] - mesh.vertices[a]).norm(), (mesh.vertices[c] - mesh.vertices[b]).norm(),
+                                     (mesh.vertices[a] - mesh.vertices[c]).norm()});
+    return longest > 0.0 ? normal(a, b, c).norm() / longest : 0.0;
+  };
   auto is_cap = [&](int f) {
-    double longest = 0.0;
-    for (int k = 0; k < 3; ++k)
-      longest = std::max(longest, (mesh.vertices[mesh.faces[f][(k + 1) % 3]] - mesh.vertices[mesh.faces[f][k]]).norm());
     const Face& t = mesh.faces[f];
-    return longest > 0.0 && normal(t[0], t[1], t[2]).norm() / longest < min_altitude;
+    return altitude(t[0], t[1], t[2]) < min_altitude;
   };
   // Caps are rare: without one, no edge map is built.
   bool any = false;
@@ -111,7 +114,7 @@ int flip_caps(Mesh& mesh, double min_altitude) {
     std::vector<char> touched(mesh.faces.size(), 0);
     int flipped = 0;
     for (int f = 0; f < mesh.num_faces(); ++f) {
-      if (touched[f]) continue;
+      if (touched[f] || !is_cap(f)) continue;
       // The longest edge (u, v) and the apex p, in the face's own order u -> v -> p.
       int k_long = 0;
       double longest = -1.0;
@@ -120,7 +123,6 @@ int flip_caps(Mesh& mesh, double min_altitude) {
         if (length > longest) longest = length, k_long = k;
       }
       const int u = mesh.faces[f][k_long], v = mesh.faces[f][(k_long + 1) % 3], p = mesh.faces[f][(k_long + 2) % 3];
-      if (!(longest > 0.0) || normal(u, v, p).norm() / longest >= min_altitude) continue;
       const auto across = face_of_edge.find(key(v, u));
       if (across == face_of_edge.end() || touched[across->second]) continue;
       const int g = across->second;
@@ -132,11 +134,6 @@ int flip_caps(Mesh& mesh, double min_altitude) {
       const Vec3 n = normal(v, u, w);
       if (normal(u, w, p).dot(n) <= 0.0 || normal(w, v, p).dot(n) <= 0.0) continue;
       // Nor may a new face be a cap itself: flips would then chase each other around.
-      auto altitude = [&](int a, int b, int c) {
-        const double l = std::max({(mesh.vertices[b] - mesh.vertices[a]).norm(), (mesh.vertices[c] - mesh.vertices[b]).norm(),
-                                   (mesh.vertices[a] - mesh.vertices[c]).norm()});
-        return normal(a, b, c).norm() / l;
-      };
       if (std::min(altitude(u, w, p), altitude(w, v, p)) < min_altitude) continue;
       mesh.faces[f] = {u, w, p};
       mesh.faces[g] = {w, v, p};

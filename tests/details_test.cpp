@@ -154,6 +154,44 @@ TEST(Details, OverhangIsFixedOrReported) {
   EXPECT_GE(w.violating_faces_before, 1);
 }
 
+// Faces that face away from their label on the smoothed mesh too are given up on, and their
+// neighbours are not dragged off their targets trying to fix them.
+TEST(Details, GivenUpFacesLeaveTheirNeighboursAlone) {
+  const Mesh box = test::make_subdivided_box(Vec3(0, 0, 0), Vec3(10, 10, 10), 10);
+  const std::vector<Vec3> dirs = {Vec3(1, 0, 0),  Vec3(-1, 0, 0), Vec3(0, 1, 0),
+                                  Vec3(0, -1, 0), Vec3(0, 0, 1),  Vec3(0, 0, -1),
+                                  Vec3(0.5, 0.0, std::sqrt(0.75))};  // 6: 30 degrees off +Z
+  std::vector<int> labels;
+  double bottom_area = 0.0;
+  const std::vector<double> areas = face_areas(box);
+  const std::vector<Vec3> normals = face_normals(box);
+  std::vector<int> bottom;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    const Vec3& n = normals[f];
+    int best = 0;
+    for (int k = 1; k < 6; ++k)
+      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
+    if (best == 5) {  // the whole bottom is labelled 30 degrees off +Z: it faces away on any nearby geometry
+      best = 6;
+      bottom.push_back(f);
+      bottom_area += areas[f];
+    }
+    labels.push_back(best);
+  }
+  // Targets: the box with a small bump in the middle of one side wall (feasible, needs no fix).
+  std::vector<Vec3> targets = box.vertices;
+  for (Vec3& p : targets)
+    if (p.x() > 10.0 - 1e-9 && std::abs(p.y() - 5.0) < 1e-9 && std::abs(p.z() - 5.0) < 1e-9) p.x() += 0.3;
+  const DetailResult r = recover_details(box, targets, labels, dirs);
+  expect_consistent_report(r, labels, dirs);
+  EXPECT_EQ(r.unfixable_faces, bottom);
+  EXPECT_NEAR(r.violating_area, bottom_area, 1e-9);
+  double worst = 0.0;
+  for (int v = 0; v < box.num_vertices(); ++v) worst = std::max(worst, (r.restored.vertices[v] - targets[v]).norm());
+  std::printf("given up: %d faces, %d it, largest move off the targets %.3g\n", r.violating_faces, r.iterations, worst);
+  EXPECT_LT(worst, 1e-12);
+}
+
 TEST(Details, RejectsBadInput) {
   const Mesh m = test::make_sphere(Vec3::Zero(), 1.0, 8, 4);
   const std::vector<int> labels = z_labels(m);

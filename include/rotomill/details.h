@@ -44,8 +44,11 @@ struct DetailResult {
 
 // Minimises || L x - L t ||^2 + w_a^2 || x - t ||^2 (t = detail_targets, L = uniform Laplacian of
 // `refined`) subject to n_f(x) . d_{face_label[f]} >= sin(min_draft) for every face, with the
-// constraints linearised and enforced by an active-set penalty, then a local blend toward the
-// `refined` (smoothed) positions for faces still violating; what still violates is reported.
+// constraints linearised and enforced by an active-set penalty. A face that violates on `refined`
+// (smoothed) too and that the penalty cannot fix without moving a vertex farther from its target
+// than the smoothing did is given up: the solve is redone around it and it keeps the detail
+// geometry. Then a local blend toward the smoothed positions for the other faces still violating;
+// what still violates is reported.
 // With targets that already satisfy every constraint the result is exactly the targets.
 // `label_dirs`: unit directions indexed by label. Throws InputError for sizes that do not match,
 // a label out of range or an option out of range.

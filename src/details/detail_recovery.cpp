@@ -140,6 +140,7 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
   auto violating = [&](const FaceConstraint& c) { return c.degenerate || c.h < s0; };
 
   std::vector<char> ever_active(nf, 0);
+  std::vector<char> excluded(nf, 0);  // faces given up on: left unconstrained (see the second pass below)
   std::vector<double> mu(nf, 0.0);
   std::vector<FaceConstraint> fcs(nf);
   auto evaluate = [&]() {
@@ -179,10 +180,12 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
 
     std::vector<int> local(nv, -1);
     std::vector<int> region;
+    auto penalty_iterations = [&]() {
     for (int it = 0; it < options.max_iterations; ++it) {
       // Active set: the faces violating now, plus the earlier ones still close to the bound.
       std::vector<int> active, violators;
       for (int f = 0; f < nf; ++f) {
+        if (excluded[f]) continue;
         const bool viol = violating(fcs[f]);
         if (viol) {
           violators.push_back(f);
@@ -268,6 +271,64 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
       for (int i = 0; i < nr; ++i) x[region[i]] = targets[region[i]] + Vec3(u[3 * i], u[3 * i + 1], u[3 * i + 2]);
       result.violating_faces = evaluate();
     }
+    };
+    penalty_iterations();
+
+    // A face that violates on the smoothed mesh too (the segmentation gave it a direction it faces
+    // away from) and that the first pass left violating, or fixed only by moving a vertex farther
+    // from its target than the prefilter had, cannot be made millable by a small displacement.
+    // Pushing on it flattens whole folds and drags feasible neighbours off their targets, so it is
+    // given up: the solve is redone around it, and it keeps the detail geometry and is reported.
+    int given_up = 0;
+    for (int f = 0; f < nf; ++f) {
+      const Face& fc = refined.faces[f];
+      if (!violating(face_constraint(smooth[fc[0]], smooth[fc[1]], smooth[fc[2]], dirs[face_label[f]], ref_area2[f])))
+        continue;
+      double moved = 0.0, smoothing = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        moved = std::max(moved, (x[fc[k]] - targets[fc[k]]).norm());
+        smoothing = std::max(smoothing, (smooth[fc[k]] - targets[fc[k]]).norm());
+      }
+      if (violating(fcs[f]) || moved > smoothing) {
+        excluded[f] = 1;
+        ++given_up;
+      }
+    }
+    if (given_up > 0) {
+      // What the first pass moved around the given-up faces (the moved vertices connected to them)
+      // starts over from the targets; elsewhere the first pass stands.
+      for (int v : region) local[v] = -1;
+      region.clear();
+      std::vector<char> reset(nv, 0);
+      std::vector<int> stack;
+      for (int f = 0; f < nf; ++f)
+        if (excluded[f])
+          for (int k = 0; k < 3; ++k)
+            if (!reset[refined.faces[f][k]]) {
+              reset[refined.faces[f][k]] = 1;
+              stack.push_back(refined.faces[f][k]);
+            }
+      while (!stack.empty()) {
+        const int v = stack.back();
+        stack.pop_back();
+        for (int j : rings[v])
+          if (!reset[j] && x[j] != targets[j]) {
+            reset[j] = 1;
+            stack.push_back(j);
+          }
+      }
+      for (int v = 0; v < nv; ++v)
+        if (reset[v]) x[v] = targets[v];
+      for (int f = 0; f < nf; ++f) {
+        const Face& fc = refined.faces[f];
+        if (reset[fc[0]] || reset[fc[1]] || reset[fc[2]]) {
+          ever_active[f] = 0;
+          mu[f] = 0.0;
+        }
+      }
+      evaluate();
+      penalty_iterations();
+    }
     for (int f = 0; f < nf; ++f) result.constrained_faces += ever_active[f];
     for (int f = 0; f < nf; ++f) fcs[f] = constraint(f);
 
@@ -278,7 +339,7 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
     for (int r = 1; r <= options.fallback_rounds; ++r) {
       std::vector<int> verts;
       for (int f = 0; f < nf; ++f)
-        if (violating(fcs[f]))
+        if (!excluded[f] && violating(fcs[f]))
           for (int k = 0; k < 3; ++k) verts.push_back(refined.faces[f][k]);
       if (verts.empty()) break;
       std::sort(verts.begin(), verts.end());

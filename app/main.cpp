@@ -29,6 +29,8 @@ void add_fabrication_options(CLI::App& plan, FabricationOptions& f) {
       ->capture_default_str()->check(CLI::Range(0.02, 5.0));
   plan.add_option("--clearance", f.clearance, "A step keeps this far from surfaces it does not mill [mm]")
       ->capture_default_str()->check(CLI::Range(0.01, 10.0));
+  plan.add_flag("--exact-booleans", f.exact_booleans,
+                "Run the stock chain's Booleans on exact rational coordinates throughout (slower; by default points are rounded after each Boolean, with exact coordinates as fallback)");
   const std::map<std::string, FirstEnd> ends{{"top", FirstEnd::top}, {"bottom", FirstEnd::bottom}, {"larger", FirstEnd::larger}};
   plan.add_option("--first-end", f.first_end, "End milled first: top (+X), bottom (-X) or larger (the larger end region)")
       ->transform(CLI::CheckedTransformer(ends, CLI::ignore_case))

@@ -34,6 +34,7 @@ add_library(rotomill
   fabrication/ordering.cpp
   fabrication/frames.cpp
   fabrication/fabrication.cpp
+  fabrication/stock_chain.cpp
   pipeline/progress.cpp
   pipeline/pipeline.cpp
   pipeline/plan_json.cpp

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Fabrication sequence (paper 3.5): frames, the stock, removal solids, ordering, and whole plans
 // on a box whose answer is known.
+#include "fabrication/stock_chain.h"
 #include "rotomill/charts.h"
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
@@ -362,6 +363,51 @@ TEST(PlanFabrication, BoxGivesFourSidesTwoEndsAndAMold) {
   // The box is what is left, up to the thin wedges along its edges.
   EXPECT_GE(plan.waste_volume, -1e-6);
   EXPECT_LT(plan.waste_volume, 0.01 * plan.model_volume);
+}
+
+TEST(PlanFabrication, RoundedAndExactBooleansAgreeOnTheBox) {
+  const LabelledBox box = labelled_box();
+  StockOptions stock;
+  FabricationOptions options;
+  options.grid_spacing = 0.5;
+  const FabricationPlan rounded = plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, options);
+  options.exact_booleans = true;
+  const FabricationPlan exact = plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, options);
+  EXPECT_FALSE(rounded.exact_chain);
+  EXPECT_TRUE(exact.exact_chain);
+  ASSERT_EQ(rounded.steps.size(), exact.steps.size());
+  for (std::size_t i = 0; i < exact.steps.size(); ++i) {
+    const FabricationStep& r = rounded.steps[i];
+    const FabricationStep& e = exact.steps[i];
+    EXPECT_EQ(r.name, e.name);
+    EXPECT_TRUE(is_valid_solid(r.target)) << r.name;
+    // Rounding after every Boolean instead of once moves new points by a few units in the last place.
+    EXPECT_NEAR(signed_volume(r.target), signed_volume(e.target), 1e-9 * signed_volume(e.target)) << r.name;
+    EXPECT_NEAR(r.volume_removed, e.volume_removed, 1e-6) << r.name;
+  }
+  EXPECT_NEAR(rounded.waste_volume, exact.waste_volume, 1e-6);
+}
+
+// A removal solid that intersects itself makes the rounded chain's first result invalid: the
+// chain is then computed on exact coordinates.
+TEST(StockChain, FallsBackToExactCoordinatesWhenASolidIsInvalid) {
+  const Mesh stock = test::make_box(Vec3(-10, -10, -10), Vec3(10, 10, 10));
+  const Mesh part = test::make_box(Vec3(-1, -1, -1), Vec3(1, 1, 1));
+  Mesh crossing = test::make_box(Vec3(-8, -8, -8), Vec3(3, 3, 3));
+  const Mesh second = test::make_box(Vec3(-3, -3, -3), Vec3(8, 8, 8));
+  const int offset = crossing.num_vertices();
+  crossing.vertices.insert(crossing.vertices.end(), second.vertices.begin(), second.vertices.end());
+  for (const Face& f : second.faces) crossing.faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
+  ASSERT_FALSE(is_valid_solid(crossing));
+  const Mesh plain = test::make_box(Vec3(-9, -9, -9), Vec3(9, 9, 9));
+  auto what = [](std::size_t i, const char* operation) { return "step " + std::to_string(i) + ": " + operation; };
+  const fabrication_internal::StockChain good = fabrication_internal::stock_chain(stock, {&plain}, part, false, what, nullptr);
+  EXPECT_FALSE(good.exact);
+  ASSERT_EQ(good.results.size(), 1u);
+  EXPECT_NEAR(signed_volume(good.results[0]), 18.0 * 18.0 * 18.0, 1e-9);
+  const fabrication_internal::StockChain broken = fabrication_internal::stock_chain(stock, {&crossing}, part, false, what, nullptr);
+  EXPECT_TRUE(broken.exact);
+  EXPECT_EQ(broken.results.size(), 1u);
 }
 
 TEST(PlanFabrication, RejectsAPartThatDoesNotFitTheStock) {

@@ -44,6 +44,7 @@ struct FabricationOptions {
   double clearance_tolerance = 0.04; // mm >= 0: where the clearance decides H, the removal solids' top stays this close to it
   double clearance_step = 0.1;       // mm >= 0: each step in the milling order keeps this much more clearance than the one before; above 2 * clearance_tolerance their clearance surfaces never cross
   double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side
+  bool exact_booleans = false;       // true: the stock chain on exact rational coordinates throughout (about 1.5x slower); false: exact predicates with points rounded to doubles after each Boolean, falling back to exact coordinates if rounding ever breaks a solid (--exact-booleans)
   int stock_segments = 256;          // >= 16: facets around the stock cylinder (256 on a 60 mm stock: 0.002 mm chord error)
   FirstEnd first_end = FirstEnd::larger;  // --first-end top|bottom; larger = the end region of larger area first
 };
@@ -169,6 +170,7 @@ struct FabricationPlan {
   double waste_volume = 0.0;                      // final - model, mm3 (stock left on the part)
   double waste_max_thickness = 0.0;               // largest distance from the final part to the model, mm
   FirstEnd first_end = FirstEnd::top;             // the end milled first (top or bottom)
+  bool exact_chain = false;                       // the stock chain ran on exact coordinates (asked for, or rounding broke a solid)
   std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (walls, order, solids, chain, unions, steps, waste)
   double seconds = 0.0;
 };

@@ -1,8 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Exact Booleans by CGAL corefinement and the solid checks they rely on. The Booleans run on the
-// exact-constructions kernel: with rounded intersection points a chain of operations drifts into
-// self-intersecting results, which the next corefinement cannot take. Kept in its own
-// translation unit: CGAL's Polygon Mesh Processing headers compile slowly.
+// Booleans by CGAL corefinement and the solid checks they rely on. Two arithmetics:
+//  * ExactSolid: the exact-constructions kernel, nothing rounded between operations;
+//  * rounded_*: the exact-predicates kernel on doubles. Corefinement still decides every
+//    predicate exactly (it keeps exact copies of the intersection points while it works) and
+//    rounds each new point to doubles once, at the end, as ExactSolid::to_mesh does. Rounding can
+//    in principle make a result intersect itself, which the next corefinement cannot take: the
+//    caller checks the results and falls back to the exact kernel (stock_chain.cpp).
+// Kept in its own translation unit: CGAL's Polygon Mesh Processing headers compile slowly.
 #include "fabrication/exact_solid.h"
 #include "mesh/cgal_surface_mesh.h"
 #include "rotomill/errors.h"
@@ -61,6 +65,28 @@ Mesh canonical_order(Mesh mesh) {
   }
   std::sort(out.faces.begin(), out.faces.end());
   return out;
+}
+
+// Collapses the edges and flips the caps that the floats of an STL would turn over.
+Mesh survive_float_rounding(Mesh mesh) {
+  // Intersection curves passing close to a vertex leave edges so short that the floats of a binary
+  // STL can merge their ends into one point (in whichever step frame the solid is written), and
+  // the file then has degenerate faces: collapse the edges below a few float steps at the
+  // solid's largest coordinate (canonical order first, so the result does not depend on the run).
+  // Longer ones stay: collapsing them would swing the sliver faces around into their neighbours.
+  double largest = 1.0;
+  for (const Vec3& p : mesh.vertices) largest = std::max(largest, p.cwiseAbs().maxCoeff());
+  const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
+  const double shortest = 4.0 * float_step;
+  auto too_short = [shortest](const Vec3& p, const Vec3& q) { return (p - q).norm() < shortest; };
+  int changed = collapse_edges(mesh, too_short);
+  // Caps (an apex within two float steps of the opposite edge, typically where a cut passes next
+  // to an edge of the other solid) turn over when the coordinates are rounded to floats, in
+  // whichever frame: their long edge is flipped instead, which moves the surface by their altitude.
+  // On the shared models the STL files with a crossing went from 26 to 6 of 69.
+  changed += flip_caps(mesh, 2.0 * float_step);
+  if (changed > 0) mesh = canonical_order(std::move(mesh));
+  return mesh;
 }
 
 }  // namespace
@@ -122,24 +148,7 @@ Mesh ExactSolid::to_mesh() const {
     const auto& p = CGAL::exact(point);
     return Vec3(CGAL::to_double(p.x()), CGAL::to_double(p.y()), CGAL::to_double(p.z()));
   }));
-  // Intersection curves passing close to a vertex leave edges so short that the floats of a binary
-  // STL can merge their ends into one point (in whichever step frame the solid is written), and
-  // the file then has degenerate faces: collapse the edges below a few float steps at the
-  // solid's largest coordinate (canonical order first, so the result does not depend on the run).
-  // Longer ones stay: collapsing them would swing the sliver faces around into their neighbours.
-  double largest = 1.0;
-  for (const Vec3& p : mesh.vertices) largest = std::max(largest, p.cwiseAbs().maxCoeff());
-  const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
-  const double shortest = 4.0 * float_step;
-  auto too_short = [shortest](const Vec3& p, const Vec3& q) { return (p - q).norm() < shortest; };
-  int changed = collapse_edges(mesh, too_short);
-  // Caps (an apex within two float steps of the opposite edge, typically where a cut passes next
-  // to an edge of the other solid) turn over when the coordinates are rounded to floats, in
-  // whichever frame: their long edge is flipped instead, which moves the surface by their altitude.
-  // On the shared models the STL files with a crossing went from 26 to 6 of 69.
-  changed += flip_caps(mesh, 2.0 * float_step);
-  if (changed > 0) mesh = canonical_order(std::move(mesh));
-  return mesh;
+  return survive_float_rounding(std::move(mesh));
 }
 
 ExactSolid ExactSolid::unite(ExactSolid a, ExactSolid b, const std::string& what) {
@@ -150,6 +159,35 @@ ExactSolid ExactSolid::intersect(ExactSolid a, ExactSolid b, const std::string& 
 }
 ExactSolid ExactSolid::subtract(ExactSolid a, ExactSolid b, const std::string& what) {
   return Impl::run(std::move(a), std::move(b), what, Operation::subtract);
+}
+
+namespace {
+
+Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Operation operation) {
+  cgal::SurfaceMesh sa, sb;
+  if (!cgal::to_surface_mesh(a, sa) || !CGAL::is_closed(sa)) throw Error(what + ": the first operand is not a closed manifold surface");
+  if (!cgal::to_surface_mesh(b, sb) || !CGAL::is_closed(sb)) throw Error(what + ": the second operand is not a closed manifold surface");
+  bool ok = false;
+  try {
+    switch (operation) {
+      case Operation::unite: ok = PMP::corefine_and_compute_union(sa, sb, sa); break;
+      case Operation::intersect: ok = PMP::corefine_and_compute_intersection(sa, sb, sa); break;
+      case Operation::subtract: ok = PMP::corefine_and_compute_difference(sa, sb, sa); break;
+    }
+  } catch (const std::exception& e) {
+    throw Error(what + ": the Boolean failed (" + e.what() + ")");
+  }
+  if (!ok) throw Error(what + ": the Boolean result is not a manifold solid");
+  return survive_float_rounding(canonical_order(cgal::from_surface_mesh(sa)));
+}
+
+}  // namespace
+
+Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what) {
+  return rounded_boolean(a, b, what, Operation::unite);
+}
+Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what) {
+  return rounded_boolean(a, b, what, Operation::intersect);
 }
 
 }  // namespace fabrication_internal

@@ -1,6 +1,7 @@
-// Private to the fabrication stage: solids with exact (rational) vertex coordinates, so that a
-// chain of Booleans never rounds an intersection point between two operations. Rounding to
-// doubles happens once, when a result leaves the chain.
+// Private to the fabrication stage: the Booleans, in two arithmetics (boolean_cgal.cpp). ExactSolid
+// keeps exact (rational) vertex coordinates, so that a chain of Booleans never rounds an
+// intersection point between two operations and rounds to doubles once, when a result leaves the
+// chain. The rounded_* functions round after every operation; stock_chain.cpp uses them first.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
@@ -36,5 +37,13 @@ class ExactSolid {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Booleans of double meshes with exact predicates whose new points are rounded to doubles once
+// (then edges and caps the floats of an STL would turn over are mended, as in to_mesh). Much
+// cheaper than ExactSolid. The operands must be closed and free of self-intersections; the result
+// may in principle intersect itself (the rounding), which the caller checks when it matters.
+// Error naming `what` for a failed Boolean.
+[[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what);
+[[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what);
 
 }  // namespace rotomill::fabrication_internal

@@ -2,7 +2,7 @@
 // The fabrication sequence (paper 3.5): removal regions per milling direction, conflict matrix and
 // order (3.5.2), the stock chain of exact Booleans, the two ends and the mold (3.5.3).
 #include "details/nearest_distance.h"
-#include "fabrication/exact_solid.h"
+#include "fabrication/stock_chain.h"
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
 #include "rotomill/mesh.h"
@@ -10,7 +10,6 @@
 #include "rotomill/visibility.h"
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_group.h>
 
 #include <algorithm>
 #include <chrono>
@@ -201,9 +200,9 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
                                  Progress* progress, const Mesh* stock_mesh) {
   const auto start = std::chrono::steady_clock::now();
   FabricationPlan plan;
-  auto lap = [&plan, last = start](const char* name) mutable {
+  auto lap = [&plan, last = start](const char* name) mutable {  // nullptr: only restarts the clock
     const auto now = std::chrono::steady_clock::now();
-    plan.timings.emplace_back(name, std::chrono::duration<double>(now - last).count());
+    if (name) plan.timings.emplace_back(name, std::chrono::duration<double>(now - last).count());
     last = now;
   };
   if (static_cast<int>(face_label.size()) != part.num_faces())
@@ -358,42 +357,21 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   });
   lap("solids");
 
-  // The stock chain (paper 3.5.3): result_i = stock_i ∩ (part ∪ K_i) with K_i = {z <= H_i}; since the
-  // part lies in the stock this is part ∪ E_i with E_i = stock ∩ K_1 ∩ ... ∩ K_i. The E_i chain
-  // never meets the part's own faces twice (coplanar overlaps would make corefinement crawl), and
-  // the unions with the part are independent, so they run in parallel.
-  // Exact coordinates along the chain; rounded to doubles only for the outputs.
-  using fabrication_internal::ExactSolid;
+  // The stock chain (paper 3.5.3, stock_chain.cpp): result_i = part ∪ (stock ∩ K_0 ∩ ... ∩ K_i).
+  std::vector<const Mesh*> removal_solids;
+  for (int k : sequence) removal_solids.push_back(&groups[k].solid);
   auto step_what = [&](std::size_t i, const char* operation) {
     const Group& g = groups[sequence[i]];
     return std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) + ", label " +
            std::to_string(g.label) + "): " + operation;
   };
-  // Each union with the part starts as soon as its envelope is ready, so the unions overlap the
-  // rest of the chain (which is sequential) on the other cores.
-  std::vector<ExactSolid> envelope(sequence.size());
-  std::vector<Mesh> results(sequence.size());
-  const ExactSolid exact_part(part, "fabrication: the part");
-  tbb::task_group unions;
-  try {
-    ExactSolid current(stock.mesh, "stock");
-    for (std::size_t i = 0; i < sequence.size(); ++i) {
-      current = ExactSolid::intersect(std::move(current), ExactSolid(groups[sequence[i]].solid, step_what(i, "removal region")),
-                                      step_what(i, "stock with the removal region"));
-      envelope[i] = current;
-      if (progress) progress->advance();
-      unions.run([&, i] {
-        results[i] = ExactSolid::unite(std::move(envelope[i]), exact_part, step_what(i, "part with the remaining stock")).to_mesh();
-        if (progress) progress->advance();
-      });
-    }
-  } catch (...) {
-    unions.wait();  // no task may outlive the data it uses
-    throw;
-  }
-  lap("chain");
-  unions.wait();  // rethrows a failed union
-  lap("unions");
+  fabrication_internal::StockChain chain =
+      fabrication_internal::stock_chain(stock.mesh, removal_solids, part, options.exact_booleans, step_what, progress);
+  plan.exact_chain = chain.exact;
+  plan.timings.emplace_back("chain", chain.chain_seconds);
+  plan.timings.emplace_back("unions", chain.union_tail_seconds);
+  lap(nullptr);  // the chain timed itself, split at its last intersection
+  std::vector<Mesh>& results = chain.results;
 
   std::vector<char> milled(part.num_faces(), 0);
   Mesh previous = stock.mesh;

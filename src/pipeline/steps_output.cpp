@@ -110,6 +110,7 @@ nlohmann::ordered_json fabrication_json(const FabricationPlan& plan, const Fabri
           {"grid_spacing_mm", options.grid_spacing},
           {"clearance_mm", options.clearance},
           {"clearance_step_mm", options.clearance_step},
+          {"boolean_arithmetic", plan.exact_chain ? "exact" : "rounded"},
           {"timings_s", timings},
           {"seconds", plan.seconds}};
 }

@@ -1,0 +1,115 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The stock chain (paper 3.5.3): result_i = stock_i ∩ (part ∪ K_i) with K_i = {z <= H_i}; since the
+// part lies in the stock this is part ∪ E_i with E_i = stock ∩ K_0 ∩ ... ∩ K_i. The E_i chain never
+// meets the part's own faces (coplanar overlaps would make corefinement crawl), and the unions with
+// the part are independent: each starts as soon as its E_i is ready, on the other cores, while the
+// chain (sequential) goes on.
+#include "fabrication/stock_chain.h"
+
+#include "fabrication/exact_solid.h"
+#include "rotomill/errors.h"
+#include "rotomill/fabrication.h"
+
+#include <tbb/task_group.h>
+
+#include <atomic>
+#include <chrono>
+#include <optional>
+
+namespace rotomill::fabrication_internal {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Rounded chain: exact predicates, points rounded once per Boolean. Each E_i is checked to be a
+// valid solid (closed, manifold, outward, free of self-intersections) before anything takes it,
+// on the union's core, while the chain goes on with it speculatively. Returns nothing when a check
+// or a Boolean failed (a solid the rounding broke can make the next Boolean fail): the exact chain
+// then decides.
+std::optional<StockChain> rounded_chain(const Mesh& stock, const std::vector<const Mesh*>& solids, const Mesh& part,
+                                        const std::function<std::string(std::size_t, const char*)>& what,
+                                        Progress* progress) {
+  const auto start = Clock::now();
+  StockChain out;
+  const std::size_t n = solids.size();
+  out.results.resize(n);
+  std::vector<Mesh> envelope(n);
+  std::atomic<bool> broke{false};
+  tbb::task_group unions;
+  try {
+    Mesh current = stock;
+    for (std::size_t i = 0; i < n && !broke; ++i) {
+      current = rounded_intersection(current, *solids[i], what(i, "stock with the removal region"));
+      envelope[i] = current;
+      if (progress) progress->advance();
+      unions.run([&, i] {
+        if (!broke && !is_valid_solid(envelope[i])) broke = true;
+        if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"));
+        envelope[i] = Mesh{};
+        if (progress) progress->advance();
+      });
+    }
+  } catch (const Error&) {
+    broke = true;
+  } catch (...) {
+    unions.wait();  // no task may outlive the data it uses
+    throw;
+  }
+  out.chain_seconds = seconds_since(start);
+  try {
+    unions.wait();
+  } catch (const Error&) {
+    broke = true;
+  }
+  if (broke) return std::nullopt;
+  out.union_tail_seconds = seconds_since(start) - out.chain_seconds;
+  return out;
+}
+
+// The same on exact coordinates (the exact-constructions kernel), rounded once per result.
+StockChain exact_chain(const Mesh& stock, const std::vector<const Mesh*>& solids, const Mesh& part,
+                       const std::function<std::string(std::size_t, const char*)>& what, Progress* progress) {
+  const auto start = Clock::now();
+  StockChain out;
+  out.exact = true;
+  const std::size_t n = solids.size();
+  out.results.resize(n);
+  std::vector<ExactSolid> envelope(n);
+  const ExactSolid exact_part(part, "fabrication: the part");
+  tbb::task_group unions;
+  try {
+    ExactSolid current(stock, "stock");
+    for (std::size_t i = 0; i < n; ++i) {
+      current = ExactSolid::intersect(std::move(current), ExactSolid(*solids[i], what(i, "removal region")),
+                                      what(i, "stock with the removal region"));
+      envelope[i] = current;
+      if (progress) progress->advance();
+      unions.run([&, i] {
+        out.results[i] = ExactSolid::unite(std::move(envelope[i]), exact_part, what(i, "part with the remaining stock")).to_mesh();
+        if (progress) progress->advance();
+      });
+    }
+  } catch (...) {
+    unions.wait();
+    throw;
+  }
+  out.chain_seconds = seconds_since(start);
+  unions.wait();
+  out.union_tail_seconds = seconds_since(start) - out.chain_seconds;
+  return out;
+}
+
+}  // namespace
+
+StockChain stock_chain(const Mesh& stock, const std::vector<const Mesh*>& removal_solids, const Mesh& part,
+                       bool exact_only, const std::function<std::string(std::size_t, const char*)>& what,
+                       Progress* progress) {
+  if (!exact_only) {
+    if (std::optional<StockChain> rounded = rounded_chain(stock, removal_solids, part, what, progress)) return *std::move(rounded);
+  }
+  return exact_chain(stock, removal_solids, part, what, progress);
+}
+
+}  // namespace rotomill::fabrication_internal

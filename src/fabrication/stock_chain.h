@@ -1,0 +1,31 @@
+// Private to the fabrication stage: the stock chain of paper section 3.5.3 (stock_chain.cpp).
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "rotomill/progress.h"
+#include "rotomill/types.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace rotomill::fabrication_internal {
+
+struct StockChain {
+  std::vector<Mesh> results;   // results[i] = part ∪ (stock ∩ K_0 ∩ ... ∩ K_i), machine frame
+  bool exact = false;          // true when the exact kernel computed them (asked for, or the rounded chain broke)
+  double chain_seconds = 0.0;  // until the last intersection was done
+  double union_tail_seconds = 0.0;  // from then until the last union was done
+};
+
+// The results of every step, in milling order, for the removal solids K_i (closed, machine frame).
+// Unless `exact_only`, the Booleans run with rounded points (rounded_intersection / rounded_union)
+// and every intermediate solid is checked; if one is not a valid solid, or a Boolean fails, the
+// whole chain is computed again on exact coordinates. `what(i, operation)` names step i in error messages; `progress`
+// (optional) advances once per intersection and once per union. Throws Error naming the step
+// when a Boolean fails in the exact arithmetic.
+[[nodiscard]] StockChain stock_chain(const Mesh& stock, const std::vector<const Mesh*>& removal_solids, const Mesh& part,
+                                     bool exact_only, const std::function<std::string(std::size_t, const char*)>& what,
+                                     Progress* progress);
+
+}  // namespace rotomill::fabrication_internal

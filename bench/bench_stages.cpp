@@ -5,7 +5,9 @@
 // two best axes ("<model> <faces> axis_agreement_deg <angle>") and the speed ratio.
 //
 // With --pipeline it also runs the whole plan (rotomill plan with default options) and prints the
-// median of every pipeline stage's time as "<model> <faces> plan:<stage> <seconds>".
+// median of every pipeline stage's time as "<model> <faces> plan:<stage> <seconds>", then the
+// fabrication stage's median with --exact-booleans (plans interleaved with the default ones) and
+// the ratio of the two ("plan:fabrication_exact_booleans", "plan:fabrication_vs_exact_booleans").
 //
 // Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [model.obj ...]   (default: ../shared/models)
 #include "rotomill/axis.h"
@@ -112,7 +114,12 @@ int main(int argc, char** argv) {
       std::printf("%s %d axis_speedup_vs_brute_force %.2f\n", name.c_str(), faces, median(brute.seconds) / median(rows[4].seconds));
     }
     if (pipeline) {
+      // Each run also plans with the exact-coordinates stock chain (--exact-booleans), interleaved,
+      // as the same-run baseline of the fabrication stage.
       std::vector<std::pair<std::string, std::vector<double>>> stages;
+      std::vector<double> exact_fabrication;
+      PlanOptions exact_options;
+      exact_options.fabrication.exact_booleans = true;
       for (int run = 0; run < runs; ++run) {
         Progress quiet(true);
         const PlanResult plan = run_plan(path, PlanOptions{}, quiet);
@@ -120,11 +127,21 @@ int main(int argc, char** argv) {
           if (stages.size() <= k) stages.push_back({plan.timings[k].first, {}});
           stages[k].second.push_back(plan.timings[k].second);
         }
+        Progress quiet_exact(true);
+        const PlanResult exact = run_plan(path, exact_options, quiet_exact);
+        for (const auto& [stage, seconds] : exact.timings)
+          if (stage == "fabrication") exact_fabrication.push_back(seconds);
       }
+      double fabrication = 0.0;
       for (const auto& [stage, seconds] : stages) {
         std::string key = stage;
         std::replace(key.begin(), key.end(), ' ', '_');
         std::printf("%s %d plan:%s %.4f\n", name.c_str(), faces, key.c_str(), median(seconds));
+        if (stage == "fabrication") fabrication = median(seconds);
+      }
+      if (!exact_fabrication.empty() && fabrication > 0.0) {
+        std::printf("%s %d plan:fabrication_exact_booleans %.4f\n", name.c_str(), faces, median(exact_fabrication));
+        std::printf("%s %d plan:fabrication_vs_exact_booleans %.3f\n", name.c_str(), faces, fabrication / median(exact_fabrication));
       }
     }
     std::fflush(stdout);

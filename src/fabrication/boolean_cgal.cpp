@@ -7,7 +7,7 @@
 //    in principle make a result intersect itself, which the next corefinement cannot take: the
 //    caller checks the results and falls back to the exact kernel (stock_chain.cpp).
 // Kept in its own translation unit: CGAL's Polygon Mesh Processing headers compile slowly.
-#include "fabrication/exact_solid.h"
+#include "fabrication/booleans.h"
 #include "mesh/cgal_surface_mesh.h"
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
@@ -32,6 +32,22 @@ using ExactKernel = CGAL::Exact_predicates_exact_constructions_kernel;
 using ExactMesh = CGAL::Surface_mesh<ExactKernel::Point_3>;
 
 enum class Operation { unite, intersect, subtract };
+
+// a <- a op b by corefinement, on either kernel; b is refined too. Error naming `what` on failure.
+template <class SurfaceMesh>
+void corefine_in_place(SurfaceMesh& a, SurfaceMesh& b, const std::string& what, Operation operation) {
+  bool ok = false;
+  try {
+    switch (operation) {
+      case Operation::unite: ok = PMP::corefine_and_compute_union(a, b, a); break;
+      case Operation::intersect: ok = PMP::corefine_and_compute_intersection(a, b, a); break;
+      case Operation::subtract: ok = PMP::corefine_and_compute_difference(a, b, a); break;
+    }
+  } catch (const std::exception& e) {
+    throw Error(what + ": the Boolean failed (" + e.what() + ")");
+  }
+  if (!ok) throw Error(what + ": the Boolean result is not a manifold solid");
+}
 
 // Corefinement numbers its output through pointer-keyed containers, so the order of vertices
 // and faces differs between runs. Sorting vertices by position and faces by their (rotated)
@@ -97,19 +113,7 @@ struct ExactSolid::Impl {
   // Corefinement refines both operands; the result replaces the first one's mesh in place, so
   // the parts of it the operation leaves alone are neither copied nor rebuilt.
   static ExactSolid run(ExactSolid a, ExactSolid b, const std::string& what, Operation operation) {
-    ExactMesh& sa = a.impl_->mesh;
-    ExactMesh& sb = b.impl_->mesh;
-    bool ok = false;
-    try {
-      switch (operation) {
-        case Operation::unite: ok = PMP::corefine_and_compute_union(sa, sb, sa); break;
-        case Operation::intersect: ok = PMP::corefine_and_compute_intersection(sa, sb, sa); break;
-        case Operation::subtract: ok = PMP::corefine_and_compute_difference(sa, sb, sa); break;
-      }
-    } catch (const std::exception& e) {
-      throw Error(what + ": the Boolean failed (" + e.what() + ")");
-    }
-    if (!ok) throw Error(what + ": the Boolean result is not a manifold solid");
+    corefine_in_place(a.impl_->mesh, b.impl_->mesh, what, operation);
     return a;
   }
 };
@@ -167,17 +171,7 @@ Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Oper
   cgal::SurfaceMesh sa, sb;
   if (!cgal::to_surface_mesh(a, sa) || !CGAL::is_closed(sa)) throw Error(what + ": the first operand is not a closed manifold surface");
   if (!cgal::to_surface_mesh(b, sb) || !CGAL::is_closed(sb)) throw Error(what + ": the second operand is not a closed manifold surface");
-  bool ok = false;
-  try {
-    switch (operation) {
-      case Operation::unite: ok = PMP::corefine_and_compute_union(sa, sb, sa); break;
-      case Operation::intersect: ok = PMP::corefine_and_compute_intersection(sa, sb, sa); break;
-      case Operation::subtract: ok = PMP::corefine_and_compute_difference(sa, sb, sa); break;
-    }
-  } catch (const std::exception& e) {
-    throw Error(what + ": the Boolean failed (" + e.what() + ")");
-  }
-  if (!ok) throw Error(what + ": the Boolean result is not a manifold solid");
+  corefine_in_place(sa, sb, what, operation);
   return survive_float_rounding(canonical_order(cgal::from_surface_mesh(sa)));
 }
 

@@ -6,7 +6,7 @@
 // chain (sequential) goes on.
 #include "fabrication/stock_chain.h"
 
-#include "fabrication/exact_solid.h"
+#include "fabrication/booleans.h"
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
 

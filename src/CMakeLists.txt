@@ -52,6 +52,7 @@ add_library(rotomill_cgal OBJECT
   prefilter/remesh_cgal.cpp
   placement/convex_hull_cgal.cpp
   fabrication/boolean_cgal.cpp
+  fabrication/float_rounding_cgal.cpp
   details/untangle_cgal.cpp
 )
 target_include_directories(rotomill_cgal PRIVATE ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})

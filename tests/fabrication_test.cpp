@@ -410,6 +410,66 @@ TEST(StockChain, FallsBackToExactCoordinatesWhenASolidIsInvalid) {
   EXPECT_EQ(broken.results.size(), 1u);
 }
 
+// Coordinates rounded to floats the plain way, as any STL writer does.
+Mesh rounded_to_floats(Mesh mesh) {
+  for (Vec3& p : mesh.vertices)
+    for (int k = 0; k < 3; ++k) {
+      volatile float f = static_cast<float>(p[k]);  // volatile: see float_rounding_cgal.cpp
+      p[k] = f;
+    }
+  return mesh;
+}
+
+bool all_floats(const Mesh& mesh) {
+  for (const Vec3& p : mesh.vertices)
+    for (int k = 0; k < 3; ++k)
+      if (static_cast<double>(static_cast<float>(p[k])) != p[k]) return false;
+  return true;
+}
+
+// A unit box far from the origin, where floats are 1.2e-4 apart, with a feature of 1e-6 that the
+// floats erase: plain rounding leaves an invalid solid, round_to_float_solid a valid one.
+TEST(FloatRounding, FlipsACapThatTheFloatsFlatten) {
+  const Mesh capped = test::split_face_near_edge(test::make_box(Vec3(1024, 1024, 1024), Vec3(1025, 1025, 1025)), 1e-6);
+  ASSERT_TRUE(is_valid_solid(capped));
+  EXPECT_FALSE(is_valid_solid(rounded_to_floats(capped))) << "the cap's apex lands on its long edge";
+  FloatRounding report;
+  const Mesh rounded = round_to_float_solid(capped, &report);
+  std::string problem;
+  EXPECT_TRUE(is_valid_solid(rounded, &problem)) << problem;
+  EXPECT_TRUE(all_floats(rounded));
+  EXPECT_GE(report.flipped, 1);
+  EXPECT_EQ(report.defective_faces, 0);
+  EXPECT_NEAR(signed_volume(rounded), 1.0, 1e-5);
+}
+
+TEST(FloatRounding, CollapsesANeedleThatTheFloatsClose) {
+  const Mesh box = test::make_box(Vec3(1024, 1024, 1024), Vec3(1025, 1025, 1025));
+  const Mesh needle = test::split_edge_near_vertex(box, 1e-6);
+  ASSERT_TRUE(is_valid_solid(needle));
+  EXPECT_FALSE(is_valid_solid(rounded_to_floats(needle))) << "the needle's ends land on one point";
+  FloatRounding report;
+  const Mesh rounded = round_to_float_solid(needle, &report);
+  std::string problem;
+  EXPECT_TRUE(is_valid_solid(rounded, &problem)) << problem;
+  EXPECT_TRUE(all_floats(rounded));
+  EXPECT_EQ(report.collapsed, 1);
+  EXPECT_EQ(report.defective_faces, 0);
+  EXPECT_EQ(rounded.num_faces(), box.num_faces());
+  EXPECT_NEAR(signed_volume(rounded), 1.0, 1e-9);
+}
+
+TEST(FloatRounding, OnlyRoundsAWellShapedSolid) {
+  const Mesh sphere = test::make_sphere(Vec3(0.1, 0.2, 0.3), 10.3, 48, 24);
+  FloatRounding report;
+  const Mesh rounded = round_to_float_solid(sphere, &report);
+  EXPECT_TRUE(all_floats(rounded));
+  EXPECT_EQ(rounded.faces, sphere.faces);
+  EXPECT_EQ(report.collapsed + report.flipped + report.defective_faces, 0);
+  for (int v = 0; v < sphere.num_vertices(); ++v)
+    EXPECT_LE((rounded.vertices[v] - sphere.vertices[v]).cwiseAbs().maxCoeff(), 0x1p-20);
+}
+
 TEST(PlanFabrication, RejectsAPartThatDoesNotFitTheStock) {
   const LabelledBox box = labelled_box();
   StockOptions stock;

@@ -14,6 +14,8 @@
 using namespace rotomill;
 using rotomill::test::make_box;
 using rotomill::test::make_sphere;
+using rotomill::test::split_edge_near_vertex;
+using rotomill::test::split_face_near_edge;
 
 namespace {
 
@@ -76,29 +78,6 @@ TEST(MeshTopology, AdjacencyIsSymmetric) {
     }
 }
 
-// Splits the edge shared by faces f and g at a point `offset` mm from its first vertex.
-Mesh split_edge_near_vertex(Mesh mesh, double offset) {
-  const Face f = mesh.faces[0];
-  const int a = f[0], b = f[1];
-  const Vec3 m = mesh.vertices[a] + offset * (mesh.vertices[b] - mesh.vertices[a]).normalized();
-  const int mi = mesh.num_vertices();
-  mesh.vertices.push_back(m);
-  std::vector<Face> faces;
-  for (const Face& t : mesh.faces) {
-    int k = -1;
-    for (int e = 0; e < 3; ++e)
-      if ((t[e] == a && t[(e + 1) % 3] == b) || (t[e] == b && t[(e + 1) % 3] == a)) k = e;
-    if (k < 0) {
-      faces.push_back(t);
-      continue;
-    }
-    const int u = t[k], v = t[(k + 1) % 3], w = t[(k + 2) % 3];
-    faces.push_back({u, mi, w});
-    faces.push_back({mi, v, w});
-  }
-  mesh.faces = faces;
-  return mesh;
-}
 
 TEST(MeshGeometry, ConcatenatedKeepsBothMeshesAndAddsTheirVolumes) {
   const Mesh a = rotomill::test::make_subdivided_box(Vec3(0, 0, 0), Vec3(1, 1, 1), 2);
@@ -127,23 +106,6 @@ TEST(MeshTopology, CollapseEdgesUndoesATinySplit) {
   EXPECT_EQ(kept.num_faces(), box.num_faces() + 2);
 }
 
-// Splits face 0 (a, b, c) at a point `offset` from the middle of its edge a-b toward c: the face
-// (a, b, p) is then a cap of altitude `offset`.
-Mesh split_face_near_edge(Mesh mesh, double offset) {
-  const Face t = mesh.faces[0];
-  const Vec3& a = mesh.vertices[t[0]];
-  const Vec3& b = mesh.vertices[t[1]];
-  const Vec3& c = mesh.vertices[t[2]];
-  const Vec3 m = 0.5 * (a + b);
-  const Vec3 ab = (b - a).normalized();
-  const Vec3 towards_c = ((c - m) - (c - m).dot(ab) * ab).normalized();
-  const int p = mesh.num_vertices();
-  mesh.vertices.push_back(m + offset * towards_c);
-  mesh.faces[0] = {t[0], t[1], p};
-  mesh.faces.push_back({t[1], t[2], p});
-  mesh.faces.push_back({t[2], t[0], p});
-  return mesh;
-}
 
 double smallest_altitude(const Mesh& mesh) {
   double smallest = std::numeric_limits<double>::infinity();
@@ -171,6 +133,27 @@ TEST(MeshTopology, FlipCapsRemovesACapAndKeepsTheSolid) {
   Mesh fat = split_face_near_edge(box, 1e-3);
   EXPECT_EQ(flip_caps(fat, 1e-6), 0);
   EXPECT_EQ(flip_caps(capped, 1e-6), 0);
+}
+
+TEST(MeshTopology, CollapseMarkedEdgesAndFlipMarkedCapsTakeOnlyTheListedOnes) {
+  const Mesh box = rotomill::test::make_subdivided_box(Vec3(-1, -1, -1), Vec3(1, 1, 1), 3);
+  Mesh split = split_edge_near_vertex(box, 1e-7);
+  const int a = split.faces[0][0], needle_end = split.num_vertices() - 1;
+  // Two vertices that share no edge (opposite corners), then the needle itself, in either order.
+  int far = 0;
+  for (int v = 0; v < split.num_vertices(); ++v)
+    if ((split.vertices[v] - split.vertices[a]).norm() > (split.vertices[far] - split.vertices[a]).norm()) far = v;
+  EXPECT_EQ(collapse_marked_edges(split, {{a, far}}), 0);
+  EXPECT_EQ(split.num_faces(), box.num_faces() + 2);
+  EXPECT_EQ(collapse_marked_edges(split, {{needle_end, a}}), 1);
+  EXPECT_EQ(split.num_faces(), box.num_faces());
+  EXPECT_NEAR(signed_volume(split), 8.0, 1e-9);
+  Mesh capped = split_face_near_edge(box, 1e-9);
+  std::vector<char> only(capped.faces.size(), 0);
+  EXPECT_EQ(flip_caps(capped, 1e-6, &only), 0) << "the cap is not marked";
+  only[0] = 1;  // split_face_near_edge makes face 0 the cap
+  EXPECT_EQ(flip_caps(capped, 1e-6, &only), 1);
+  EXPECT_GT(smallest_altitude(capped), 1e-3);
 }
 
 TEST(MeshValidation, AcceptsClosedSolidAndFlipsInvertedOne) {

@@ -139,6 +139,18 @@ struct HeightSolid {
 // True when `mesh` bounds a volume: closed, manifold, no self-intersections, outward oriented.
 [[nodiscard]] bool is_valid_solid(const Mesh& mesh, std::string* problem = nullptr);
 
+// What round_to_float_solid did.
+struct FloatRounding {
+  int collapsed = 0;        // edges collapsed (sub-micrometre ones the rounding turned over)
+  int flipped = 0;          // caps whose long edge was flipped
+  int defective_faces = 0;  // faces still crossing another one after the mending (0 when it worked)
+};
+// Rounds a valid solid's coordinates to single precision, as a binary STL stores them, and mends
+// what the rounding turns over: crossing faces at sub-micrometre features lose their short edge,
+// caps their long one, until the rounded solid is valid again (checked exactly near such
+// features). Apply in the frame the solid is written in.
+[[nodiscard]] Mesh round_to_float_solid(Mesh solid, FloatRounding* report = nullptr);
+
 struct FabricationStep {
   int index = 0;                  // position in the milling order, from 0
   StepKind kind = StepKind::side;
@@ -170,8 +182,9 @@ struct FabricationPlan {
   double waste_volume = 0.0;                      // final - model, mm3 (stock left on the part)
   double waste_max_thickness = 0.0;               // largest distance from the final part to the model, mm
   FirstEnd first_end = FirstEnd::top;             // the end milled first (top or bottom)
+  FloatRounding float_rounding;                   // totals over the step meshes, rounded for their STL files
   bool exact_chain = false;                       // the stock chain ran on exact coordinates (asked for, or rounding broke a solid)
-  std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (walls, order, solids, chain, unions, steps, waste)
+  std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (walls, order, solids, chain, unions, steps, float rounding, waste)
   double seconds = 0.0;
 };
 

@@ -4,6 +4,7 @@
 
 #include "rotomill/types.h"
 
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
@@ -73,14 +74,17 @@ int remove_degenerate_faces(Mesh& mesh, double min_area = 0.0);
 // collapsed edge and the unreferenced vertices. Deterministic (face order). Returns the number of
 // edges collapsed.
 int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse);
+// The same for the listed edges (vertex index pairs, either order) only.
+int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges);
 
 // Flips the longest edge of every cap: a face whose apex lies within `min_altitude` of the
 // opposite edge, which any rounding of the coordinates (the floats of an STL) can turn over into
 // its neighbours. The flip splits the neighbour across that edge at the apex instead, so the
 // surface moves by at most the cap's altitude. Only flips that keep the surface manifold (the new
 // edge does not exist yet), turn neither new face against the neighbour's normal and make no new
-// cap are made. Deterministic (face order). Returns the number of flips.
-int flip_caps(Mesh& mesh, double min_altitude);
+// cap are made. Deterministic (face order). With `only`, just the faces it marks are flipped.
+// Returns the number of flips.
+int flip_caps(Mesh& mesh, double min_altitude, const std::vector<char>* only = nullptr);
 
 // Drops vertices no face references, renumbering faces.
 void remove_unreferenced_vertices(Mesh& mesh);

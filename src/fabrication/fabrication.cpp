@@ -414,6 +414,25 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     if (!milled[f]) plan.unmilled_area += areas[f];
 
   lap("steps");
+  // The floats of the STL files: every mesh rounded in the frame it is written in, and mended
+  // where the rounding turned faces over, so that what the plan holds is what the files hold.
+  {
+    std::vector<Mesh*> written;
+    for (FabricationStep& step : plan.steps) {
+      if (!step.stock.empty()) written.push_back(&step.stock);
+      written.push_back(&step.target);
+    }
+    std::vector<FloatRounding> rounding(written.size());
+    tbb::parallel_for(std::size_t{0}, written.size(), [&](std::size_t i) {
+      *written[i] = round_to_float_solid(std::move(*written[i]), &rounding[i]);
+    });
+    for (const FloatRounding& r : rounding) {
+      plan.float_rounding.collapsed += r.collapsed;
+      plan.float_rounding.flipped += r.flipped;
+      plan.float_rounding.defective_faces += r.defective_faces;
+    }
+  }
+  lap("float rounding");
   plan.final_part = std::move(previous);
   plan.model_volume = signed_volume(part);
   plan.final_volume = previous_volume;

@@ -5,6 +5,7 @@
 #include "rotomill/mesh.h"
 
 #include <algorithm>
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <unordered_map>
@@ -13,7 +14,10 @@
 
 namespace rotomill {
 
-int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse) {
+namespace {
+
+// The collapses of collapse_edges and collapse_marked_edges; `collapse(keep, gone)` on indices.
+int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse) {
   const int n = mesh.num_vertices();
   std::vector<std::vector<int>> faces_of(n);
   for (int f = 0; f < mesh.num_faces(); ++f)
@@ -39,7 +43,7 @@ int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&
       if (!face_alive[f]) continue;
       for (int k = 0; k < 3 && face_alive[f]; ++k) {
         const int keep = mesh.faces[f][k], gone = mesh.faces[f][(k + 1) % 3];
-        if (!collapse(mesh.vertices[keep], mesh.vertices[gone])) continue;
+        if (!collapse(keep, gone)) continue;
         // Link condition: the two vertices share exactly the two apexes of the edge's faces, so
         // the collapse keeps the surface a manifold.
         std::vector<int> shared_faces;
@@ -84,7 +88,22 @@ int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&
   return collapsed;
 }
 
-int flip_caps(Mesh& mesh, double min_altitude) {
+}  // namespace
+
+int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse) {
+  return collapse_where(mesh, [&](int keep, int gone) { return collapse(mesh.vertices[keep], mesh.vertices[gone]); });
+}
+
+int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges) {
+  for (auto& e : edges)
+    if (e[0] > e[1]) std::swap(e[0], e[1]);
+  std::sort(edges.begin(), edges.end());
+  return collapse_where(mesh, [&](int keep, int gone) {
+    return std::binary_search(edges.begin(), edges.end(), std::array<int, 2>{std::min(keep, gone), std::max(keep, gone)});
+  });
+}
+
+int flip_caps(Mesh& mesh, double min_altitude, const std::vector<char>* only) {
   auto normal = [&](int a, int b, int c) {
     return (mesh.vertices[b] - mesh.vertices[a]).cross(mesh.vertices[c] - mesh.vertices[a]);
   };
@@ -95,6 +114,7 @@ int flip_caps(Mesh& mesh, double min_altitude) {
     return longest > 0.0 ? normal(a, b, c).norm() / longest : 0.0;
   };
   auto is_cap = [&](int f) {
+    if (only && !(*only)[f]) return false;
     const Face& t = mesh.faces[f];
     return altitude(t[0], t[1], t[2]) < min_altitude;
   };

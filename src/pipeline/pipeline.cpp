@@ -296,6 +296,13 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
          << plan.waste_volume << " mm3 (" << 100.0 * plan.waste_volume / plan.model_volume << "% of the model), up to "
          << plan.waste_max_thickness << " mm thick";
     progress.message(line.str());
+    if (plan.float_rounding.defective_faces > 0) {
+      std::ostringstream warning;
+      warning << plan.float_rounding.defective_faces
+              << " face(s) of the step meshes still cross another one once rounded to the floats of an STL";
+      progress.message("warning: " + warning.str());
+      result.warnings.push_back(warning.str());
+    }
   }
   if (result.details.violating_faces > 0) {
     std::ostringstream line;

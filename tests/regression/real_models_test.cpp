@@ -81,11 +81,10 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   const FabricationPlan& fab = plan.fabrication;
   ASSERT_GE(fab.steps.size(), 3u);
   const double part_volume = signed_volume(plan.restored);
+  std::string problem;
   double previous_target_volume = -1.0;
   for (const FabricationStep& step : fab.steps) {
-    // Closed, manifold, outward and free of self-intersections (in doubles; docs/fabrication.md
-    // says what the floats of the written STL do).
-    std::string problem;
+    // Closed, manifold, outward and free of self-intersections.
     EXPECT_TRUE(is_valid_solid(step.target, &problem)) << step.name << " target: " << problem;
     EXPECT_GT(signed_volume(step.target), 0.0) << step.name;
     if (step.kind == StepKind::mold) continue;
@@ -106,9 +105,16 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   const auto dir = rotomill::test::fresh_temp_dir("regression-" + GetParam());
   write_plan(plan, options, dir);
   EXPECT_EQ(read_ply_face_int_property(dir / "segmentation.ply", "label"), plan.face_label);
+  // The files themselves, in their floats: valid solids too (round_to_float_solid).
+  EXPECT_EQ(fab.float_rounding.defective_faces, 0);
   for (const FabricationStep& step : fab.steps) {
     const auto target = dir / "steps" / (step.kind == StepKind::mold ? step.name + ".stl" : step.name + "_target.stl");
-    EXPECT_EQ(read_mesh(target).num_faces(), step.target.num_faces()) << target;
+    const Mesh written = read_mesh(target);
+    EXPECT_EQ(written.num_faces(), step.target.num_faces()) << target;
+    EXPECT_TRUE(is_valid_solid(written, &problem)) << target << ": " << problem;
+    if (step.kind == StepKind::mold) continue;
+    const auto stock = dir / "steps" / (step.name + "_stock.stl");
+    EXPECT_TRUE(is_valid_solid(read_mesh(stock), &problem)) << stock << ": " << problem;
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "setup.md"));
   std::filesystem::remove_all(dir);

@@ -109,4 +109,43 @@ Mesh make_capsule(const Vec3& axis_in, double radius, double length, int segment
   return m;
 }
 
+Mesh split_edge_near_vertex(Mesh mesh, double offset) {
+  const Face f = mesh.faces[0];
+  const int a = f[0], b = f[1];
+  const Vec3 m = mesh.vertices[a] + offset * (mesh.vertices[b] - mesh.vertices[a]).normalized();
+  const int mi = mesh.num_vertices();
+  mesh.vertices.push_back(m);
+  std::vector<Face> faces;
+  for (const Face& t : mesh.faces) {
+    int k = -1;
+    for (int e = 0; e < 3; ++e)
+      if ((t[e] == a && t[(e + 1) % 3] == b) || (t[e] == b && t[(e + 1) % 3] == a)) k = e;
+    if (k < 0) {
+      faces.push_back(t);
+      continue;
+    }
+    const int u = t[k], v = t[(k + 1) % 3], w = t[(k + 2) % 3];
+    faces.push_back({u, mi, w});
+    faces.push_back({mi, v, w});
+  }
+  mesh.faces = faces;
+  return mesh;
+}
+
+Mesh split_face_near_edge(Mesh mesh, double offset) {
+  const Face t = mesh.faces[0];
+  const Vec3& a = mesh.vertices[t[0]];
+  const Vec3& b = mesh.vertices[t[1]];
+  const Vec3& c = mesh.vertices[t[2]];
+  const Vec3 m = 0.5 * (a + b);
+  const Vec3 ab = (b - a).normalized();
+  const Vec3 towards_c = ((c - m) - (c - m).dot(ab) * ab).normalized();
+  const int p = mesh.num_vertices();
+  mesh.vertices.push_back(m + offset * towards_c);
+  mesh.faces[0] = {t[0], t[1], p};
+  mesh.faces.push_back({t[1], t[2], p});
+  mesh.faces.push_back({t[2], t[0], p});
+  return mesh;
+}
+
 }  // namespace rotomill::test

@@ -17,5 +17,11 @@ Mesh make_cylinder(const Vec3& center, const Vec3& axis, double radius, double l
 Mesh make_capsule(const Vec3& axis, double radius, double length, int segments, int rings);
 // UV sphere, outward oriented.
 Mesh make_sphere(const Vec3& center, double radius, int segments, int rings);
+// Splits the edge from face 0's first vertex to its second at `offset` from the first vertex
+// (both faces of the edge are split): a needle edge of length `offset`.
+Mesh split_edge_near_vertex(Mesh mesh, double offset);
+// Splits face 0 (a, b, c) at a point `offset` from the middle of its edge a-b toward c: the face
+// (a, b, p) is then a cap of altitude `offset`.
+Mesh split_face_near_edge(Mesh mesh, double offset);
 
 }  // namespace rotomill::test

@@ -410,20 +410,24 @@ TEST(StockChain, FallsBackToExactCoordinatesWhenASolidIsInvalid) {
   EXPECT_EQ(broken.results.size(), 1u);
 }
 
+// x rounded to the nearest float, through memory: GCC 12 can fold the plain round trip away
+// (see float_rounding_cgal.cpp), which would make these checks pass whatever the code does.
+double nearest_float(double x) {
+  volatile float f = static_cast<float>(x);
+  return f;
+}
+
 // Coordinates rounded to floats the plain way, as any STL writer does.
 Mesh rounded_to_floats(Mesh mesh) {
   for (Vec3& p : mesh.vertices)
-    for (int k = 0; k < 3; ++k) {
-      volatile float f = static_cast<float>(p[k]);  // volatile: see float_rounding_cgal.cpp
-      p[k] = f;
-    }
+    for (int k = 0; k < 3; ++k) p[k] = nearest_float(p[k]);
   return mesh;
 }
 
 bool all_floats(const Mesh& mesh) {
   for (const Vec3& p : mesh.vertices)
     for (int k = 0; k < 3; ++k)
-      if (static_cast<double>(static_cast<float>(p[k])) != p[k]) return false;
+      if (nearest_float(p[k]) != p[k]) return false;
   return true;
 }
 

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Fabrication sequence (paper 3.5): frames, the stock, removal solids, ordering, and whole plans
 // on a box whose answer is known.
+#include "fabrication/booleans.h"
 #include "fabrication/stock_chain.h"
 #include "rotomill/charts.h"
 #include "rotomill/errors.h"
@@ -390,24 +391,34 @@ TEST(PlanFabrication, RoundedAndExactBooleansAgreeOnTheBox) {
 
 // A removal solid that intersects itself makes the rounded chain's first result invalid: the
 // chain is then computed on exact coordinates.
+// The rounded chain checks each intermediate solid where rounding can break it: at features
+// below a micrometre. A removal solid with such a fold (a cap turned over its edge: 10 nm, above
+// what the mending flips) passes through the intersection and is caught there.
 TEST(StockChain, FallsBackToExactCoordinatesWhenASolidIsInvalid) {
   const Mesh stock = test::make_box(Vec3(-10, -10, -10), Vec3(10, 10, 10));
   const Mesh part = test::make_box(Vec3(-1, -1, -1), Vec3(1, 1, 1));
-  Mesh crossing = test::make_box(Vec3(-8, -8, -8), Vec3(3, 3, 3));
-  const Mesh second = test::make_box(Vec3(-3, -3, -3), Vec3(8, 8, 8));
-  const int offset = crossing.num_vertices();
-  crossing.vertices.insert(crossing.vertices.end(), second.vertices.begin(), second.vertices.end());
-  for (const Face& f : second.faces) crossing.faces.push_back({f[0] + offset, f[1] + offset, f[2] + offset});
-  ASSERT_FALSE(is_valid_solid(crossing));
   const Mesh plain = test::make_box(Vec3(-9, -9, -9), Vec3(9, 9, 9));
+  const Mesh folded = test::split_face_near_edge(plain, -1e-5);
+  ASSERT_FALSE(is_valid_solid(folded));
   auto what = [](std::size_t i, const char* operation) { return "step " + std::to_string(i) + ": " + operation; };
   const fabrication_internal::StockChain good = fabrication_internal::stock_chain(stock, {&plain}, part, false, what, nullptr);
   EXPECT_FALSE(good.exact);
   ASSERT_EQ(good.results.size(), 1u);
   EXPECT_NEAR(signed_volume(good.results[0]), 18.0 * 18.0 * 18.0, 1e-9);
-  const fabrication_internal::StockChain broken = fabrication_internal::stock_chain(stock, {&crossing}, part, false, what, nullptr);
+  const fabrication_internal::StockChain broken = fabrication_internal::stock_chain(stock, {&folded}, part, false, what, nullptr);
   EXPECT_TRUE(broken.exact);
   EXPECT_EQ(broken.results.size(), 1u);
+}
+
+TEST(StockChain, TheRoundingCheckSeesFoldsAtSmallFeaturesAndAtMendedPoints) {
+  const Mesh plain = test::make_subdivided_box(Vec3(-9, -9, -9), Vec3(9, 9, 9), 3);
+  EXPECT_TRUE(fabrication_internal::is_valid_after_rounding(plain, {}));
+  EXPECT_FALSE(fabrication_internal::is_valid_after_rounding(test::split_face_near_edge(plain, -1e-5), {}));
+  // A fold of 0.1 mm is no rounding damage and is not looked for, unless it is next to a mended point.
+  const Mesh wide = test::split_face_near_edge(plain, -0.1);
+  ASSERT_FALSE(is_valid_solid(wide));
+  EXPECT_TRUE(fabrication_internal::is_valid_after_rounding(wide, {}));
+  EXPECT_FALSE(fabrication_internal::is_valid_after_rounding(wide, {wide.vertices.back()}));
 }
 
 // x rounded to the nearest float, through memory: GCC 12 can fold the plain round trip away

@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 namespace rotomill {
 namespace fabrication_internal {
@@ -84,7 +85,7 @@ Mesh canonical_order(Mesh mesh) {
 }
 
 // Collapses the edges and flips the caps that the floats of an STL would turn over.
-Mesh survive_float_rounding(Mesh mesh) {
+Mesh survive_float_rounding(Mesh mesh, std::vector<Vec3>* mended = nullptr) {
   // Intersection curves passing close to a vertex leave edges so short that the floats of a binary
   // STL can merge their ends into one point (in whichever step frame the solid is written), and
   // the file then has degenerate faces: collapse the edges below a few float steps at the
@@ -95,6 +96,24 @@ Mesh survive_float_rounding(Mesh mesh) {
   const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
   const double shortest = 4.0 * float_step;
   auto too_short = [shortest](const Vec3& p, const Vec3& q) { return (p - q).norm() < shortest; };
+  if (mended) {
+    // Where the mending may act: the vertices of faces with such an edge or such a cap. A
+    // collapse keeps one end of its edge and a flip keeps all four points, so these positions
+    // find the vertices whose faces changed.
+    mended->clear();
+    for (const Face& t : mesh.faces) {
+      const Vec3& a = mesh.vertices[t[0]];
+      const Vec3& b = mesh.vertices[t[1]];
+      const Vec3& c = mesh.vertices[t[2]];
+      const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+      const bool cap = longest > 0.0 && (b - a).cross(c - a).norm() / longest < 2.0 * float_step;
+      if (cap || too_short(a, b) || too_short(b, c) || too_short(c, a)) mended->insert(mended->end(), {a, b, c});
+    }
+    std::sort(mended->begin(), mended->end(), [](const Vec3& p, const Vec3& q) {
+      return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
+    });
+    mended->erase(std::unique(mended->begin(), mended->end()), mended->end());
+  }
   int changed = collapse_edges(mesh, too_short);
   // Caps (an apex within two float steps of the opposite edge, typically where a cut passes next
   // to an edge of the other solid) turn over when the coordinates are rounded to floats, in
@@ -167,21 +186,21 @@ ExactSolid ExactSolid::subtract(ExactSolid a, ExactSolid b, const std::string& w
 
 namespace {
 
-Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Operation operation) {
+Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Operation operation, std::vector<Vec3>* mended) {
   cgal::SurfaceMesh sa, sb;
   if (!cgal::to_surface_mesh(a, sa) || !CGAL::is_closed(sa)) throw Error(what + ": the first operand is not a closed manifold surface");
   if (!cgal::to_surface_mesh(b, sb) || !CGAL::is_closed(sb)) throw Error(what + ": the second operand is not a closed manifold surface");
   corefine_in_place(sa, sb, what, operation);
-  return survive_float_rounding(canonical_order(cgal::from_surface_mesh(sa)));
+  return survive_float_rounding(canonical_order(cgal::from_surface_mesh(sa)), mended);
 }
 
 }  // namespace
 
-Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what) {
-  return rounded_boolean(a, b, what, Operation::unite);
+Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended) {
+  return rounded_boolean(a, b, what, Operation::unite, mended);
 }
-Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what) {
-  return rounded_boolean(a, b, what, Operation::intersect);
+Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended) {
+  return rounded_boolean(a, b, what, Operation::intersect, mended);
 }
 
 }  // namespace fabrication_internal

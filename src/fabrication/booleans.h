@@ -9,6 +9,7 @@
 
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace rotomill::fabrication_internal {
 
@@ -41,9 +42,18 @@ class ExactSolid {
 // Booleans of double meshes with exact predicates whose new points are rounded to doubles once
 // (then edges and caps the floats of an STL would turn over are mended, as in to_mesh). Much
 // cheaper than ExactSolid. The operands must be closed and free of self-intersections; the result
-// may in principle intersect itself (the rounding), which the caller checks when it matters.
-// Error naming `what` for a failed Boolean.
-[[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what);
-[[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what);
+// may in principle intersect itself (the rounding and the mending), which the caller checks with
+// is_valid_after_rounding when it matters; `mended` (optional) receives the points where it was
+// mended, sorted. Error naming `what` for a failed Boolean.
+[[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what,
+                                        std::vector<Vec3>* mended = nullptr);
+[[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended = nullptr);
+
+// Whether a rounded Boolean's result is still free of self-intersections, checked exactly where
+// rounding and mending can have made faces cross: around its faces with an edge or an altitude
+// below about a micrometre and around the `mended` points (sorted, as rounded_* give them). Closed,
+// manifold and outward it is by construction. Much cheaper than is_valid_solid
+// (float_rounding_cgal.cpp says what it cannot see).
+[[nodiscard]] bool is_valid_after_rounding(const Mesh& solid, const std::vector<Vec3>& mended);
 
 }  // namespace rotomill::fabrication_internal

@@ -6,6 +6,7 @@
 // pass close to a vertex or an edge of the other solid. Those are found, checked exactly on the
 // rounded coordinates, and collapsed or flipped until the rounded solid is valid.
 // Kept in its own translation unit: CGAL's Polygon Mesh Processing headers compile slowly.
+#include "fabrication/booleans.h"
 #include "mesh/cgal_surface_mesh.h"
 #include "rotomill/fabrication.h"
 #include "rotomill/mesh.h"
@@ -18,6 +19,7 @@
 #include <cmath>
 #include <numeric>
 #include <span>
+#include <tuple>
 
 namespace rotomill {
 namespace {
@@ -28,6 +30,19 @@ namespace {
 double to_float(double x) {
   volatile float f = static_cast<float>(x);
   return f;
+}
+
+// Lexicographic order of points (the order of the `mended` lists).
+bool position_before(const Vec3& p, const Vec3& q) { return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z()); }
+
+// Edges and altitudes below this many float steps at the solid's largest coordinate are where a
+// rounding can make faces cross: about a micrometre at our sizes.
+constexpr double kSmallFloatSteps = 256.0;
+
+double float_step_of(const Mesh& solid) {
+  double largest = 1.0;
+  for (const Vec3& p : solid.vertices) largest = std::max(largest, p.cwiseAbs().maxCoeff());
+  return std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
 }
 
 // A face's shortest edge (as its position k: edge k -> k+1) and its smallest altitude.
@@ -91,17 +106,13 @@ bool faces_cross(const Mesh& mesh, const Face& f, const Face& g) {
 // a float step cannot make faces cross away from such features. (Two sheets of the surface nanometres
 // apart would cross too, but the plan's clearances and walls never bring sheets that close
 // without cutting them into small features; the real-model regression checks every file whole.)
-std::vector<char> rounding_defects(const Mesh& mesh, double small) {
+std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::vector<Vec3>& mended = {}) {
   const int n = mesh.num_faces();
   std::vector<char> defect(n, 0);
   // Vertices on the same point: the STL cannot tell them apart.
   std::vector<int> order(mesh.num_vertices());
   std::iota(order.begin(), order.end(), 0);
-  auto position_less = [&](int a, int b) {
-    const Vec3& p = mesh.vertices[a];
-    const Vec3& q = mesh.vertices[b];
-    return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
-  };
+  auto position_less = [&](int a, int b) { return position_before(mesh.vertices[a], mesh.vertices[b]); };
   std::sort(order.begin(), order.end(), position_less);
   std::vector<char> shared_point(mesh.num_vertices(), 0);
   for (std::size_t i = 1; i < order.size(); ++i)
@@ -118,6 +129,8 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small) {
                                       cgal::Kernel::Point_3(c.x(), c.y(), c.z())))
       defect[f] = 1;
     risky[f] = defect[f] || s.shortest < small || s.altitude < small;
+    for (int k = 0; k < 3 && !risky[f] && !mended.empty(); ++k)
+      risky[f] = std::binary_search(mended.begin(), mended.end(), mesh.vertices[t[k]], position_before);
   }
   if (std::find(risky.begin(), risky.end(), 1) == risky.end()) return defect;
   // Each small face against every face within two rings of it.
@@ -159,16 +172,12 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small) {
 
 Mesh round_to_float_solid(Mesh solid, FloatRounding* report) {
   FloatRounding r;
-  double largest = 1.0;
-  for (Vec3& p : solid.vertices) {
-    p = Vec3(to_float(p.x()), to_float(p.y()), to_float(p.z()));
-    largest = std::max(largest, p.cwiseAbs().maxCoeff());
-  }
-  const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
+  for (Vec3& p : solid.vertices) p = Vec3(to_float(p.x()), to_float(p.y()), to_float(p.z()));
+  const double float_step = float_step_of(solid);
   // Features below this many float steps are tested; edges below a micrometre may be collapsed
   // (the surface moves by the edge's length, far below any milling tolerance), longer ones are
   // the long edges of caps, which are flipped instead.
-  const double small = 256.0 * float_step;
+  const double small = kSmallFloatSteps * float_step;
   const double collapsible = 1e-3;
   constexpr int kRounds = 8;
   for (int round = 0;; ++round) {
@@ -197,4 +206,12 @@ Mesh round_to_float_solid(Mesh solid, FloatRounding* report) {
   return solid;
 }
 
+namespace fabrication_internal {
+
+bool is_valid_after_rounding(const Mesh& solid, const std::vector<Vec3>& mended) {
+  const std::vector<char> defect = rounding_defects(solid, kSmallFloatSteps * float_step_of(solid), mended);
+  return std::find(defect.begin(), defect.end(), 1) == defect.end();
+}
+
+}  // namespace fabrication_internal
 }  // namespace rotomill

@@ -36,16 +36,17 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, const std::vector<con
   const std::size_t n = solids.size();
   out.results.resize(n);
   std::vector<Mesh> envelope(n);
+  std::vector<std::vector<Vec3>> mended(n);
   std::atomic<bool> broke{false};
   tbb::task_group unions;
   try {
     Mesh current = stock;
     for (std::size_t i = 0; i < n && !broke; ++i) {
-      current = rounded_intersection(current, *solids[i], what(i, "stock with the removal region"));
+      current = rounded_intersection(current, *solids[i], what(i, "stock with the removal region"), &mended[i]);
       envelope[i] = current;
       if (progress) progress->advance();
       unions.run([&, i] {
-        if (!broke && !is_valid_solid(envelope[i])) broke = true;
+        if (!broke && !is_valid_after_rounding(envelope[i], mended[i])) broke = true;
         if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"));
         envelope[i] = Mesh{};
         if (progress) progress->advance();

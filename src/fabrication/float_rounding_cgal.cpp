@@ -4,7 +4,8 @@
 // step (a few nanometres at our sizes), so it can only make faces cross where the surface has
 // features of that size: the sub-micron edges and caps that intersection curves leave where they
 // pass close to a vertex or an edge of the other solid. Those are found, checked exactly on the
-// rounded coordinates, and collapsed or flipped until the rounded solid is valid.
+// rounded coordinates, and collapsed or flipped until the rounded solid is valid. The same local
+// test checks the stock chain's solids after each rounded Boolean (is_valid_after_rounding).
 // Kept in its own translation unit: CGAL's Polygon Mesh Processing headers compile slowly.
 #include "fabrication/booleans.h"
 #include "mesh/cgal_surface_mesh.h"
@@ -13,13 +14,13 @@
 
 #include <CGAL/intersections.h>
 
-#include <vector>
-
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numeric>
 #include <span>
 #include <tuple>
+#include <vector>
 
 namespace rotomill {
 namespace {
@@ -102,10 +103,11 @@ bool faces_cross(const Mesh& mesh, const Face& f, const Face& g) {
 
 // Faces that take part in a defect of the rounded mesh: a degenerate face, a crossing with
 // another face, or a vertex that landed on another one. Only the faces with an edge or an
-// altitude below `small` are tested, each against the faces within two rings of it: rounding by
-// a float step cannot make faces cross away from such features. (Two sheets of the surface nanometres
-// apart would cross too, but the plan's clearances and walls never bring sheets that close
-// without cutting them into small features; the real-model regression checks every file whole.)
+// altitude below `small`, and those around the `mended` points (sorted), are tested, each against
+// the faces within two rings of it: rounding by a float step cannot make faces cross away from
+// such features. (Two sheets of the surface nanometres apart would cross too, but the plan's
+// clearances and walls never bring sheets that close without cutting them into small features;
+// the real-model regression checks every file whole.)
 std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::vector<Vec3>& mended = {}) {
   const int n = mesh.num_faces();
   std::vector<char> defect(n, 0);

@@ -96,25 +96,30 @@ Mesh survive_float_rounding(Mesh mesh, std::vector<Vec3>* mended = nullptr) {
   const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
   const double shortest = 4.0 * float_step;
   auto too_short = [shortest](const Vec3& p, const Vec3& q) { return (p - q).norm() < shortest; };
+  // Where the mending may act: the vertices of faces with such an edge or such a cap. A collapse
+  // keeps one end of its edge and a flip keeps all four points, so these positions find the
+  // vertices whose faces changed. Most results have no such edge: then no collapse is tried.
+  std::vector<Vec3> touched;
+  bool any_short = false;
+  for (const Face& t : mesh.faces) {
+    const Vec3& a = mesh.vertices[t[0]];
+    const Vec3& b = mesh.vertices[t[1]];
+    const Vec3& c = mesh.vertices[t[2]];
+    const bool needle = too_short(a, b) || too_short(b, c) || too_short(c, a);
+    any_short |= needle;
+    if (!mended) continue;
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const bool cap = longest > 0.0 && (b - a).cross(c - a).norm() / longest < 2.0 * float_step;
+    if (needle || cap) touched.insert(touched.end(), {a, b, c});
+  }
   if (mended) {
-    // Where the mending may act: the vertices of faces with such an edge or such a cap. A
-    // collapse keeps one end of its edge and a flip keeps all four points, so these positions
-    // find the vertices whose faces changed.
-    mended->clear();
-    for (const Face& t : mesh.faces) {
-      const Vec3& a = mesh.vertices[t[0]];
-      const Vec3& b = mesh.vertices[t[1]];
-      const Vec3& c = mesh.vertices[t[2]];
-      const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-      const bool cap = longest > 0.0 && (b - a).cross(c - a).norm() / longest < 2.0 * float_step;
-      if (cap || too_short(a, b) || too_short(b, c) || too_short(c, a)) mended->insert(mended->end(), {a, b, c});
-    }
-    std::sort(mended->begin(), mended->end(), [](const Vec3& p, const Vec3& q) {
+    std::sort(touched.begin(), touched.end(), [](const Vec3& p, const Vec3& q) {
       return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
     });
-    mended->erase(std::unique(mended->begin(), mended->end()), mended->end());
+    touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+    *mended = std::move(touched);
   }
-  int changed = collapse_edges(mesh, too_short);
+  int changed = any_short ? collapse_edges(mesh, too_short) : 0;
   // Caps (an apex within two float steps of the opposite edge, typically where a cut passes next
   // to an edge of the other solid) turn over when the coordinates are rounded to floats, in
   // whichever frame: their long edge is flipped instead, which moves the surface by their altitude.

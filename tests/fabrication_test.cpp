@@ -442,34 +442,35 @@ bool all_floats(const Mesh& mesh) {
   return true;
 }
 
-// A unit box far from the origin, where floats are 1.2e-4 apart, with a feature of 1e-6 that the
-// floats erase: plain rounding leaves an invalid solid, round_to_float_solid a valid one.
-TEST(FloatRounding, FlipsACapThatTheFloatsFlatten) {
-  const Mesh capped = test::split_face_near_edge(test::make_box(Vec3(1024, 1024, 1024), Vec3(1025, 1025, 1025)), 1e-6);
-  ASSERT_TRUE(is_valid_solid(capped));
-  EXPECT_FALSE(is_valid_solid(rounded_to_floats(capped))) << "the cap's apex lands on its long edge";
-  FloatRounding report;
-  const Mesh rounded = round_to_float_solid(capped, &report);
+// Rounds `solid`, valid in doubles but not once plainly rounded to floats, with
+// round_to_float_solid, and checks what every mending must give: a valid solid on floats with no
+// face left crossing.
+Mesh mended_for_floats(const Mesh& solid, FloatRounding& report) {
+  EXPECT_TRUE(is_valid_solid(solid));
+  EXPECT_FALSE(is_valid_solid(rounded_to_floats(solid))) << "plain rounding must break this solid";
+  const Mesh rounded = round_to_float_solid(solid, &report);
   std::string problem;
   EXPECT_TRUE(is_valid_solid(rounded, &problem)) << problem;
   EXPECT_TRUE(all_floats(rounded));
-  EXPECT_GE(report.flipped, 1);
   EXPECT_EQ(report.defective_faces, 0);
+  return rounded;
+}
+
+// A unit box far from the origin, where floats are 1.2e-4 apart, with a feature of 1e-6 that the
+// floats erase: the cap's apex lands on its long edge, the needle's ends on one point.
+TEST(FloatRounding, FlipsACapThatTheFloatsFlatten) {
+  const Mesh capped = test::split_face_near_edge(test::make_box(Vec3(1024, 1024, 1024), Vec3(1025, 1025, 1025)), 1e-6);
+  FloatRounding report;
+  const Mesh rounded = mended_for_floats(capped, report);
+  EXPECT_GE(report.flipped, 1);
   EXPECT_NEAR(signed_volume(rounded), 1.0, 1e-5);
 }
 
 TEST(FloatRounding, CollapsesANeedleThatTheFloatsClose) {
   const Mesh box = test::make_box(Vec3(1024, 1024, 1024), Vec3(1025, 1025, 1025));
-  const Mesh needle = test::split_edge_near_vertex(box, 1e-6);
-  ASSERT_TRUE(is_valid_solid(needle));
-  EXPECT_FALSE(is_valid_solid(rounded_to_floats(needle))) << "the needle's ends land on one point";
   FloatRounding report;
-  const Mesh rounded = round_to_float_solid(needle, &report);
-  std::string problem;
-  EXPECT_TRUE(is_valid_solid(rounded, &problem)) << problem;
-  EXPECT_TRUE(all_floats(rounded));
+  const Mesh rounded = mended_for_floats(test::split_edge_near_vertex(box, 1e-6), report);
   EXPECT_EQ(report.collapsed, 1);
-  EXPECT_EQ(report.defective_faces, 0);
   EXPECT_EQ(rounded.num_faces(), box.num_faces());
   EXPECT_NEAR(signed_volume(rounded), 1.0, 1e-9);
 }

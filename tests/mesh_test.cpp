@@ -156,6 +156,16 @@ TEST(MeshTopology, CollapseMarkedEdgesAndFlipMarkedCapsTakeOnlyTheListedOnes) {
   EXPECT_GT(smallest_altitude(capped), 1e-3);
 }
 
+TEST(MeshGeometry, CapAltitudeAndFloatSpacing) {
+  // Apex 0.25 above the middle of a long edge of length 4.
+  EXPECT_DOUBLE_EQ(cap_altitude(Vec3(0, 0, 0), Vec3(4, 0, 0), Vec3(2, 0.25, 0)), 0.25);
+  EXPECT_EQ(cap_altitude(Vec3(0, 0, 0), Vec3(1, 1, 1), Vec3(2, 2, 2)), 0.0);
+  EXPECT_EQ(cap_altitude(Vec3(1, 1, 1), Vec3(1, 1, 1), Vec3(1, 1, 1)), 0.0);
+  // Floats are 2^-13 apart in [1024, 2048), 2^-23 below 2 (the spacing at 1 is the floor).
+  EXPECT_EQ(float_spacing(make_box(Vec3(-1500, 0, 0), Vec3(1, 1, 1))), 0x1p-13);
+  EXPECT_EQ(float_spacing(make_box(Vec3(0, 0, 0), Vec3(0.5, 0.5, 0.5))), 0x1p-23);
+}
+
 TEST(MeshValidation, AcceptsClosedSolidAndFlipsInvertedOne) {
   Mesh sphere = make_sphere(Vec3::Zero(), 1.0, 16, 8);
   std::vector<std::string> warnings;

@@ -77,6 +77,13 @@ int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&
 // The same for the listed edges (vertex index pairs, either order) only.
 int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges);
 
+// Distance of the apex opposite the longest edge from that edge: how thin a cap is (0 for a
+// degenerate triangle).
+[[nodiscard]] double cap_altitude(const Vec3& a, const Vec3& b, const Vec3& c);
+// Spacing of single-precision floats (as a binary STL stores them) at the mesh's largest
+// coordinate, or at 1 if all are smaller.
+[[nodiscard]] double float_spacing(const Mesh& mesh);
+
 // Flips the longest edge of every cap: a face whose apex lies within `min_altitude` of the
 // opposite edge, which any rounding of the coordinates (the floats of an STL) can turn over into
 // its neighbours. The flip splits the neighbour across that edge at the apex instead, so the

@@ -91,9 +91,7 @@ Mesh survive_float_rounding(Mesh mesh, std::vector<Vec3>* mended = nullptr) {
   // the file then has degenerate faces: collapse the edges below a few float steps at the
   // solid's largest coordinate (canonical order first, so the result does not depend on the run).
   // Longer ones stay: collapsing them would swing the sliver faces around into their neighbours.
-  double largest = 1.0;
-  for (const Vec3& p : mesh.vertices) largest = std::max(largest, p.cwiseAbs().maxCoeff());
-  const double float_step = std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
+  const double float_step = float_spacing(mesh);
   const double shortest = 4.0 * float_step;
   auto too_short = [shortest](const Vec3& p, const Vec3& q) { return (p - q).norm() < shortest; };
   // Where the mending may act: the vertices of faces with such an edge or such a cap. A collapse
@@ -108,14 +106,10 @@ Mesh survive_float_rounding(Mesh mesh, std::vector<Vec3>* mended = nullptr) {
     const bool needle = too_short(a, b) || too_short(b, c) || too_short(c, a);
     any_short |= needle;
     if (!mended) continue;
-    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-    const bool cap = longest > 0.0 && (b - a).cross(c - a).norm() / longest < 2.0 * float_step;
-    if (needle || cap) touched.insert(touched.end(), {a, b, c});
+    if (needle || cap_altitude(a, b, c) < 2.0 * float_step) touched.insert(touched.end(), {a, b, c});
   }
   if (mended) {
-    std::sort(touched.begin(), touched.end(), [](const Vec3& p, const Vec3& q) {
-      return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
-    });
+    std::sort(touched.begin(), touched.end(), position_before);
     touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
     *mended = std::move(touched);
   }

@@ -1,7 +1,9 @@
 // Private to the fabrication stage: the Booleans, in two arithmetics (boolean_cgal.cpp). ExactSolid
 // keeps exact (rational) vertex coordinates, so that a chain of Booleans never rounds an
 // intersection point between two operations and rounds to doubles once, when a result leaves the
-// chain. The rounded_* functions round after every operation; stock_chain.cpp uses them first.
+// chain. The rounded_* functions round after every operation; stock_chain.cpp uses them first,
+// and checks their results with is_valid_after_rounding (float_rounding_cgal.cpp, which shares
+// that local test with the rounding of the step meshes for their STL files).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
@@ -9,6 +11,7 @@
 
 #include <memory>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace rotomill::fabrication_internal {
@@ -48,6 +51,11 @@ class ExactSolid {
 [[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what,
                                         std::vector<Vec3>* mended = nullptr);
 [[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended = nullptr);
+
+// Lexicographic order of points: the order of the `mended` lists.
+inline bool position_before(const Vec3& p, const Vec3& q) {
+  return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z());
+}
 
 // Whether a rounded Boolean's result is still free of self-intersections, checked exactly where
 // rounding and mending can have made faces cross: around its faces with an edge or an altitude

@@ -33,18 +33,9 @@ double to_float(double x) {
   return f;
 }
 
-// Lexicographic order of points (the order of the `mended` lists).
-bool position_before(const Vec3& p, const Vec3& q) { return std::tie(p.x(), p.y(), p.z()) < std::tie(q.x(), q.y(), q.z()); }
-
 // Edges and altitudes below this many float steps at the solid's largest coordinate are where a
 // rounding can make faces cross: about a micrometre at our sizes.
 constexpr double kSmallFloatSteps = 256.0;
-
-double float_step_of(const Mesh& solid) {
-  double largest = 1.0;
-  for (const Vec3& p : solid.vertices) largest = std::max(largest, p.cwiseAbs().maxCoeff());
-  return std::ldexp(1.0, std::ilogb(largest) - 23);  // spacing of floats near `largest`
-}
 
 // A face's shortest edge (as its position k: edge k -> k+1) and its smallest altitude.
 struct FaceShape {
@@ -55,15 +46,12 @@ struct FaceShape {
 
 FaceShape face_shape(const Mesh& mesh, const Face& t) {
   FaceShape s;
-  double longest = 0.0;
   s.shortest = HUGE_VAL;
   for (int k = 0; k < 3; ++k) {
     const double length = (mesh.vertices[t[(k + 1) % 3]] - mesh.vertices[t[k]]).norm();
-    longest = std::max(longest, length);
     if (length < s.shortest) s.shortest = length, s.shortest_edge = k;
   }
-  const double doubled_area = (mesh.vertices[t[1]] - mesh.vertices[t[0]]).cross(mesh.vertices[t[2]] - mesh.vertices[t[0]]).norm();
-  s.altitude = longest > 0.0 ? doubled_area / longest : 0.0;
+  s.altitude = cap_altitude(mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]);
   return s;
 }
 
@@ -114,7 +102,7 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::ve
   // Vertices on the same point: the STL cannot tell them apart.
   std::vector<int> order(mesh.num_vertices());
   std::iota(order.begin(), order.end(), 0);
-  auto position_less = [&](int a, int b) { return position_before(mesh.vertices[a], mesh.vertices[b]); };
+  auto position_less = [&](int a, int b) { return fabrication_internal::position_before(mesh.vertices[a], mesh.vertices[b]); };
   std::sort(order.begin(), order.end(), position_less);
   std::vector<char> shared_point(mesh.num_vertices(), 0);
   for (std::size_t i = 1; i < order.size(); ++i)
@@ -132,7 +120,7 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::ve
       defect[f] = 1;
     risky[f] = defect[f] || s.shortest < small || s.altitude < small;
     for (int k = 0; k < 3 && !risky[f] && !mended.empty(); ++k)
-      risky[f] = std::binary_search(mended.begin(), mended.end(), mesh.vertices[t[k]], position_before);
+      risky[f] = std::binary_search(mended.begin(), mended.end(), mesh.vertices[t[k]], fabrication_internal::position_before);
   }
   if (std::find(risky.begin(), risky.end(), 1) == risky.end()) return defect;
   // Each small face against every face within two rings of it.
@@ -175,7 +163,7 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::ve
 Mesh round_to_float_solid(Mesh solid, FloatRounding* report) {
   FloatRounding r;
   for (Vec3& p : solid.vertices) p = Vec3(to_float(p.x()), to_float(p.y()), to_float(p.z()));
-  const double float_step = float_step_of(solid);
+  const double float_step = float_spacing(solid);
   // Features below this many float steps are tested; edges below a micrometre may be collapsed
   // (the surface moves by the edge's length, far below any milling tolerance), longer ones are
   // the long edges of caps, which are flipped instead.
@@ -211,7 +199,7 @@ Mesh round_to_float_solid(Mesh solid, FloatRounding* report) {
 namespace fabrication_internal {
 
 bool is_valid_after_rounding(const Mesh& solid, const std::vector<Vec3>& mended) {
-  const std::vector<char> defect = rounding_defects(solid, kSmallFloatSteps * float_step_of(solid), mended);
+  const std::vector<char> defect = rounding_defects(solid, kSmallFloatSteps * float_spacing(solid), mended);
   return std::find(defect.begin(), defect.end(), 1) == defect.end();
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <unordered_map>
@@ -103,16 +104,22 @@ int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges) {
   });
 }
 
+double cap_altitude(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+  return longest > 0.0 ? (b - a).cross(c - a).norm() / longest : 0.0;
+}
+
+double float_spacing(const Mesh& mesh) {
+  double largest = 1.0;
+  for (const Vec3& p : mesh.vertices) largest = std::max(largest, p.cwiseAbs().maxCoeff());
+  return std::ldexp(1.0, std::ilogb(largest) - 23);  // floats carry 24 significant bits
+}
+
 int flip_caps(Mesh& mesh, double min_altitude, const std::vector<char>* only) {
   auto normal = [&](int a, int b, int c) {
     return (mesh.vertices[b] - mesh.vertices[a]).cross(mesh.vertices[c] - mesh.vertices[a]);
   };
-  // Distance of the apex opposite the longest edge from that edge.
-  auto altitude = [&](int a, int b, int c) {
-    const double longest = std::max({(mesh.vertices[b] - mesh.vertices[a]).norm(), (mesh.vertices[c] - mesh.vertices[b]).norm(),
-                                     (mesh.vertices[a] - mesh.vertices[c]).norm()});
-    return longest > 0.0 ? normal(a, b, c).norm() / longest : 0.0;
-  };
+  auto altitude = [&](int a, int b, int c) { return cap_altitude(mesh.vertices[a], mesh.vertices[b], mesh.vertices[c]); };
   auto is_cap = [&](int f) {
     if (only && !(*only)[f]) return false;
     const Face& t = mesh.faces[f];

@@ -59,18 +59,16 @@ class Network {
   // Bottom-up: whether each hierarchy triangle must split, kept at its hypotenuse midpoint
   // (shared with the neighbour across the hypotenuse) and implied by its children's, so that a
   // triangle splits whenever a descendant or its hypotenuse neighbour must: the result has no
-  // T-junctions. A triangle whose split is already implied is not scanned at all.
+  // T-junctions. A triangle whose split is already implied is not scanned at all. Within a level
+  // the order does not matter: a flag only ever goes from 0 to 1.
   void measure() {
-    for (int level = last_; level >= 0; --level) {
-      const std::int64_t count = std::int64_t{2} << level;
-      for (std::int64_t t = 0; t < count; ++t) {
-        auto [a, b] = triangle(level, t);
+    for (int level = last_; level >= 0; --level)
+      for_each_triangle(level, [&](Point2i a, Point2i b) {
         char& split = split_[index(midpoint(a, b))];
-        if (split) continue;
+        if (split) return;
         const Point2i c = corner(a, b);
         split = (level < last_ && (split_[index(midpoint(c, a))] || split_[index(midpoint(b, c))])) || violates(a, b, c);
-      }
-    }
+      });
   }
 
   // Top-down: the coarsest conforming triangulation whose every triangle keeps its grid points in
@@ -123,38 +121,63 @@ class Network {
   }
   [[nodiscard]] double high(std::size_t p) const { return grid_.z_high.empty() ? grid_.z[p] : grid_.z_high[p]; }
 
-  // Triangle t of a level: its root (the square's two halves) and then one bit per level for the
-  // child taken, highest bit first.
-  [[nodiscard]] std::pair<Point2i, Point2i> triangle(int level, std::int64_t t) const {
-    Point2i a{0, 0}, b{n_, n_};
-    if ((t >> level) & 1) std::swap(a, b);
-    for (int bit = level - 1; bit >= 0; --bit) {
-      const Point2i c = corner(a, b);
-      if ((t >> bit) & 1) a = b, b = c;
-      else b = a, a = c;
+  // Calls visit(a, b) for the hypotenuse (a, b) of every hierarchy triangle of a level, depth
+  // first from the square's two halves (a child of (a, b) is (b, c) or (c, a), c its corner).
+  template <class Visit>
+  void for_each_triangle(int level, Visit&& visit) const {
+    struct Item {
+      Point2i a, b;
+      int level;
+    };
+    std::vector<Item> stack{{{n_, n_}, {0, 0}, 0}, {{0, 0}, {n_, n_}, 0}};
+    while (!stack.empty()) {
+      const Item item = stack.back();
+      stack.pop_back();
+      if (item.level == level) {
+        visit(item.a, item.b);
+        continue;
+      }
+      const Point2i c = corner(item.a, item.b);
+      stack.push_back({item.b, c, item.level + 1});
+      stack.push_back({c, item.a, item.level + 1});
     }
-    return {a, b};
   }
 
   // Whether the plane through the triangle's corners leaves the band of a grid point in it
-  // (closed triangle) by more than rounding.
+  // (closed triangle) by more than rounding. Each row is scanned over the exact span where the
+  // three edge functions keep the triangle's sign, not over the bounding box (twice as many points).
   [[nodiscard]] bool violates(Point2i a, Point2i b, Point2i c) const {
+    if (cross(a, b, c) < 0) std::swap(b, c);  // counter-clockwise from here on
     const std::int64_t det = cross(a, b, c);
     const double za = value(index(a)), zb = value(index(b)), zc = value(index(c));
-    const int i0 = std::min({a.i, b.i, c.i}), i1 = std::max({a.i, b.i, c.i});
     const int j0 = std::min({a.j, b.j, c.j}), j1 = std::max({a.j, b.j, c.j});
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) {
+    const int i_min = std::min({a.i, b.i, c.i}), i_max = std::max({a.i, b.i, c.i});
+    for (int j = j0; j <= j1; ++j) {
+      // Edge (o, d) keeps q on its left when cross(o, d, q) = alpha * q.i + beta >= 0.
+      int lo = i_min, hi = i_max;
+      for (const auto& [o, d] : {std::pair{b, c}, std::pair{c, a}, std::pair{a, b}}) {
+        const std::int64_t alpha = -static_cast<std::int64_t>(d.j - o.j);
+        const std::int64_t beta = static_cast<std::int64_t>(d.i - o.i) * (j - o.j) - alpha * o.i;
+        if (alpha > 0) lo = std::max<std::int64_t>(lo, ceil_div(-beta, alpha));
+        else if (alpha < 0) hi = std::min<std::int64_t>(hi, floor_div(beta, -alpha));
+        else if (beta < 0) hi = lo - 1;
+      }
+      for (int i = lo; i <= hi; ++i) {
         const Point2i q{i, j};
-        const std::int64_t wa = cross(b, c, q), wb = cross(c, a, q), wc = cross(a, b, q);
-        if (det > 0 ? (wa < 0 || wb < 0 || wc < 0) : (wa > 0 || wb > 0 || wc > 0)) continue;
+        const std::int64_t wa = cross(b, c, q), wb = cross(c, a, q), wc = det - wa - wb;
         const double s = (static_cast<double>(wa) * za + static_cast<double>(wb) * zb + static_cast<double>(wc) * zc) /
                          static_cast<double>(det);
         const std::size_t p = index(q);
         if (s < low(p) - kRounding || s > high(p) + kRounding) return true;
       }
+    }
     return false;
   }
+
+  static std::int64_t floor_div(std::int64_t x, std::int64_t y) {  // y > 0
+    return x >= 0 ? x / y : -((-x + y - 1) / y);
+  }
+  static std::int64_t ceil_div(std::int64_t x, std::int64_t y) { return -floor_div(-x, y); }
 
   const HeightGrid& grid_;
   int n_;

@@ -9,7 +9,6 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
-#include <unordered_map>
 #include <utility>
 #include <vector>
 
@@ -125,22 +124,49 @@ int flip_caps(Mesh& mesh, double min_altitude, const std::vector<char>* only) {
     const Face& t = mesh.faces[f];
     return altitude(t[0], t[1], t[2]) < min_altitude;
   };
-  // Caps are rare: without one, no edge map is built.
-  bool any = false;
-  for (int f = 0; f < mesh.num_faces() && !any; ++f) any = is_cap(f);
-  if (!any) return 0;
-  auto key = [](int a, int b) { return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(a)) << 32) | static_cast<std::uint32_t>(b); };
-  std::unordered_map<std::uint64_t, int> face_of_edge;  // directed edge -> the face that has it
-  face_of_edge.reserve(3 * mesh.faces.size());
+  // Caps are rare, and only they ever flip (a flip never makes a new cap, below): the faces
+  // around their vertices are all the adjacency needed, kept up to date through the flips.
+  std::vector<int> caps;
   for (int f = 0; f < mesh.num_faces(); ++f)
-    for (int k = 0; k < 3; ++k) face_of_edge[key(mesh.faces[f][k], mesh.faces[f][(k + 1) % 3])] = f;
+    if (is_cap(f)) caps.push_back(f);
+  if (caps.empty()) return 0;
+  std::vector<int> slot(mesh.vertices.size(), -1);  // tracked vertex -> its entry in faces_at
+  std::vector<std::vector<int>> faces_at;
+  for (int f : caps)
+    for (int v : mesh.faces[f])
+      if (slot[v] < 0) slot[v] = static_cast<int>(faces_at.size()), faces_at.emplace_back();
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    for (int v : mesh.faces[f])
+      if (slot[v] >= 0) faces_at[slot[v]].push_back(f);
+  auto has_directed = [&](int f, int a, int b) {
+    const Face& t = mesh.faces[f];
+    for (int k = 0; k < 3; ++k)
+      if (t[k] == a && t[(k + 1) % 3] == b) return true;
+    return false;
+  };
+  auto face_with_edge = [&](int a, int b) {  // the face with directed edge a -> b (a tracked), or -1
+    for (int f : faces_at[slot[a]])
+      if (has_directed(f, a, b)) return f;
+    return -1;
+  };
+  auto has_edge = [&](int a, int b) {  // a tracked
+    for (int f : faces_at[slot[a]])
+      if (has_directed(f, a, b) || has_directed(f, b, a)) return true;
+    return false;
+  };
+  auto move_face = [&](int f, int from, int to) {  // face f lost vertex `from` and gained `to`
+    if (slot[from] >= 0) {
+      std::vector<int>& list = faces_at[slot[from]];
+      list.erase(std::find(list.begin(), list.end(), f));
+    }
+    if (slot[to] >= 0) faces_at[slot[to]].push_back(f);
+  };
   int flips = 0;
-  // Passes over the faces; within one pass a face takes part in one flip at most, and the edge map
-  // follows every flip.
+  // Passes over the caps; within one pass a face takes part in one flip at most.
   for (int pass = 0; pass < 8; ++pass) {
     std::vector<char> touched(mesh.faces.size(), 0);
     int flipped = 0;
-    for (int f = 0; f < mesh.num_faces(); ++f) {
+    for (int f : caps) {
       if (touched[f] || !is_cap(f)) continue;
       // The longest edge (u, v) and the apex p, in the face's own order u -> v -> p.
       int k_long = 0;
@@ -150,13 +176,12 @@ int flip_caps(Mesh& mesh, double min_altitude, const std::vector<char>* only) {
         if (length > longest) longest = length, k_long = k;
       }
       const int u = mesh.faces[f][k_long], v = mesh.faces[f][(k_long + 1) % 3], p = mesh.faces[f][(k_long + 2) % 3];
-      const auto across = face_of_edge.find(key(v, u));
-      if (across == face_of_edge.end() || touched[across->second]) continue;
-      const int g = across->second;
+      const int g = face_with_edge(v, u);
+      if (g < 0 || touched[g]) continue;
       int w = -1;
       for (int x : mesh.faces[g])
         if (x != u && x != v) w = x;
-      if (w < 0 || w == p || face_of_edge.count(key(p, w)) || face_of_edge.count(key(w, p))) continue;
+      if (w < 0 || w == p || has_edge(p, w)) continue;
       // The apex must lie over the inside of the edge: both new faces keep the neighbour's side.
       const Vec3 n = normal(v, u, w);
       if (normal(u, w, p).dot(n) <= 0.0 || normal(w, v, p).dot(n) <= 0.0) continue;
@@ -164,12 +189,8 @@ int flip_caps(Mesh& mesh, double min_altitude, const std::vector<char>* only) {
       if (std::min(altitude(u, w, p), altitude(w, v, p)) < min_altitude) continue;
       mesh.faces[f] = {u, w, p};
       mesh.faces[g] = {w, v, p};
-      face_of_edge.erase(key(u, v));
-      face_of_edge.erase(key(v, u));
-      face_of_edge[key(u, w)] = f;
-      face_of_edge[key(w, p)] = f;
-      face_of_edge[key(v, p)] = g;
-      face_of_edge[key(p, w)] = g;
+      move_face(f, v, w);
+      move_face(g, u, p);
       touched[f] = touched[g] = 1;
       ++flipped;
     }

@@ -401,11 +401,11 @@ TEST(StockChain, FallsBackToExactCoordinatesWhenASolidIsInvalid) {
   const Mesh folded = test::split_face_near_edge(plain, -1e-5);
   ASSERT_FALSE(is_valid_solid(folded));
   auto what = [](std::size_t i, const char* operation) { return "step " + std::to_string(i) + ": " + operation; };
-  const fabrication_internal::StockChain good = fabrication_internal::stock_chain(stock, {&plain}, part, false, what, nullptr);
+  const fabrication_internal::StockChain good = fabrication_internal::stock_chain(stock, 1, [&](std::size_t) -> const Mesh& { return plain; }, part, false, what, nullptr);
   EXPECT_FALSE(good.exact);
   ASSERT_EQ(good.results.size(), 1u);
   EXPECT_NEAR(signed_volume(good.results[0]), 18.0 * 18.0 * 18.0, 1e-9);
-  const fabrication_internal::StockChain broken = fabrication_internal::stock_chain(stock, {&folded}, part, false, what, nullptr);
+  const fabrication_internal::StockChain broken = fabrication_internal::stock_chain(stock, 1, [&](std::size_t) -> const Mesh& { return folded; }, part, false, what, nullptr);
   EXPECT_TRUE(broken.exact);
   EXPECT_EQ(broken.results.size(), 1u);
 }

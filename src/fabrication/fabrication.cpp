@@ -10,15 +10,58 @@
 #include "rotomill/visibility.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <exception>
+#include <functional>
 #include <cmath>
 #include <limits>
 #include <sstream>
 
 namespace rotomill {
 namespace {
+
+// Runs build(i) once for each i, on whichever thread asks first: get(i) waits for it (building it
+// itself if nobody has started), build_ahead(i) starts it unless somebody has. A build runs
+// isolated, so that its own parallel loops never pick up a waiting task that needs the build.
+class OnceEach {
+ public:
+  OnceEach(std::size_t count, std::function<void(std::size_t)> build) : state_(count), failure_(count), build_(std::move(build)) {}
+
+  void get(std::size_t i) {
+    if (!claim(i)) wait(i);
+    if (failure_[i]) std::rethrow_exception(failure_[i]);
+  }
+  void build_ahead(std::size_t i) { claim(i); }
+
+ private:
+  enum : int { kFree, kBuilding, kDone };
+
+  // Builds i if nobody has claimed it; false when somebody had.
+  bool claim(std::size_t i) {
+    int expected = kFree;
+    if (!state_[i].compare_exchange_strong(expected, kBuilding)) return false;
+    try {
+      tbb::this_task_arena::isolate([&] { build_(i); });
+    } catch (...) {
+      failure_[i] = std::current_exception();  // get(i) rethrows it
+    }
+    state_[i].store(kDone);
+    state_[i].notify_all();
+    return true;
+  }
+  void wait(std::size_t i) {
+    for (int s = state_[i].load(); s != kDone; s = state_[i].load()) state_[i].wait(s);
+  }
+
+  std::vector<std::atomic<int>> state_;
+  std::vector<std::exception_ptr> failure_;
+  std::function<void(std::size_t)> build_;
+};
 
 // All the charts milled from one direction: one step.
 struct Group {
@@ -218,6 +261,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   }
   const StockShape stock = stock_shape(stock_options, stock_mesh, options.stock_segments);
   const BoundingBox box = bounding_box(part);
+  lap("checks");
 
   // One group per milling direction in use; end groups last.
   std::vector<Group> groups;
@@ -252,6 +296,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   std::vector<char> seen_by_own(part.num_faces(), 0);
   for (std::size_t k = 0; k < groups.size(); ++k)
     for (int f : groups[k].faces) seen_by_own[f] = visible[k].test(f);
+  lap("visibility");
 
   // Faces a step mills: exposed to its direction and inside its removal region {z >= H}.
   auto reached_faces = [&](const Group& g, const HeightGrid& heights, const FaceBitset& seen) {
@@ -343,7 +388,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   // steps over the same region are offsets of the part at different distances, which never cross
   // (crossing copies of one offset make the chain's Booleans cut them into countless pieces), and
   // each lies above what the earlier steps left, which the Boolean then passes by.
-  tbb::parallel_for(std::size_t{0}, sequence.size(), [&](std::size_t i) {
+  auto build_solid = [&](std::size_t i) {
     Group& g = groups[sequence[i]];
     g.domain.clearance_extra = options.clearance_step * static_cast<double>(i);
     const HeightSolid kept = height_grid_solid(removal_heights(g.field, transformed(part, g.to_step), g.domain, options),
@@ -354,21 +399,34 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     // What the step really mills, for the accounting of each step.
     g.reached = reached_faces(g, g.heights, visible[sequence[i]]);
     if (progress) progress->advance();
-  });
-  lap("solids");
+  };
+  // The chain (sequential) starts as soon as the first solid is made: the others are built ahead
+  // of it by the other cores, or by the chain itself when it gets to one first.
+  OnceEach solids(sequence.size(), build_solid);
+  tbb::task_group ahead;
+  for (std::size_t i = 1; i < sequence.size(); ++i) ahead.run([&solids, i] { solids.build_ahead(i); });
 
   // The stock chain (paper 3.5.3, stock_chain.cpp): result_i = part ∪ (stock ∩ K_0 ∩ ... ∩ K_i).
-  std::vector<const Mesh*> removal_solids;
-  for (int k : sequence) removal_solids.push_back(&groups[k].solid);
+  auto removal_solid = [&](std::size_t i) -> const Mesh& {
+    solids.get(i);
+    return groups[sequence[i]].solid;
+  };
   auto step_what = [&](std::size_t i, const char* operation) {
     const Group& g = groups[sequence[i]];
     return std::string("fabrication step ") + std::to_string(i) + " (" + step_kind_name(g.kind) + ", label " +
            std::to_string(g.label) + "): " + operation;
   };
-  fabrication_internal::StockChain chain =
-      fabrication_internal::stock_chain(stock.mesh, removal_solids, part, options.exact_booleans, step_what, progress);
+  fabrication_internal::StockChain chain;
+  try {
+    chain = fabrication_internal::stock_chain(stock.mesh, sequence.size(), removal_solid, part, options.exact_booleans,
+                                              step_what, progress);
+  } catch (...) {
+    ahead.wait();  // no task may outlive the groups it builds
+    throw;
+  }
+  ahead.wait();
   plan.exact_chain = chain.exact;
-  plan.timings.emplace_back("chain", chain.chain_seconds);
+  plan.timings.emplace_back("solids and chain", chain.chain_seconds);
   plan.timings.emplace_back("unions", chain.union_tail_seconds);
   lap(nullptr);  // the chain timed itself, split at its last intersection
   std::vector<Mesh>& results = chain.results;

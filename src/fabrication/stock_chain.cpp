@@ -28,12 +28,11 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 // on the union's core, while the chain goes on with it speculatively. Returns nothing when a check
 // or a Boolean failed (a solid the rounding broke can make the next Boolean fail): the exact chain
 // then decides.
-std::optional<StockChain> rounded_chain(const Mesh& stock, const std::vector<const Mesh*>& solids, const Mesh& part,
+std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const RemovalSolids& solid, const Mesh& part,
                                         const std::function<std::string(std::size_t, const char*)>& what,
                                         Progress* progress) {
   const auto start = Clock::now();
   StockChain out;
-  const std::size_t n = solids.size();
   out.results.resize(n);
   std::vector<Mesh> envelope(n);
   std::vector<std::vector<Vec3>> mended(n);
@@ -42,7 +41,7 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, const std::vector<con
   try {
     Mesh current = stock;
     for (std::size_t i = 0; i < n && !broke; ++i) {
-      current = rounded_intersection(current, *solids[i], what(i, "stock with the removal region"), &mended[i]);
+      current = rounded_intersection(current, solid(i), what(i, "stock with the removal region"), &mended[i]);
       envelope[i] = current;
       if (progress) progress->advance();
       unions.run([&, i] {
@@ -70,12 +69,11 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, const std::vector<con
 }
 
 // The same on exact coordinates (the exact-constructions kernel), rounded once per result.
-StockChain exact_chain(const Mesh& stock, const std::vector<const Mesh*>& solids, const Mesh& part,
+StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& solid, const Mesh& part,
                        const std::function<std::string(std::size_t, const char*)>& what, Progress* progress) {
   const auto start = Clock::now();
   StockChain out;
   out.exact = true;
-  const std::size_t n = solids.size();
   out.results.resize(n);
   std::vector<ExactSolid> envelope(n);
   const ExactSolid exact_part(part, "fabrication: the part");
@@ -83,7 +81,7 @@ StockChain exact_chain(const Mesh& stock, const std::vector<const Mesh*>& solids
   try {
     ExactSolid current(stock, "stock");
     for (std::size_t i = 0; i < n; ++i) {
-      current = ExactSolid::intersect(std::move(current), ExactSolid(*solids[i], what(i, "removal region")),
+      current = ExactSolid::intersect(std::move(current), ExactSolid(solid(i), what(i, "removal region")),
                                       what(i, "stock with the removal region"));
       envelope[i] = current;
       if (progress) progress->advance();
@@ -104,13 +102,14 @@ StockChain exact_chain(const Mesh& stock, const std::vector<const Mesh*>& solids
 
 }  // namespace
 
-StockChain stock_chain(const Mesh& stock, const std::vector<const Mesh*>& removal_solids, const Mesh& part,
+StockChain stock_chain(const Mesh& stock, std::size_t count, const RemovalSolids& removal_solid, const Mesh& part,
                        bool exact_only, const std::function<std::string(std::size_t, const char*)>& what,
                        Progress* progress) {
   if (!exact_only) {
-    if (std::optional<StockChain> rounded = rounded_chain(stock, removal_solids, part, what, progress)) return *std::move(rounded);
+    if (std::optional<StockChain> rounded = rounded_chain(stock, count, removal_solid, part, what, progress))
+      return *std::move(rounded);
   }
-  return exact_chain(stock, removal_solids, part, what, progress);
+  return exact_chain(stock, count, removal_solid, part, what, progress);
 }
 
 }  // namespace rotomill::fabrication_internal

@@ -18,14 +18,17 @@ struct StockChain {
   double union_tail_seconds = 0.0;  // from then until the last union was done
 };
 
-// The results of every step, in milling order, for the removal solids K_i (closed, machine frame).
-// Unless `exact_only`, the Booleans run with rounded points (rounded_intersection / rounded_union)
+// Removal solid K_i (closed, machine frame) of step i, in milling order. The chain asks for each
+// when it needs it, so that a solid may still be in the making when the chain starts.
+using RemovalSolids = std::function<const Mesh&(std::size_t)>;
+
+// The results of every step, in milling order, for `count` removal solids K_i. Unless `exact_only`, the Booleans run with rounded points (rounded_intersection / rounded_union)
 // and every intermediate solid is checked; if one is not a valid solid, or a Boolean fails, the
 // whole chain is computed again on exact coordinates. `what(i, operation)` names step i in error messages; `progress`
 // (optional) advances once per intersection and once per union. Throws Error naming the step
 // when a Boolean fails in the exact arithmetic.
-[[nodiscard]] StockChain stock_chain(const Mesh& stock, const std::vector<const Mesh*>& removal_solids, const Mesh& part,
-                                     bool exact_only, const std::function<std::string(std::size_t, const char*)>& what,
-                                     Progress* progress);
+[[nodiscard]] StockChain stock_chain(const Mesh& stock, std::size_t count, const RemovalSolids& removal_solid,
+                                     const Mesh& part, bool exact_only,
+                                     const std::function<std::string(std::size_t, const char*)>& what, Progress* progress);
 
 }  // namespace rotomill::fabrication_internal

@@ -6,6 +6,7 @@
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <vector>
@@ -30,9 +31,12 @@ std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>&
   std::vector<double> out(points.size(), 0.0);
   if (triangles.empty()) return out;
   Tree tree(triangles.cbegin(), triangles.cend());
+  // Built before the queries share it: the tree would otherwise build itself on the first one.
+  tree.build();
   tree.accelerate_distance_queries();
-  for (std::size_t i = 0; i < points.size(); ++i)
-    out[i] = std::sqrt(tree.squared_distance(point(points[i])));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) out[i] = std::sqrt(tree.squared_distance(point(points[i])));
+  });
   return out;
 }
 

@@ -219,12 +219,17 @@ std::string step_name(int index, StepKind kind, double a_deg) {
 
 // The mold of the first end (paper 3.5.3): the stock's square section beyond that end's level,
 // minus the part, in the second end's frame, where it sits under the part.
-FabricationStep make_mold(const Group& first, const Group& second, const Mesh& part, const StockShape& stock,
-                          const FabricationOptions& options, int index) {
+// The mold's solid in the second end's frame: the block around the first end, minus the part.
+Mesh mold_target(const Group& first, const Group& second, const Mesh& part, const StockShape& stock,
+                 const FabricationOptions& options) {
   const double a = stock.half_length, r = stock.radius;
   const double level = first.domain.clear_floor + options.clearance;  // first end's level, its step-frame height
   const Vec3 lo = first.kind == StepKind::top ? Vec3(level, -r, -r) : Vec3(-a, -r, -r);
   const Vec3 hi = first.kind == StepKind::top ? Vec3(a, r, r) : Vec3(-level, r, r);
+  return transformed(mesh_difference(box_mesh(lo, hi), part, "mold of the first end"), second.to_step);
+}
+
+FabricationStep make_mold(const Group& second, Mesh target, int index) {
   FabricationStep mold;
   mold.index = index;
   mold.kind = StepKind::mold;
@@ -232,7 +237,7 @@ FabricationStep make_mold(const Group& first, const Group& second, const Mesh& p
   mold.direction = group_direction(second);
   mold.machine_to_step = second.to_step;
   mold.name = step_name(index, StepKind::mold, 0.0);
-  mold.target = transformed(mesh_difference(box_mesh(lo, hi), part, "mold of the first end"), second.to_step);
+  mold.target = std::move(target);
   return mold;
 }
 
@@ -250,8 +255,20 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   };
   if (static_cast<int>(face_label.size()) != part.num_faces())
     throw Error("plan_fabrication: one label per face is required");
+  // The part must be a valid solid for the Booleans: checked alongside the stock's fit and the
+  // visibility, which do not need it.
   std::string problem;
-  if (!is_valid_solid(part, &problem)) throw Error("fabrication: the part cannot be milled as a solid: " + problem);
+  bool part_valid = true;
+  tbb::task_group part_check;
+  part_check.run([&] { part_valid = is_valid_solid(part, &problem); });
+  auto check_part = [&] {
+    part_check.wait();
+    if (!part_valid) throw Error("fabrication: the part cannot be milled as a solid: " + problem);
+  };
+  struct WaitOnExit {  // no task may outlive the part it checks, whatever throws first
+    tbb::task_group& tasks;
+    ~WaitOnExit() { tasks.wait(); }
+  } wait_on_exit{part_check};
   if (stock_mesh) {
     std::string why;
     if (!is_valid_solid(*stock_mesh, &why)) throw InputError("the stock mesh cannot be used: " + why);
@@ -261,7 +278,6 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   }
   const StockShape stock = stock_shape(stock_options, stock_mesh, options.stock_segments);
   const BoundingBox box = bounding_box(part);
-  lap("checks");
 
   // One group per milling direction in use; end groups last.
   std::vector<Group> groups;
@@ -296,7 +312,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   std::vector<char> seen_by_own(part.num_faces(), 0);
   for (std::size_t k = 0; k < groups.size(); ++k)
     for (int f : groups[k].faces) seen_by_own[f] = visible[k].test(f);
-  lap("visibility");
+  check_part();
+  lap("checks and visibility");
 
   // Faces a step mills: exposed to its direction and inside its removal region {z >= H}.
   auto reached_faces = [&](const Group& g, const HeightGrid& heights, const FaceBitset& seen) {
@@ -405,6 +422,10 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   OnceEach solids(sequence.size(), build_solid);
   tbb::task_group ahead;
   for (std::size_t i = 1; i < sequence.size(); ++i) ahead.run([&solids, i] { solids.build_ahead(i); });
+  // The mold needs only the part and the first end: it is made alongside too.
+  Mesh mold;
+  if (first_group >= 0 && second_group >= 0)
+    ahead.run([&] { mold = mold_target(groups[first_group], groups[second_group], part, stock, options); });
 
   // The stock chain (paper 3.5.3, stock_chain.cpp): result_i = part ∪ (stock ∩ K_0 ∩ ... ∩ K_i).
   auto removal_solid = [&](std::size_t i) -> const Mesh& {
@@ -439,7 +460,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     const int k = sequence[i];
     const Group& g = groups[k];
     if (k == second_group && first_group >= 0) {
-      plan.steps.push_back(make_mold(groups[first_group], g, part, stock, options, index));
+      plan.steps.push_back(make_mold(g, std::move(mold), index));
       ++index;
     }
     FabricationStep step;

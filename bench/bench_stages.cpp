@@ -9,9 +9,15 @@
 // fabrication stage's median with --exact-booleans (plans interleaved with the default ones) and
 // the ratio of the two ("plan:fabrication_exact_booleans", "plan:fabrication_vs_exact_booleans").
 //
-// Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [model.obj ...]   (default: ../shared/models)
+// With --fabrication it plans each model once up to the charts (--segment-only), then times the
+// fabrication stage alone --runs times on those charts, each run next to the visibility_120
+// baseline: "<model> <faces> fabrication_only <median>", "fabrication_only_runs <all, sorted>" and
+// "fabrication_only_vs_visibility_120 <ratio of the medians>". Faster to repeat than --pipeline.
+//
+// Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--fabrication] [model.obj ...]   (default: ../shared/models)
 #include "rotomill/axis.h"
 #include "bench_timing.h"
+#include "rotomill/fabrication.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/pipeline.h"
@@ -42,17 +48,55 @@ struct Row {
   std::vector<double> seconds;
 };
 
+// 120 directions orthogonal to the X axis, as the segmentation will query them.
+std::vector<Vec3> baseline_directions() {
+  std::vector<Vec3> directions;
+  for (int k = 0; k < 120; ++k) {
+    const double a = 2.0 * std::numbers::pi * k / 120;
+    directions.emplace_back(0.0, -std::sin(a), std::cos(a));
+  }
+  return directions;
+}
+
+void time_fabrication(const std::filesystem::path& path, int runs, const std::vector<Vec3>& directions) {
+  const std::string name = path.stem().string();
+  PlanOptions options;
+  options.segment_only = true;
+  Progress quiet(true);
+  const PlanResult charts = run_plan(path, options, quiet);
+  const PlanOptions defaults;
+  StockOptions stock = defaults.stock;  // as the pipeline does: the restored part may stray by its distance
+  stock.margin = std::max(0.0, stock.margin - charts.restored_distance.hausdorff);
+  const VisibilityScene scene(charts.working);
+  std::vector<double> fabrication, baseline;
+  for (int run = 0; run < runs; ++run) {
+    baseline.push_back(seconds_of([&] { (void)scene.visible_faces(directions); }));
+    fabrication.push_back(seconds_of([&] {
+      (void)plan_fabrication(charts.restored, charts.face_label, charts.charts, defaults.segmentation.side_directions, stock,
+                             defaults.fabrication, nullptr, nullptr);
+    }));
+  }
+  const int faces = charts.model.num_faces();
+  std::printf("%s %d fabrication_only %.4f\n", name.c_str(), faces, median(fabrication));
+  std::sort(fabrication.begin(), fabrication.end());
+  std::printf("%s %d fabrication_only_runs", name.c_str(), faces);
+  for (double t : fabrication) std::printf(" %.3f", t);
+  std::printf("\n%s %d fabrication_only_vs_visibility_120 %.2f\n", name.c_str(), faces, median(fabrication) / median(baseline));
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   int runs = 3;
   bool brute_force = false;
   bool pipeline = false;
+  bool fabrication_only = false;
   std::vector<std::filesystem::path> models;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--brute-force")) brute_force = true;
     else if (!std::strcmp(argv[i], "--pipeline")) pipeline = true;
+    else if (!std::strcmp(argv[i], "--fabrication")) fabrication_only = true;
     else models.emplace_back(argv[i]);
   }
   if (models.empty()) {
@@ -79,12 +123,7 @@ int main(int argc, char** argv) {
         Mesh smoothed;
         rows[2].seconds.push_back(seconds_of([&] { smoothed = taubin_smooth(mesh, {}); }));
         const VisibilityScene scene(smoothed);
-        // 120 directions orthogonal to the X axis, as the segmentation will query them.
-        std::vector<Vec3> directions;
-        for (int k = 0; k < 120; ++k) {
-          const double a = 2.0 * std::numbers::pi * k / 120;
-          directions.emplace_back(0.0, -std::sin(a), std::cos(a));
-        }
+        const std::vector<Vec3> directions = baseline_directions();
         rows[3].seconds.push_back(seconds_of([&] { (void)scene.visible_faces(directions); }));
         AxisResult fast;
         rows[4].seconds.push_back(seconds_of([&] { fast = search_rotation_axis(smoothed, scene, {}); }));
@@ -144,6 +183,7 @@ int main(int argc, char** argv) {
         std::printf("%s %d plan:fabrication_vs_exact_booleans %.3f\n", name.c_str(), faces, fabrication / median(exact_fabrication));
       }
     }
+    if (fabrication_only) time_fabrication(path, runs, baseline_directions());
     std::fflush(stdout);
   }
   return 0;

@@ -493,6 +493,23 @@ TEST(PlanFabrication, RejectsAPartThatDoesNotFitTheStock) {
   EXPECT_THROW((void)plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, {}), InfeasibleError);
 }
 
+// The part's check runs alongside the visibility: its failure must still come out as the error,
+// after the tasks have ended.
+TEST(PlanFabrication, RejectsAPartThatIntersectsItself) {
+  LabelledBox box = labelled_box();
+  // The vertex nearest the centre of the +Z face pushed through the -Z face: its faces cross it.
+  int centre = 0;
+  for (int v = 0; v < box.mesh.num_vertices(); ++v)
+    if ((box.mesh.vertices[v] - Vec3(0, 0, 12)).norm() < (box.mesh.vertices[centre] - Vec3(0, 0, 12)).norm()) centre = v;
+  box.mesh.vertices[centre].z() = -20.0;
+  try {
+    (void)plan_fabrication(box.mesh, box.labels, box.charts, 4, StockOptions{}, {});
+    FAIL() << "expected Error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot be milled as a solid: it intersects itself"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PlanFabrication, StartsFromAStockMeshAndChecksItsMargin) {
   const LabelledBox box = labelled_box();  // 40 x 24 x 24 mm
   StockOptions stock;

@@ -222,19 +222,25 @@ TEST(RemovalHeights, BandsSinkIntoThickFloorsOnlyAndFreeTheSpaceAboveTheStock) {
   FabricationOptions options;
   options.grid_spacing = 0.2;
   const RemovalDomain domain = open_domain(15, -20, 20, -10);
-  // A thick slab: under its floor the band reaches floor_sink down; a thin one: half its
-  // thickness at most.
+  // A thick slab: under its floor the band reaches floor_sink down at the border and
+  // floor_sink_slope deeper per mm away from it; a thin one: half its thickness at most.
   const Mesh thick = test::make_subdivided_box(Vec3(-5, -5, -3), Vec3(5, 5, 3), 4);
   const Mesh thin = test::make_subdivided_box(Vec3(-5, -5, -0.1), Vec3(5, 5, 0.1), 4);
   const HeightGrid a = removal_heights(thick, upward_faces(thick), {}, domain, options);
   const HeightGrid b = removal_heights(thin, upward_faces(thin), {}, domain, options);
+  FabricationOptions flat = options;
+  flat.floor_sink_slope = 0.0;
+  const HeightGrid a0 = removal_heights(thick, upward_faces(thick), {}, domain, flat);
   auto index_near = [](const HeightGrid& g, double x, double y) {
     const int i = static_cast<int>(std::lround((x - g.x0) / g.spacing)), j = static_cast<int>(std::lround((y - g.y0) / g.spacing));
     return static_cast<std::size_t>(i) + static_cast<std::size_t>(g.nx) * j;
   };
-  const std::size_t pa = index_near(a, 1.0, 1.0), pb = index_near(b, 1.0, 1.0);
+  const std::size_t pa = index_near(a, 1.0, 1.0), pb = index_near(b, 1.0, 1.0), edge = index_near(a, 4.8, 1.0);
   EXPECT_NEAR(a.z[pa], 3.0 - options.floor_offset, 1e-9);
-  EXPECT_NEAR(a.z_low[pa], a.z[pa] - options.floor_sink, 1e-9);
+  EXPECT_NEAR(a0.z_low[pa], a0.z[pa] - options.floor_sink, 1e-9) << "without the slope, floor_sink everywhere";
+  EXPECT_NEAR(a.z_low[pa], 0.0, 1e-9) << "4 mm from the border: down to the middle of the slab";
+  const double from_border = 5.0 - (a.x0 + a.spacing * static_cast<double>(edge % a.nx));  // the border sample is at x = 5
+  EXPECT_NEAR(a.z_low[edge], a.z[edge] - (options.floor_sink + options.floor_sink_slope * from_border), 0.02);
   EXPECT_NEAR(a.z_high[pa], a.z[pa] + options.surface_tolerance, 1e-9);
   EXPECT_NEAR(b.z_low[pb], 0.0, 1e-9) << "never past the middle of the slab";
   // With a stock, a column whose H lies above the stock may take any height above it, and a

@@ -40,7 +40,8 @@ struct FabricationOptions {
   double protect_offset = 0.05;      // mm > 0: surfaces of other charts that their own direction mills stay covered by this much stock
   double conflict_tolerance = 0.02;  // mm, below both offsets: a face counts as milled by a step when its centroid lies within this of the step's removal region
   double surface_tolerance = 0.01;   // mm, below floor_offset - conflict_tolerance: the removal solids' top stays this close to H where it shapes the part
-  double floor_sink = 0.5;           // mm >= 0: under chart floors the removal solids' top may sink this far into the part (never past half its thickness)
+  double floor_sink = 0.5;           // mm >= 0: under chart floors the removal solids' top may sink this far into the part at the chart's border (never past half its thickness)
+  double floor_sink_slope = 3.0;     // mm per mm >= 0: and this much deeper per mm away from the border, where no triangle reaching across the border can dip into a neighbouring chart (the deeper surface meets fewer faces of the part in the unions)
   double clearance_tolerance = 0.04; // mm >= 0: where the clearance decides H, the removal solids' top stays this close to it
   double clearance_step = 0.1;       // mm >= 0: each step in the milling order keeps this much more clearance than the one before; above 2 * clearance_tolerance their clearance surfaces never cross
   double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side
@@ -96,6 +97,7 @@ struct RemovalField {
   std::vector<double> floor;       // highest chart floor, mm (-inf where none)
   std::vector<double> under;       // highest part surface below the floor, mm (-inf where none)
   std::vector<double> ceiling;     // highest stock within a cell, mm (-inf where none); empty without a stock
+  std::vector<double> border_distance;  // horizontal distance to the nearest chart border, mm (+inf without one)
 };
 [[nodiscard]] RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces,
                                          const std::vector<int>& protected_faces, const RemovalDomain& domain,
@@ -103,6 +105,7 @@ struct RemovalField {
 // H for a step: the field and the clearance envelope of the whole part (options.clearance plus
 // domain.clearance_extra). The bands say how far a surface may stray from H: `surface_tolerance`
 // where walls and floors decide, `clearance_tolerance` where clearance or cover do, `floor_sink`
+// (plus `floor_sink_slope` times the distance to the chart border)
 // down into the part under the chart floors, and anything above the stock. Deterministic.
 [[nodiscard]] HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const RemovalDomain& domain,
                                          const FabricationOptions& options);

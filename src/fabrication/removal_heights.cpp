@@ -187,6 +187,7 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
   if (!(options.grid_spacing > 0.0) || !(options.clearance > 0.0) || !(options.wall_angle_deg >= 1.0 && options.wall_angle_deg <= 80.0))
     throw InputError("fabrication options: grid spacing and clearance must be positive and the wall angle in [1, 80] degrees");
   if (!(options.surface_tolerance >= 0.0) || !(options.clearance_tolerance >= 0.0) || !(options.floor_sink >= 0.0) ||
+      !(options.floor_sink_slope >= 0.0) ||
       !(options.clearance_step >= 0.0) || !(domain.clearance_extra >= 0.0))
     throw InputError("fabrication options: the tolerances, the floor sink and the clearance step must not be negative");
   if (!(domain.x_max > domain.x_min && domain.y_max > domain.y_min && domain.z_top > domain.z_bottom))
@@ -225,6 +226,9 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
       cone[p] = floor[p] - options.floor_offset;
       source[p] = Vec3(grid.x(i), grid.y(j), cone[p]);
     }
+  // And the distance to the border samples, spread the same way (a cone of slope 1 from z = 0).
+  std::vector<double> border(count, kInfinity);
+  std::vector<Vec3> border_source(count, Vec3::Zero());
   for (const auto& [u, v] : floor_border(part, floor_faces)) {
     const Vec3& a = part.vertices[u];
     const Vec3& b = part.vertices[v];
@@ -236,15 +240,21 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
       for (int j = j0; j <= j1; ++j)
         for (int i = i0; i <= i1; ++i) {
           const std::size_t p = grid.index(i, j);
-          const double candidate = q.z() + rise * std::hypot(grid.x(i) - q.x(), grid.y(j) - q.y());
+          const double d = std::hypot(grid.x(i) - q.x(), grid.y(j) - q.y());
+          const double candidate = q.z() + rise * d;
           if (candidate < cone[p]) {
             cone[p] = candidate;
             source[p] = q;
+          }
+          if (d < border[p]) {
+            border[p] = d;
+            border_source[p] = Vec3(q.x(), q.y(), 0.0);
           }
         }
     }
   }
   spread_cones(grid, rise, cone, source);
+  spread_cones(grid, 1.0, border, border_source);
 
   RemovalField field;
   field.under = surface_below(part, grid, floor);
@@ -275,6 +285,7 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
   }
   field.cone = std::move(cone);
   field.floor = floor;
+  field.border_distance = std::move(border);
   return field;
 }
 
@@ -314,9 +325,15 @@ HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const Re
       double hi = std::min(domain.z_top, z + tol);
       if (floor[p] > -kInfinity && z <= floor[p] - options.floor_offset) {
         // Under a floor the material of the part lies below: the surface may sink into it, at most
-        // floor_sink and never past the middle of the part's thickness there.
+        // floor_sink at the chart's border, deeper away from it, and never past the middle of the
+        // part's thickness there. Near the border a sunk surface would reach, between grid points,
+        // under the neighbouring chart's surface; farther in, sinking keeps the surface away from
+        // the part's faces, which the unions with the part then meet less often (kitten: the
+        // unions took 15% less time with a slope of 3 than with none).
         const double middle = under[p] > -kInfinity ? 0.5 * (floor[p] + under[p]) : z;
-        lo = std::max(lowest, std::min(lo, std::max(z - options.floor_sink, middle)));
+        const double away = field.border_distance[p];
+        const double sink = options.floor_sink + (options.floor_sink_slope > 0.0 ? options.floor_sink_slope * away : 0.0);
+        lo = std::max(lowest, std::min(lo, std::max(z - sink, middle)));
       }
       if (stock && ceiling[p] == -kInfinity) {
         lo = lowest, hi = domain.z_top;  // no stock in this column or next to it

@@ -41,7 +41,7 @@ struct FabricationOptions {
   double conflict_tolerance = 0.02;  // mm, below both offsets: a face counts as milled by a step when its centroid lies within this of the step's removal region
   double surface_tolerance = 0.01;   // mm, below floor_offset - conflict_tolerance: the removal solids' top stays this close to H where it shapes the part
   double floor_sink = 0.5;           // mm >= 0: under chart floors the removal solids' top may sink this far into the part at the chart's border (never past half its thickness)
-  double floor_sink_slope = 3.0;     // mm per mm >= 0: and this much deeper per mm away from the border, where no triangle reaching across the border can dip into a neighbouring chart (the deeper surface meets fewer faces of the part in the unions)
+  double floor_sink_slope = 6.0;     // mm per mm >= 0: and this much deeper per mm away from the border, where no triangle reaching across the border can dip into a neighbouring chart (the deeper surface meets fewer faces of the part in the unions)
   double clearance_tolerance = 0.04; // mm >= 0: where the clearance decides H, the removal solids' top stays this close to it
   double clearance_step = 0.1;       // mm >= 0: each step in the milling order keeps this much more clearance than the one before; above 2 * clearance_tolerance their clearance surfaces never cross
   double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side

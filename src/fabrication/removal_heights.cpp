@@ -329,7 +329,8 @@ HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const Re
         // part's thickness there. Near the border a sunk surface would reach, between grid points,
         // under the neighbouring chart's surface; farther in, sinking keeps the surface away from
         // the part's faces, which the unions with the part then meet less often (kitten: the
-        // unions took 15% less time with a slope of 3 than with none).
+        // unions took 15% less CPU with a slope of 3 than with none, 25% with 6; steeper slopes brought
+        // little more and began to raise the wrong-direction area: 1.77% at 6, 1.83% at 12, 1.99% at 25).
         const double middle = under[p] > -kInfinity ? 0.5 * (floor[p] + under[p]) : z;
         const double away = field.border_distance[p];
         const double sink = options.floor_sink + (options.floor_sink_slope > 0.0 ? options.floor_sink_slope * away : 0.0);

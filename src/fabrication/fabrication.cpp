@@ -267,7 +267,12 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   };
   struct WaitOnExit {  // no task may outlive the part it checks, whatever throws first
     tbb::task_group& tasks;
-    ~WaitOnExit() { tasks.wait(); }
+    ~WaitOnExit() {
+      try {
+        tasks.wait();
+      } catch (...) {  // check_part() reports the check's own failure; here another error is on its way
+      }
+    }
   } wait_on_exit{part_check};
   if (stock_mesh) {
     std::string why;

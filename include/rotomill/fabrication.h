@@ -187,7 +187,7 @@ struct FabricationPlan {
   FirstEnd first_end = FirstEnd::top;             // the end milled first (top or bottom)
   FloatRounding float_rounding;                   // totals over the step meshes, rounded for their STL files
   bool exact_chain = false;                       // the stock chain ran on exact coordinates (asked for, or rounding broke a solid)
-  std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (walls, order, solids, chain, unions, steps, float rounding, waste)
+  std::vector<std::pair<std::string, double>> timings;  // sub-stage -> seconds (checks and visibility, walls, order, solids and chain, unions, steps, float rounding, waste)
   double seconds = 0.0;
 };
 

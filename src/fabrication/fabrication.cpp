@@ -16,23 +16,23 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <exception>
 #include <functional>
-#include <cmath>
 #include <limits>
 #include <sstream>
 
 namespace rotomill {
 namespace {
 
-// Runs build(i) once for each i, on whichever thread asks first: get(i) waits for it (building it
-// itself if nobody has started), build_ahead(i) starts it unless somebody has. A build runs
+// Runs build(i) once for each i, on whichever thread asks first: build_or_wait(i) returns when it
+// is done (building it itself if nobody has started), build_ahead(i) builds it unless somebody has. A build runs
 // isolated, so that its own parallel loops never pick up a waiting task that needs the build.
 class OnceEach {
  public:
   OnceEach(std::size_t count, std::function<void(std::size_t)> build) : state_(count), failure_(count), build_(std::move(build)) {}
 
-  void get(std::size_t i) {
+  void build_or_wait(std::size_t i) {
     if (!claim(i)) wait(i);
     if (failure_[i]) std::rethrow_exception(failure_[i]);
   }
@@ -48,7 +48,7 @@ class OnceEach {
     try {
       tbb::this_task_arena::isolate([&] { build_(i); });
     } catch (...) {
-      failure_[i] = std::current_exception();  // get(i) rethrows it
+      failure_[i] = std::current_exception();  // build_or_wait(i) rethrows it
     }
     state_[i].store(kDone);
     state_[i].notify_all();
@@ -219,7 +219,6 @@ std::string step_name(int index, StepKind kind, double a_deg) {
 
 // The mold of the first end (paper 3.5.3): the stock's square section beyond that end's level,
 // minus the part, in the second end's frame, where it sits under the part.
-// The mold's solid in the second end's frame: the block around the first end, minus the part.
 Mesh mold_target(const Group& first, const Group& second, const Mesh& part, const StockShape& stock,
                  const FabricationOptions& options) {
   const double a = stock.half_length, r = stock.radius;
@@ -229,6 +228,7 @@ Mesh mold_target(const Group& first, const Group& second, const Mesh& part, cons
   return transformed(mesh_difference(box_mesh(lo, hi), part, "mold of the first end"), second.to_step);
 }
 
+// The mold's step, milled before the second end, around its solid (mold_target).
 FabricationStep make_mold(const Group& second, Mesh target, int index) {
   FabricationStep mold;
   mold.index = index;
@@ -434,7 +434,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
 
   // The stock chain (paper 3.5.3, stock_chain.cpp): result_i = part ∪ (stock ∩ K_0 ∩ ... ∩ K_i).
   auto removal_solid = [&](std::size_t i) -> const Mesh& {
-    solids.get(i);
+    solids.build_or_wait(i);
     return groups[sequence[i]].solid;
   };
   auto step_what = [&](std::size_t i, const char* operation) {

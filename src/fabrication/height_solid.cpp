@@ -84,24 +84,13 @@ class Network {
       }
       return v;
     };
-    struct Item {
-      Point2i a, b;
-      int level;
-    };
-    std::vector<Item> stack{{{n_, n_}, {0, 0}, 0}, {{0, 0}, {n_, n_}, 0}};
-    while (!stack.empty()) {
-      const Item item = stack.back();
-      stack.pop_back();
-      const Point2i c = corner(item.a, item.b);
-      if (item.level <= last_ && split_[index(midpoint(item.a, item.b))]) {
-        stack.push_back({item.b, c, item.level + 1});
-        stack.push_back({c, item.a, item.level + 1});
-        continue;
-      }
-      Face f{vertex_of(item.a), vertex_of(item.b), vertex_of(c)};
-      if (cross(item.a, item.b, c) < 0) std::swap(f[1], f[2]);
-      top.faces.push_back(f);
-    }
+    walk([&](Point2i a, Point2i b, int level) { return level <= last_ && split_[index(midpoint(a, b))]; },
+         [&](Point2i a, Point2i b, int) {
+           const Point2i c = corner(a, b);
+           Face f{vertex_of(a), vertex_of(b), vertex_of(c)};
+           if (cross(a, b, c) < 0) std::swap(f[1], f[2]);
+           top.faces.push_back(f);
+         });
     return top;
   }
 
@@ -121,10 +110,11 @@ class Network {
   }
   [[nodiscard]] double high(std::size_t p) const { return grid_.z_high.empty() ? grid_.z[p] : grid_.z_high[p]; }
 
-  // Calls visit(a, b) for the hypotenuse (a, b) of every hierarchy triangle of a level, depth
-  // first from the square's two halves (a child of (a, b) is (b, c) or (c, a), c its corner).
-  template <class Visit>
-  void for_each_triangle(int level, Visit&& visit) const {
+  // Depth first through the hierarchy from the square's two halves: a triangle (hypotenuse a, b)
+  // for which descend(a, b, level) holds is replaced by its children (b, c) and (c, a), c its
+  // corner; every other one is passed to leaf(a, b, level).
+  template <class Descend, class Leaf>
+  void walk(Descend&& descend, Leaf&& leaf) const {
     struct Item {
       Point2i a, b;
       int level;
@@ -133,14 +123,20 @@ class Network {
     while (!stack.empty()) {
       const Item item = stack.back();
       stack.pop_back();
-      if (item.level == level) {
-        visit(item.a, item.b);
+      if (!descend(item.a, item.b, item.level)) {
+        leaf(item.a, item.b, item.level);
         continue;
       }
       const Point2i c = corner(item.a, item.b);
       stack.push_back({item.b, c, item.level + 1});
       stack.push_back({c, item.a, item.level + 1});
     }
+  }
+
+  // Calls visit(a, b) for the hypotenuse (a, b) of every hierarchy triangle of a level.
+  template <class Visit>
+  void for_each_triangle(int level, Visit&& visit) const {
+    walk([level](Point2i, Point2i, int l) { return l < level; }, [&](Point2i a, Point2i b, int) { visit(a, b); });
   }
 
   // Whether the plane through the triangle's corners leaves the band of a grid point in it

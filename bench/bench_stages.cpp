@@ -11,7 +11,8 @@
 //
 // With --fabrication it plans each model once up to the charts (--segment-only), then times the
 // fabrication stage alone --runs times on those charts, each run next to the visibility_120
-// baseline: "<model> <faces> fabrication_only <median>", "fabrication_only_runs <all, sorted>" and
+// baseline: "<model> <faces> fabrication_only <median>", "fabrication_only_runs <all, sorted>",
+// "fabrication_only_cpu <median CPU seconds of the process, all threads>" and
 // "fabrication_only_vs_visibility_120 <ratio of the medians>". Faster to repeat than --pipeline.
 //
 // Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--fabrication] [model.obj ...]   (default: ../shared/models)
@@ -68,12 +69,14 @@ void time_fabrication(const std::filesystem::path& path, int runs, const std::ve
   StockOptions stock = defaults.stock;  // as the pipeline does: the restored part may stray by its distance
   stock.margin = std::max(0.0, stock.margin - charts.restored_distance.hausdorff);
   const VisibilityScene scene(charts.working);
-  std::vector<double> fabrication, baseline;
+  std::vector<double> fabrication, cpu, baseline;
   for (int run = 0; run < runs; ++run) {
     baseline.push_back(seconds_of([&] { (void)scene.visible_faces(directions); }));
-    fabrication.push_back(seconds_of([&] {
-      (void)plan_fabrication(charts.restored, charts.face_label, charts.charts, defaults.segmentation.side_directions, stock,
-                             defaults.fabrication, nullptr, nullptr);
+    cpu.push_back(bench::cpu_seconds_of([&] {
+      fabrication.push_back(seconds_of([&] {
+        (void)plan_fabrication(charts.restored, charts.face_label, charts.charts, defaults.segmentation.side_directions,
+                               stock, defaults.fabrication, nullptr, nullptr);
+      }));
     }));
   }
   const int faces = charts.model.num_faces();
@@ -81,7 +84,8 @@ void time_fabrication(const std::filesystem::path& path, int runs, const std::ve
   std::sort(fabrication.begin(), fabrication.end());
   std::printf("%s %d fabrication_only_runs", name.c_str(), faces);
   for (double t : fabrication) std::printf(" %.3f", t);
-  std::printf("\n%s %d fabrication_only_vs_visibility_120 %.2f\n", name.c_str(), faces, median(fabrication) / median(baseline));
+  std::printf("\n%s %d fabrication_only_cpu %.4f\n", name.c_str(), faces, median(cpu));
+  std::printf("%s %d fabrication_only_vs_visibility_120 %.2f\n", name.c_str(), faces, median(fabrication) / median(baseline));
 }
 
 }  // namespace

@@ -305,30 +305,31 @@ TEST(ConflictOrder, FollowsEquationEightAndItsTieBreak) {
   EXPECT_EQ(conflict_order(cross), (std::vector<int>{0, 1}));
 }
 
-// A box labelled by its face normals: +Z, +Y, -Z, -Y are the side labels 0..3 (N = 4), +-X the ends.
-struct LabelledBox {
+// A part labelled by its face normals, N = 4: +Z, +Y, -Z, -Y are the side labels 0..3, +-X the ends.
+struct LabelledPart {
   Mesh mesh;
   std::vector<int> labels;
   std::vector<Chart> charts;
 };
 
-LabelledBox labelled_box() {
-  LabelledBox box;
-  box.mesh = test::make_subdivided_box(Vec3(-20, -12, -12), Vec3(20, 12, 12), 6);
-  const std::vector<Vec3> normals = face_normals(box.mesh);
+LabelledPart labelled_by_normals(Mesh mesh) {
+  LabelledPart part;
+  part.mesh = std::move(mesh);
   const std::vector<Vec3> dirs = label_directions(4);
-  for (const Vec3& n : normals) {
+  for (const Vec3& n : face_normals(part.mesh)) {
     int best = 0;
     for (int l = 1; l < 6; ++l)
       if (n.dot(dirs[l]) > n.dot(dirs[best])) best = l;
-    box.labels.push_back(best);
+    part.labels.push_back(best);
   }
-  box.charts = charts_of(box.mesh, face_adjacency(box.mesh), box.labels, 4);
-  return box;
+  part.charts = charts_of(part.mesh, face_adjacency(part.mesh), part.labels, 4);
+  return part;
 }
 
+LabelledPart labelled_box() { return labelled_by_normals(test::make_subdivided_box(Vec3(-20, -12, -12), Vec3(20, 12, 12), 6)); }
+
 TEST(PlanFabrication, BoxGivesFourSidesTwoEndsAndAMold) {
-  const LabelledBox box = labelled_box();
+  const LabelledPart box = labelled_box();
   StockOptions stock;  // 60 x 100 mm
   FabricationOptions options;
   options.grid_spacing = 0.5;
@@ -372,8 +373,62 @@ TEST(PlanFabrication, BoxGivesFourSidesTwoEndsAndAMold) {
   EXPECT_LT(plan.waste_volume, 0.01 * plan.model_volume);
 }
 
+// A side step clears around the part only along its length, so its clearance ends in a cliff
+// across the stock at each end. Each later side step stops two grid cells further inside the
+// part's ends (the cliffs never share a cell, which made corefinement slow), but never beyond
+// the end regions' levels: the end steps clear everything beyond those, so the part comes out
+// as clean as before. A capsule's round ends leave room for the stagger (a box's flat ends none).
+TEST(PlanFabrication, SideStepsStopClearingStaggeredInsideTheEndRegions) {
+  const LabelledPart capsule = labelled_by_normals(test::make_capsule(Vec3::UnitX(), 10.0, 30.0, 32, 8));
+  const int top = 4, bottom = 5;  // labels of +X and -X
+  StockOptions stock;
+  FabricationOptions options;
+  options.grid_spacing = 0.5;
+  const FabricationPlan plan = plan_fabrication(capsule.mesh, capsule.labels, capsule.charts, 4, stock, options);
+  // The end regions' levels: the innermost x on their borders.
+  const BoundingBox box = bounding_box(capsule.mesh);
+  const auto adjacency = face_adjacency(capsule.mesh);
+  double top_level = box.max.x(), bottom_level = box.min.x();
+  for (int f = 0; f < capsule.mesh.num_faces(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int g = adjacency[f][k];
+      const int label = capsule.labels[f];
+      if (g < 0 || capsule.labels[g] == label || (label != top && label != bottom)) continue;
+      for (int v : {capsule.mesh.faces[f][k], capsule.mesh.faces[f][(k + 1) % 3]}) {
+        const double x = capsule.mesh.vertices[v].x();
+        if (label == top) top_level = std::min(top_level, x);
+        else bottom_level = std::max(bottom_level, x);
+      }
+    }
+  ASSERT_GT(box.max.x() - top_level, 2.0) << "the capsule's caps leave room";
+  std::vector<const FabricationStep*> sides;
+  for (const FabricationStep& s : plan.steps)
+    if (s.kind == StepKind::side) sides.push_back(&s);
+  ASSERT_EQ(sides.size(), 4u);
+  const double positions = static_cast<double>(sides.size() - 1);
+  const double top_stagger = std::min(2.0 * options.grid_spacing, (box.max.x() - top_level) / positions);
+  const double bottom_stagger = std::min(2.0 * options.grid_spacing, (bottom_level - box.min.x()) / positions);
+  for (std::size_t i = 0; i < sides.size(); ++i) {
+    EXPECT_NEAR(sides[i]->clearing_x_min, box.min.x() + bottom_stagger * static_cast<double>(i), 1e-9) << sides[i]->name;
+    EXPECT_NEAR(sides[i]->clearing_x_max, box.max.x() - top_stagger * static_cast<double>(i), 1e-9) << sides[i]->name;
+  }
+  EXPECT_GE(sides.back()->clearing_x_max, top_level - 1e-9);
+  EXPECT_LE(sides.back()->clearing_x_min, bottom_level + 1e-9);
+  for (const FabricationStep& s : plan.steps) {
+    std::string problem;
+    EXPECT_TRUE(is_valid_solid(s.target, &problem)) << s.name << ": " << problem;
+    if (s.kind != StepKind::side) {
+      EXPECT_EQ(s.clearing_x_min, s.clearing_x_max) << s.name;
+    }
+  }
+  EXPECT_NEAR(plan.unmilled_area, 0.0, 1e-9);
+  // Nothing more is left on the part than the wedges along the chart borders.
+  EXPECT_GE(plan.waste_volume, -1e-6);
+  EXPECT_LT(plan.waste_volume, 0.01 * plan.model_volume);
+}
+
 TEST(PlanFabrication, RoundedAndExactBooleansAgreeOnTheBox) {
-  const LabelledBox box = labelled_box();
+  const LabelledPart box = labelled_box();
   StockOptions stock;
   FabricationOptions options;
   options.grid_spacing = 0.5;
@@ -493,7 +548,7 @@ TEST(FloatRounding, OnlyRoundsAWellShapedSolid) {
 }
 
 TEST(PlanFabrication, RejectsAPartThatDoesNotFitTheStock) {
-  const LabelledBox box = labelled_box();
+  const LabelledPart box = labelled_box();
   StockOptions stock;
   stock.diameter = 30.0;  // the box's corners are 17 mm from the axis
   EXPECT_THROW((void)plan_fabrication(box.mesh, box.labels, box.charts, 4, stock, {}), InfeasibleError);
@@ -502,7 +557,7 @@ TEST(PlanFabrication, RejectsAPartThatDoesNotFitTheStock) {
 // The part's check runs alongside the visibility: its failure must still come out as the error,
 // after the tasks have ended.
 TEST(PlanFabrication, RejectsAPartThatIntersectsItself) {
-  LabelledBox box = labelled_box();
+  LabelledPart box = labelled_box();
   // The vertex nearest the centre of the +Z face pushed through the -Z face: its faces cross it.
   int centre = 0;
   for (int v = 0; v < box.mesh.num_vertices(); ++v)
@@ -517,7 +572,7 @@ TEST(PlanFabrication, RejectsAPartThatIntersectsItself) {
 }
 
 TEST(PlanFabrication, StartsFromAStockMeshAndChecksItsMargin) {
-  const LabelledBox box = labelled_box();  // 40 x 24 x 24 mm
+  const LabelledPart box = labelled_box();  // 40 x 24 x 24 mm
   StockOptions stock;
   FabricationOptions options;
   options.grid_spacing = 0.5;

@@ -405,6 +405,25 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   if (first_group >= 0) sequence.push_back(first_group);
   if (second_group >= 0) sequence.push_back(second_group);
 
+  // Staggered clearing ends. A side step clears only along the part's length, so its clearance
+  // ends in a cliff across the stock at each end of the part. At the same x for every side step,
+  // these near-vertical sheets lie within a grid cell of each other and the bounding boxes of their
+  // faces overlap everywhere (kitten: two thirds of the chain's box overlaps), which corefinement
+  // pays for pair by pair. The step at position i of the order therefore stops its clearing i * 2
+  // cells inside the part's ends: the cliffs of two steps are then two cells apart and their boxes
+  // disjoint. The end steps clear all the stock beyond their end region's level anyway, so the
+  // stagger stays between the part's end and that level (without an end step at that end, no stagger).
+  double stagger_bottom = 0.0, stagger_top = 0.0;  // mm per position in the order
+  if (side_order.size() > 1) {
+    const double most = 2.0 * options.grid_spacing;
+    const double positions = static_cast<double>(side_order.size() - 1);
+    for (int k : end_groups) {
+      const double level = groups[k].domain.clear_floor + options.clearance;  // in the end's frame: z = +x (top), -x (bottom)
+      if (groups[k].kind == StepKind::top) stagger_top = std::clamp((box.max.x() - level) / positions, 0.0, most);
+      else stagger_bottom = std::clamp((-level - box.min.x()) / positions, 0.0, most);
+    }
+  }
+
   // The removal solids, now that the order is known. Nested clearances: each step keeps
   // clearance_step more clearance than the one before, so that the clearance surfaces of two
   // steps over the same region are offsets of the part at different distances, which never cross
@@ -413,6 +432,10 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   auto build_solid = [&](std::size_t i) {
     Group& g = groups[sequence[i]];
     g.domain.clearance_extra = options.clearance_step * static_cast<double>(i);
+    if (g.kind == StepKind::side) {
+      g.domain.clear_x_min += static_cast<double>(i) * stagger_bottom;
+      g.domain.clear_x_max -= static_cast<double>(i) * stagger_top;
+    }
     const HeightSolid kept = height_grid_solid(removal_heights(g.field, transformed(part, g.to_step), g.domain, options),
                                                g.domain.z_bottom);
     g.field = {};
@@ -486,6 +509,10 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     plan.wrong_direction_area += step.wrong_direction_area;
     const double result_volume = signed_volume(results[i]);
     step.clearance = options.clearance + g.domain.clearance_extra;
+    if (g.kind == StepKind::side) {  // side frames keep machine x
+      step.clearing_x_min = g.domain.clear_x_min;
+      step.clearing_x_max = g.domain.clear_x_max;
+    }
     step.volume_removed = previous_volume - result_volume;
     step.stock = transformed(previous, g.to_step);
     step.target = transformed(results[i], g.to_step);

@@ -24,6 +24,7 @@
 
 using namespace rotomill;
 using rotomill::test::make_box;
+using rotomill::test::make_sphere;
 namespace fs = std::filesystem;
 
 namespace {
@@ -139,6 +140,32 @@ TEST(Simulation, DropCutterContactsOnASquare) {
   ramp.faces = {{0, 1, 2}, {0, 2, 3}};
   drop_cutter(ramp, ball, tip);
   EXPECT_NEAR(node(1.0, 1.0), 0.5 + 0.5 * (std::sqrt(1.25) - 1.0), 1e-9);
+}
+
+TEST(Simulation, DropCutterComputesOnlyTheFlaggedNodes) {
+  // A sphere: every node the ball can reach has a contact; flagging every third node must give
+  // those nodes exactly the values of the full run and leave the others as they were.
+  const Mesh sphere = make_sphere(Vec3(0, 0, 0), 2.0, 24, 12);
+  Tool ball;
+  ball.diameter = 1.0;
+  HeightMap full = make_height_map(-3, 3, -3, 3, 0.1);
+  drop_cutter(sphere, ball, full);
+  HeightMap some = make_height_map(-3, 3, -3, 3, 0.1);
+  const double untouched = -123.0;
+  std::fill(some.z.begin(), some.z.end(), untouched);
+  std::vector<char> nodes(some.z.size(), 0);
+  for (std::size_t p = 0; p < nodes.size(); p += 3) nodes[p] = 1;
+  drop_cutter(sphere, ball, some, &nodes);
+  int reached = 0;
+  for (std::size_t p = 0; p < nodes.size(); ++p) {
+    if (nodes[p]) {
+      EXPECT_EQ(some.z[p], full.z[p]) << p;
+      reached += full.z[p] > HeightMap::empty;
+    } else {
+      EXPECT_EQ(some.z[p], untouched) << p;
+    }
+  }
+  EXPECT_GT(reached, 300);
 }
 
 TEST(Simulation, BoxFromFourSidesAndTwoEndsWithAFlatTool) {

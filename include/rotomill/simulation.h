@@ -68,8 +68,9 @@ struct HeightMap {
 // Drop-cutter: sets every node of `tip` to the lowest tool-tip height at which the cutter (with
 // its shank going up) touches but does not penetrate any triangle of `target` (exact vertex, edge
 // and facet contacts; the triangles are bucketed on the grid so each node tests only nearby ones).
-// Nodes that no triangle can reach stay HeightMap::empty. `target` is in the grid's frame.
-void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip);
+// Nodes that no triangle can reach stay HeightMap::empty. `target` is in the grid's frame. With
+// `nodes` (one flag per node), only the flagged nodes are computed; the others keep their value.
+void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip, const std::vector<char>* nodes = nullptr);
 
 // Swept surface: at each node, the lowest height of the cutter's lower surface over all tool
 // positions on the grid (erosion of `tip` by the cutter profile). Everything above it is removed.

@@ -122,7 +122,7 @@ void spread_cones(const Grid& grid, double rise, std::vector<double>& height, st
 // exactly `clearance` from the part in space; -inf where no face is near. It is the smooth offset
 // surface of the part, which the adaptive removal solid takes with few triangles, and offsets of
 // different radii never cross.
-std::vector<double> clearance_envelope(const Mesh& part, const Grid& grid, double clearance) {
+std::vector<double> clearance_envelope(const Mesh& part, const Grid& grid, double clearance, const std::vector<char>& wanted) {
   HeightMap tip;
   tip.x0 = grid.x0;
   tip.y0 = grid.y0;
@@ -133,10 +133,11 @@ std::vector<double> clearance_envelope(const Mesh& part, const Grid& grid, doubl
   Tool ball;
   ball.shape = CutterShape::ball;
   ball.diameter = 2.0 * clearance;
-  drop_cutter(part, ball, tip);
+  drop_cutter(part, ball, tip, &wanted);
   std::vector<double> centre(tip.z.size(), -kInfinity);
   for (std::size_t p = 0; p < tip.z.size(); ++p)
-    if (tip.z[p] > HeightMap::empty) centre[p] = tip.z[p] + clearance;
+    if (!wanted[p]) centre[p] = kInfinity;
+    else if (tip.z[p] > HeightMap::empty) centre[p] = tip.z[p] + clearance;
   return centre;
 }
 
@@ -302,7 +303,19 @@ HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const Re
   const std::vector<double>& under = field.under;
   const std::vector<double>& ceiling = field.ceiling;
   const bool stock = !ceiling.empty();
-  const std::vector<double> clear = clearance_envelope(part, grid, options.clearance + domain.clearance_extra);
+  // The clearance can only decide where it lies below the walls and floors: not over the step's
+  // own chart floors (a ball resting on the part has its centre at least its radius above the
+  // highest surface in its column, and the floors are that surface less floor_offset), not
+  // outside the columns it clears, and not where the walls already lie below its floor. The ball
+  // is dropped only onto the other columns; the rest keep +inf (no clearance).
+  std::vector<char> wanted(count, 0);
+  for (int j = 0; j < grid.ny; ++j)
+    for (int i = 0; i < grid.nx; ++i) {
+      const std::size_t p = grid.index(i, j);
+      const double x = grid.x(i);
+      wanted[p] = x >= domain.clear_x_min && x <= domain.clear_x_max && floor[p] == -kInfinity && cone[p] > domain.clear_floor;
+    }
+  const std::vector<double> clear = clearance_envelope(part, grid, options.clearance + domain.clearance_extra, wanted);
   HeightGrid out{grid.x0, grid.y0, h, grid.nx, grid.ny, std::vector<double>(count), std::vector<double>(count), std::vector<double>(count)};
   const double lowest = domain.z_bottom + std::max(1.0, h);  // keeps the solid's top above its bottom
   // A surface above the stock stays this far above it, so that the two never touch.

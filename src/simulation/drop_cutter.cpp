@@ -171,8 +171,9 @@ std::vector<Triangle> make_triangles(const Mesh& mesh) {
 
 }  // namespace
 
-void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip) {
+void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip, const std::vector<char>* nodes) {
   assert(tip.nx > 0 && tip.ny > 0 && tip.z.size() == static_cast<std::size_t>(tip.nx) * tip.ny);
+  assert(!nodes || nodes->size() == tip.z.size());
   // Contacts within 1e-9 mm of the cutter's side count as touching, so that exact tangencies
   // (a flat end beside a wall it must not cut) do not depend on rounding.
   const double r = tool.radius() + 1e-9;
@@ -208,15 +209,24 @@ void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip) {
   tbb::parallel_for(tbb::blocked_range<int>(0, tx * ty), [&](const tbb::blocked_range<int>& range) {
     std::vector<int> local;
     for (int tile = range.begin(); tile != range.end(); ++tile) {
+      const int ti = tile % tx, tj = tile / tx;
+      const int i_end = std::min(tip.nx, (ti + 1) * kTile), j_end = std::min(tip.ny, (tj + 1) * kTile);
+      auto wanted = [&](int i, int j) {
+        return !nodes || (*nodes)[static_cast<std::size_t>(i) + static_cast<std::size_t>(tip.nx) * j];
+      };
+      bool any = false;
+      for (int j = tj * kTile; j < j_end && !any; ++j)
+        for (int i = ti * kTile; i < i_end && !any; ++i) any = wanted(i, j);
+      if (!any) continue;
       local.assign(items.begin() + start[tile], items.begin() + start[tile + 1]);
       // Highest first: a triangle cannot lift the tip above its highest vertex, so stop early.
       std::sort(local.begin(), local.end(), [&](int p, int q) {
         return tris[p].zmax != tris[q].zmax ? tris[p].zmax > tris[q].zmax : p < q;
       });
-      const int ti = tile % tx, tj = tile / tx;
-      for (int j = tj * kTile; j < std::min(tip.ny, (tj + 1) * kTile); ++j) {
+      for (int j = tj * kTile; j < j_end; ++j) {
         const double py = tip.y(j);
-        for (int i = ti * kTile; i < std::min(tip.nx, (ti + 1) * kTile); ++i) {
+        for (int i = ti * kTile; i < i_end; ++i) {
+          if (!wanted(i, j)) continue;
           const double px = tip.x(i);
           double best = kNone;
           for (const int id : local) {

@@ -9,7 +9,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <sstream>
 #include <utility>
 
@@ -63,17 +62,23 @@ std::vector<double> floor_envelope(const Mesh& part, const std::vector<int>& flo
   return top;
 }
 
-// Edges of the floor faces that no other floor face shares: the chart borders.
+// Edges of the floor faces that no other floor face shares: the chart borders, in ascending order.
 std::vector<std::pair<int, int>> floor_border(const Mesh& part, const std::vector<int>& floor_faces) {
-  std::map<std::pair<int, int>, int> count;
+  std::vector<std::pair<int, int>> edges;
+  edges.reserve(3 * floor_faces.size());
   for (int f : floor_faces)
     for (int k = 0; k < 3; ++k) {
       const int u = part.faces[f][k], v = part.faces[f][(k + 1) % 3];
-      ++count[{std::min(u, v), std::max(u, v)}];
+      edges.emplace_back(std::min(u, v), std::max(u, v));
     }
+  std::sort(edges.begin(), edges.end());
   std::vector<std::pair<int, int>> border;
-  for (const auto& [edge, n] : count)
-    if (n == 1) border.push_back(edge);
+  for (std::size_t a = 0; a < edges.size();) {
+    std::size_t b = a + 1;
+    while (b < edges.size() && edges[b] == edges[a]) ++b;
+    if (b - a == 1) border.push_back(edges[a]);
+    a = b;
+  }
   return border;
 }
 
@@ -219,7 +224,7 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
   // Cone apexes: the floor itself, slightly inside the part, and samples along the chart borders.
   std::vector<double> cone(count, kInfinity);
   std::vector<Vec3> source(count, Vec3::Zero());
-  const std::vector<double> floor = floor_envelope(part, floor_faces, grid);
+  std::vector<double> floor = floor_envelope(part, floor_faces, grid);
   for (int j = 0; j < grid.ny; ++j)
     for (int i = 0; i < grid.nx; ++i) {
       const std::size_t p = grid.index(i, j);
@@ -241,7 +246,8 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
       for (int j = j0; j <= j1; ++j)
         for (int i = i0; i <= i1; ++i) {
           const std::size_t p = grid.index(i, j);
-          const double d = std::hypot(grid.x(i) - q.x(), grid.y(j) - q.y());
+          const double dx = grid.x(i) - q.x(), dy = grid.y(j) - q.y();
+          const double d = std::sqrt(dx * dx + dy * dy);
           const double candidate = q.z() + rise * d;
           if (candidate < cone[p]) {
             cone[p] = candidate;
@@ -267,14 +273,17 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
     std::vector<int> all(stock->num_faces());
     for (int f = 0; f < stock->num_faces(); ++f) all[f] = f;
     const std::vector<double> stock_top = floor_envelope(*stock, all, grid);
+    // The highest of the 3 x 3 grid points around, as two passes of three.
+    std::vector<double> across(count, -kInfinity);
+    for (int j = 0; j < grid.ny; ++j)
+      for (int i = 0; i < grid.nx; ++i) {
+        double& c = across[grid.index(i, j)];
+        for (int ni = std::max(0, i - 1); ni <= std::min(grid.nx - 1, i + 1); ++ni) c = std::max(c, stock_top[grid.index(ni, j)]);
+      }
     for (int j = 0; j < grid.ny; ++j)
       for (int i = 0; i < grid.nx; ++i) {
         double& c = ceiling[grid.index(i, j)];
-        for (int dj = -1; dj <= 1; ++dj)
-          for (int di = -1; di <= 1; ++di) {
-            const int ni = i + di, nj = j + dj;
-            if (ni >= 0 && nj >= 0 && ni < grid.nx && nj < grid.ny) c = std::max(c, stock_top[grid.index(ni, nj)]);
-          }
+        for (int nj = std::max(0, j - 1); nj <= std::min(grid.ny - 1, j + 1); ++nj) c = std::max(c, across[grid.index(i, nj)]);
       }
   }
 
@@ -285,7 +294,7 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
     field.walls.z[p] = std::clamp(std::max(cone[p], covered), lowest, domain.z_top);
   }
   field.cone = std::move(cone);
-  field.floor = floor;
+  field.floor = std::move(floor);
   field.border_distance = std::move(border);
   return field;
 }

@@ -312,19 +312,24 @@ HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const Re
   const std::vector<double>& under = field.under;
   const std::vector<double>& ceiling = field.ceiling;
   const bool stock = !ceiling.empty();
-  // The clearance can only decide where it lies below the walls and floors: not over the step's
-  // own chart floors (a ball resting on the part has its centre at least its radius above the
-  // highest surface in its column, and the floors are that surface less floor_offset), not
-  // outside the columns it clears, and not where the walls already lie below its floor. The ball
-  // is dropped only onto the other columns; the rest keep +inf (no clearance).
+  // The clearance decides H only where it lies below the walls and above the cover. A ball resting
+  // on the part has its centre at least its radius above the highest surface of its column, which
+  // is at least the step's own floor and the cover there: where the walls are no higher than that
+  // (over the step's own chart floors, for one), or no higher than the clearing floor or the cover,
+  // or outside the columns the step clears, the clearance cannot decide. The ball is dropped only
+  // onto the other columns; the rest keep +inf (no clearance), which gives the same H and bands.
+  const double radius = options.clearance + domain.clearance_extra;
   std::vector<char> wanted(count, 0);
   for (int j = 0; j < grid.ny; ++j)
     for (int i = 0; i < grid.nx; ++i) {
       const std::size_t p = grid.index(i, j);
       const double x = grid.x(i);
-      wanted[p] = x >= domain.clear_x_min && x <= domain.clear_x_max && floor[p] == -kInfinity && cone[p] > domain.clear_floor;
+      const double highest_surface = std::max(floor[p], cover[p]);  // a lower bound; -inf where neither
+      const double covered = cover[p] == -kInfinity ? -kInfinity : cover[p] + options.protect_offset;
+      wanted[p] = x >= domain.clear_x_min && x <= domain.clear_x_max && cone[p] > domain.clear_floor &&
+                  cone[p] > highest_surface + radius && cone[p] > covered;
     }
-  const std::vector<double> clear = clearance_envelope(part, grid, options.clearance + domain.clearance_extra, wanted);
+  const std::vector<double> clear = clearance_envelope(part, grid, radius, wanted);
   HeightGrid out{grid.x0, grid.y0, h, grid.nx, grid.ny, std::vector<double>(count), std::vector<double>(count), std::vector<double>(count)};
   const double lowest = domain.z_bottom + std::max(1.0, h);  // keeps the solid's top above its bottom
   // A surface above the stock stays this far above it, so that the two never touch.

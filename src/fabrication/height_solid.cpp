@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace rotomill {
 namespace {
@@ -29,6 +30,10 @@ Point2i corner(Point2i a, Point2i b) {
 
 // Violations below this are rounding, mm.
 constexpr double kRounding = 1e-9;
+// A slack bound at least this large spares the scan: far above the rounding of the bound's own
+// arithmetic, so the decision is the scan's, mm.
+constexpr double kSlackMargin = 1e-7;
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Largest jitter of a banded vertex off the middle of its band, mm: far below any tolerance of the
 // milling, far above the rounding error of the Booleans' interval filters.
 constexpr double kJitter = 1e-4;
@@ -61,13 +66,35 @@ class Network {
   // triangle splits whenever a descendant or its hypotenuse neighbour must: the result has no
   // T-junctions. A triangle whose split is already implied is not scanned at all. Within a level
   // the order does not matter: a flag only ever goes from 0 to 1.
+  //
+  // Most of the scanning went to coarse triangles over wide bands (the clearing floors, the space
+  // above the stock, the sunk floors), whose points every level below had scanned already. A
+  // triangle that does not split keeps a lower bound of its slack (how far its plane stays inside
+  // the bands, over its points) at its hypotenuse midpoint, the smaller of the two triangles that
+  // share it. The parent's plane differs from a child's by lambda * delta inside the child, with
+  // delta the parent's miss at its hypotenuse midpoint and lambda in [0, 1]: when the children's
+  // slack exceeds |delta| the parent cannot violate, and is not scanned. The decisions are those of
+  // the full scan (the bound keeps a margin far above the rounding of its arithmetic).
   void measure() {
+    slack_.assign(split_.size(), kInfinity);
     for (int level = last_; level >= 0; --level)
       for_each_triangle(level, [&](Point2i a, Point2i b) {
-        char& split = split_[index(midpoint(a, b))];
-        if (split) return;
+        const std::size_t m = index(midpoint(a, b));
+        if (split_[m]) return;
         const Point2i c = corner(a, b);
-        split = (level < last_ && (split_[index(midpoint(c, a))] || split_[index(midpoint(b, c))])) || violates(a, b, c);
+        double slack = -kInfinity;
+        if (level < last_) {
+          const std::size_t ca = index(midpoint(c, a)), bc = index(midpoint(b, c));
+          if (split_[ca] || split_[bc]) {
+            split_[m] = 1;
+            return;
+          }
+          const double delta = value(m) - 0.5 * (value(index(a)) + value(index(b)));
+          slack = std::min(slack_[ca], slack_[bc]) - std::abs(delta);
+        }
+        if (!(slack >= kSlackMargin)) slack = scan_slack(a, b, c);
+        if (slack < -kRounding) split_[m] = 1;
+        else slack_[m] = std::min(slack_[m], slack);
       });
   }
 
@@ -133,21 +160,43 @@ class Network {
     }
   }
 
-  // Calls visit(a, b) for the hypotenuse (a, b) of every hierarchy triangle of a level.
+  // Calls visit(a, b) for the hypotenuse (a, b) of every hierarchy triangle of a level, directly
+  // (walking down from the root for every level cost more than the levels' own work). Level 2m
+  // halves the squares of side n / 2^m along a diagonal (the main one where the square's indices
+  // add up to an even number, the other one elsewhere); level 2m + 1 splits them into four
+  // triangles about their centre, each with a side of the square as its hypotenuse. Each (a, b)
+  // is ordered so that corner(a, b) is the triangle's right angle, as the walk orders it.
   template <class Visit>
   void for_each_triangle(int level, Visit&& visit) const {
-    walk([level](Point2i, Point2i, int l) { return l < level; }, [&](Point2i a, Point2i b, int) { visit(a, b); });
+    const int m = level / 2, s = n_ >> m, squares = 1 << m;
+    for (int qj = 0; qj < squares; ++qj)
+      for (int qi = 0; qi < squares; ++qi) {
+        const int x0 = qi * s, y0 = qj * s, x1 = x0 + s, y1 = y0 + s;
+        if (level % 2 == 0) {
+          const Point2i p = (qi + qj) % 2 == 0 ? Point2i{x0, y0} : Point2i{x1, y0};
+          const Point2i q = (qi + qj) % 2 == 0 ? Point2i{x1, y1} : Point2i{x0, y1};
+          visit(q, p);
+          visit(p, q);
+        } else {  // counter-clockwise around the square: the centre lies to the left of each (b -> a)
+          visit(Point2i{x1, y0}, Point2i{x0, y0});
+          visit(Point2i{x1, y1}, Point2i{x1, y0});
+          visit(Point2i{x0, y1}, Point2i{x1, y1});
+          visit(Point2i{x0, y0}, Point2i{x0, y1});
+        }
+      }
   }
 
-  // Whether the plane through the triangle's corners leaves the band of a grid point in it
-  // (closed triangle) by more than rounding. Each row is scanned over the exact span where the
-  // three edge functions keep the triangle's sign, not over the bounding box (twice as many points).
-  [[nodiscard]] bool violates(Point2i a, Point2i b, Point2i c) const {
+  // How far the plane through the triangle's corners stays inside the bands of the grid points in
+  // it (closed triangle), the least over them; as soon as it is below -kRounding (a violation),
+  // that value. Each row is scanned over the exact span where the three edge functions keep the
+  // triangle's sign, not over the bounding box (twice as many points).
+  [[nodiscard]] double scan_slack(Point2i a, Point2i b, Point2i c) const {
     if (cross(a, b, c) < 0) std::swap(b, c);  // counter-clockwise from here on
     const std::int64_t det = cross(a, b, c);
     const double za = value(index(a)), zb = value(index(b)), zc = value(index(c));
     const int j0 = std::min({a.j, b.j, c.j}), j1 = std::max({a.j, b.j, c.j});
     const int i_min = std::min({a.i, b.i, c.i}), i_max = std::max({a.i, b.i, c.i});
+    double least = kInfinity;
     for (int j = j0; j <= j1; ++j) {
       // Edge (o, d) keeps q on its left when cross(o, d, q) = alpha * q.i + beta >= 0.
       int lo = i_min, hi = i_max;
@@ -164,10 +213,11 @@ class Network {
         const double s = (static_cast<double>(wa) * za + static_cast<double>(wb) * zb + static_cast<double>(wc) * zc) /
                          static_cast<double>(det);
         const std::size_t p = index(q);
-        if (s < low(p) - kRounding || s > high(p) + kRounding) return true;
+        least = std::min({least, s - low(p), high(p) - s});
+        if (least < -kRounding) return least;
       }
     }
-    return false;
+    return least;
   }
 
   static std::int64_t floor_div(std::int64_t x, std::int64_t y) {  // y > 0
@@ -179,6 +229,7 @@ class Network {
   int n_;
   int last_ = 0;
   std::vector<char> split_;  // per grid point: the triangles whose hypotenuse it halves must split
+  std::vector<double> slack_;  // per grid point: a lower bound of those triangles' slack, when they do not split
 };
 
 // S at every grid point, from the triangles of the top surface (vertices on grid points).

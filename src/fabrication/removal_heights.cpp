@@ -246,8 +246,7 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
       for (int j = j0; j <= j1; ++j)
         for (int i = i0; i <= i1; ++i) {
           const std::size_t p = grid.index(i, j);
-          const double dx = grid.x(i) - q.x(), dy = grid.y(j) - q.y();
-          const double d = std::sqrt(dx * dx + dy * dy);
+          const double d = std::hypot(grid.x(i) - q.x(), grid.y(j) - q.y());
           const double candidate = q.z() + rise * d;
           if (candidate < cone[p]) {
             cone[p] = candidate;

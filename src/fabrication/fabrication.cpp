@@ -331,6 +331,58 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     }
     return reached;
   };
+  std::vector<int> side_groups, end_groups;
+  for (int k = 0; k < static_cast<int>(groups.size()); ++k)
+    (groups[k].kind == StepKind::side ? side_groups : end_groups).push_back(k);
+  // Ends: the larger end region first unless asked otherwise.
+  int first_group = -1, second_group = -1;
+  {
+    int top = -1, bottom = -1;
+    for (int k : end_groups) (groups[k].kind == StepKind::top ? top : bottom) = k;
+    auto area_of = [&](int k) {
+      double s = 0.0;
+      if (k >= 0)
+        for (int f : groups[k].faces) s += areas[f];
+      return s;
+    };
+    bool top_first = options.first_end == FirstEnd::top ||
+                     (options.first_end == FirstEnd::larger && area_of(top) >= area_of(bottom));
+    if (top < 0) top_first = false;
+    if (bottom < 0) top_first = true;
+    first_group = top_first ? top : bottom;
+    second_group = top_first ? bottom : top;
+    plan.first_end = top_first ? FirstEnd::top : FirstEnd::bottom;
+  }
+  // The milling order: the sides first, in the order of their conflicts (known once their walls
+  // are), then the first and the second end.
+  std::vector<int> sequence(side_groups.size(), -1);
+  if (first_group >= 0) sequence.push_back(first_group);
+  if (second_group >= 0) sequence.push_back(second_group);
+  double stagger_bottom = 0.0, stagger_top = 0.0;  // mm per side position: the staggered clearing ends, below
+
+  // The removal solids, by position in the order. Nested clearances: each step keeps
+  // clearance_step more clearance than the one before, so that the clearance surfaces of two
+  // steps over the same region are offsets of the part at different distances, which never cross
+  // (crossing copies of one offset make the chain's Booleans cut them into countless pieces), and
+  // each lies above what the earlier steps left, which the Boolean then passes by.
+  auto build_solid = [&](std::size_t i) {
+    Group& g = groups[sequence[i]];
+    g.domain.clearance_extra = options.clearance_step * static_cast<double>(i);
+    if (g.kind == StepKind::side) {
+      g.domain.clear_x_min += static_cast<double>(i) * stagger_bottom;
+      g.domain.clear_x_max -= static_cast<double>(i) * stagger_top;
+    }
+    const HeightSolid kept = height_grid_solid(removal_heights(g.field, transformed(part, g.to_step), g.domain, options),
+                                               g.domain.z_bottom);
+    g.field = {};
+    g.heights = kept.surface;
+    g.solid = transformed(kept.solid, g.to_step.inverse());
+    // What the step really mills, for the accounting of each step.
+    g.reached = reached_faces(g, g.heights, visible[sequence[i]]);
+    if (progress) progress->advance();
+  };
+  OnceEach solids(sequence.size(), build_solid);
+
   // Four ticks a step: walls, solid, chain, union.
   if (progress) progress->start_bar(static_cast<long>(4 * groups.size()));
   tbb::parallel_for(std::size_t{0}, groups.size(), [&](std::size_t k) {
@@ -352,19 +404,20 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     const Mesh step_stock = transformed(stock.mesh, g.to_step);
     g.field = removal_field(step_part, g.faces, covered, g.domain, options, &step_stock);
     if (progress) progress->advance();
+    // The ends' places in the order do not depend on the sides' conflicts: their solids are built
+    // right away, on a core that the walls of the last sides would leave idle.
+    if (g.kind != StepKind::side)
+      solids.build_ahead(static_cast<std::size_t>(std::find(sequence.begin(), sequence.end(), static_cast<int>(k)) - sequence.begin()));
   });
   lap("walls");
 
-  // Which faces each step reaches, for the order: the clearance keeps every step away from the
+  // Which faces each side reaches, for the order: the clearance keeps every step away from the
   // faces it does not mill, so the walls, floors and cover alone decide.
-  for (std::size_t k = 0; k < groups.size(); ++k) groups[k].reached = reached_faces(groups[k], groups[k].field.walls, visible[k]);
+  for (int k : side_groups) groups[k].reached = reached_faces(groups[k], groups[k].field.walls, visible[k]);
 
   plan.surface_area = 0.0;
   for (double a : areas) plan.surface_area += a;
   // Conflict matrix of eq. 6 between the side groups, compared by label (spec 12.4).
-  std::vector<int> side_groups, end_groups;
-  for (int k = 0; k < static_cast<int>(groups.size()); ++k)
-    (groups[k].kind == StepKind::side ? side_groups : end_groups).push_back(k);
   const int n = static_cast<int>(side_groups.size());
   plan.conflicts.assign(n, std::vector<double>(n, 0.0));
   for (int c = 0; c < n; ++c) {
@@ -380,30 +433,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   const std::vector<int> side_order = conflict_order(plan.conflicts);
   plan.order_cost = order_cost(plan.conflicts, side_order);
 
-  // Ends: the larger end region first unless asked otherwise.
-  int first_group = -1, second_group = -1;
-  {
-    int top = -1, bottom = -1;
-    for (int k : end_groups) (groups[k].kind == StepKind::top ? top : bottom) = k;
-    auto area_of = [&](int k) {
-      double s = 0.0;
-      if (k >= 0)
-        for (int f : groups[k].faces) s += areas[f];
-      return s;
-    };
-    bool top_first = options.first_end == FirstEnd::top ||
-                     (options.first_end == FirstEnd::larger && area_of(top) >= area_of(bottom));
-    if (top < 0) top_first = false;
-    if (bottom < 0) top_first = true;
-    first_group = top_first ? top : bottom;
-    second_group = top_first ? bottom : top;
-    plan.first_end = top_first ? FirstEnd::top : FirstEnd::bottom;
-  }
   lap("order");
-  std::vector<int> sequence;
-  for (int c : side_order) sequence.push_back(side_groups[c]);
-  if (first_group >= 0) sequence.push_back(first_group);
-  if (second_group >= 0) sequence.push_back(second_group);
+  for (std::size_t c = 0; c < side_order.size(); ++c) sequence[c] = side_groups[side_order[c]];
 
   // Staggered clearing ends. A side step clears only along the part's length, so its clearance
   // ends in a cliff across the stock at each end of the part. At the same x for every side step,
@@ -413,7 +444,6 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   // cells inside the part's ends: the cliffs of two steps are then two cells apart and their boxes
   // disjoint. The end steps clear all the stock beyond their end region's level anyway, so the
   // stagger stays between the part's end and that level (without an end step at that end, no stagger).
-  double stagger_bottom = 0.0, stagger_top = 0.0;  // mm per position in the order
   if (side_order.size() > 1) {
     const double most = 2.0 * options.grid_spacing;
     const double positions = static_cast<double>(side_order.size() - 1);
@@ -424,30 +454,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     }
   }
 
-  // The removal solids, now that the order is known. Nested clearances: each step keeps
-  // clearance_step more clearance than the one before, so that the clearance surfaces of two
-  // steps over the same region are offsets of the part at different distances, which never cross
-  // (crossing copies of one offset make the chain's Booleans cut them into countless pieces), and
-  // each lies above what the earlier steps left, which the Boolean then passes by.
-  auto build_solid = [&](std::size_t i) {
-    Group& g = groups[sequence[i]];
-    g.domain.clearance_extra = options.clearance_step * static_cast<double>(i);
-    if (g.kind == StepKind::side) {
-      g.domain.clear_x_min += static_cast<double>(i) * stagger_bottom;
-      g.domain.clear_x_max -= static_cast<double>(i) * stagger_top;
-    }
-    const HeightSolid kept = height_grid_solid(removal_heights(g.field, transformed(part, g.to_step), g.domain, options),
-                                               g.domain.z_bottom);
-    g.field = {};
-    g.heights = kept.surface;
-    g.solid = transformed(kept.solid, g.to_step.inverse());
-    // What the step really mills, for the accounting of each step.
-    g.reached = reached_faces(g, g.heights, visible[sequence[i]]);
-    if (progress) progress->advance();
-  };
   // The chain (sequential) starts as soon as the first solid is made: the others are built ahead
   // of it by the other cores, or by the chain itself when it gets to one first.
-  OnceEach solids(sequence.size(), build_solid);
   tbb::task_group ahead;
   for (std::size_t i = 1; i < sequence.size(); ++i) ahead.run([&solids, i] { solids.build_ahead(i); });
   // The mold needs only the part and the first end: it is made alongside too.

@@ -37,14 +37,20 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
   std::vector<Mesh> envelope(n);
   std::vector<std::vector<Vec3>> mended(n);
   std::atomic<bool> broke{false};
+  // Each union task takes the oldest E_i not yet taken, whichever thread runs it: the thread that
+  // finishes the chain would otherwise take the newest first (its own tasks come last in, first
+  // out) and leave an older, larger union for last, on the other core.
+  std::atomic<std::size_t> next_union{0};
   tbb::task_group unions;
   try {
     Mesh current = stock;
     for (std::size_t i = 0; i < n && !broke; ++i) {
-      current = rounded_intersection(current, solid(i), what(i, "stock with the removal region"), &mended[i]);
+      const Mesh& si = solid(i);
+      current = rounded_intersection(current, si, what(i, "stock with the removal region"), &mended[i]);
       envelope[i] = current;
       if (progress) progress->advance();
-      unions.run([&, i] {
+      unions.run([&] {
+        const std::size_t i = next_union.fetch_add(1);
         if (!broke && !is_valid_after_rounding(envelope[i], mended[i])) broke = true;
         if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"));
         envelope[i] = Mesh{};
@@ -77,6 +83,7 @@ StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& so
   out.results.resize(n);
   std::vector<ExactSolid> envelope(n);
   const ExactSolid exact_part(part, "fabrication: the part");
+  std::atomic<std::size_t> next_union{0};  // oldest first, as in the rounded chain
   tbb::task_group unions;
   try {
     ExactSolid current(stock, "stock");
@@ -85,7 +92,8 @@ StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& so
                                       what(i, "stock with the removal region"));
       envelope[i] = current;
       if (progress) progress->advance();
-      unions.run([&, i] {
+      unions.run([&] {
+        const std::size_t i = next_union.fetch_add(1);
         out.results[i] = ExactSolid::unite(std::move(envelope[i]), exact_part, what(i, "part with the remaining stock")).to_mesh();
         if (progress) progress->advance();
       });

@@ -45,8 +45,7 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
   try {
     Mesh current = stock;
     for (std::size_t i = 0; i < n && !broke; ++i) {
-      const Mesh& si = solid(i);
-      current = rounded_intersection(current, si, what(i, "stock with the removal region"), &mended[i]);
+      current = rounded_intersection(current, solid(i), what(i, "stock with the removal region"), &mended[i]);
       envelope[i] = current;
       if (progress) progress->advance();
       unions.run([&] {

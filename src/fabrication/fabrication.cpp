@@ -191,6 +191,53 @@ RemovalDomain end_domain(const StockShape& stock, const FabricationOptions& o, d
   return d;
 }
 
+// The two ends in milling order (paper 3.5.3): the larger end region first unless asked
+// otherwise; -1 for an end without a group.
+struct EndOrder {
+  int first = -1, second = -1;  // group indices
+  FirstEnd first_end = FirstEnd::top;
+};
+EndOrder order_ends(const std::vector<Group>& groups, const std::vector<int>& end_groups, const std::vector<double>& areas,
+                    FirstEnd asked) {
+  int top = -1, bottom = -1;
+  for (int k : end_groups) (groups[k].kind == StepKind::top ? top : bottom) = k;
+  auto area_of = [&](int k) {
+    double s = 0.0;
+    if (k >= 0)
+      for (int f : groups[k].faces) s += areas[f];
+    return s;
+  };
+  bool top_first = asked == FirstEnd::top || (asked == FirstEnd::larger && area_of(top) >= area_of(bottom));
+  if (top < 0) top_first = false;
+  if (bottom < 0) top_first = true;
+  return {top_first ? top : bottom, top_first ? bottom : top, top_first ? FirstEnd::top : FirstEnd::bottom};
+}
+
+// Staggered clearing ends. A side step clears only along the part's length, so its clearance
+// ends in a cliff across the stock at each end of the part. At the same x for every side step,
+// these near-vertical sheets lie within a grid cell of each other and the bounding boxes of their
+// faces overlap everywhere (kitten: two thirds of the chain's box overlaps), which corefinement
+// pays for pair by pair. The side step at position i of the order therefore stops its clearing
+// i * 2 cells inside the part's ends: the cliffs of two steps are then two cells apart and their
+// boxes disjoint. The end steps clear all the stock beyond their end region's level anyway, so the
+// stagger stays between the part's end and that level (without an end step at that end, none).
+struct ClearingStagger {
+  double bottom = 0.0, top = 0.0;  // mm per side position, inward from the part's -x and +x ends
+};
+ClearingStagger clearing_stagger(const std::vector<Group>& groups, const std::vector<int>& end_groups, std::size_t side_count,
+                                 double part_x_min, double part_x_max, const FabricationOptions& options) {
+  ClearingStagger stagger;
+  if (side_count < 2) return stagger;
+  const double most = 2.0 * options.grid_spacing;
+  const double positions = static_cast<double>(side_count - 1);
+  for (int k : end_groups) {
+    const double level = groups[k].domain.clear_floor + options.clearance;  // in the end's frame: z = +x (top), -x (bottom)
+    if (groups[k].kind == StepKind::top) stagger.top = std::clamp((part_x_max - level) / positions, 0.0, most);
+    else stagger.bottom = std::clamp((-level - part_x_min) / positions, 0.0, most);
+  }
+  return stagger;
+}
+
 Vec3 group_direction(const Group& g) {
   // The step frame's +Z, in the machine frame.
   return g.to_step.block<3, 3>(0, 0).transpose().col(2);
@@ -334,31 +381,16 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   std::vector<int> side_groups, end_groups;
   for (int k = 0; k < static_cast<int>(groups.size()); ++k)
     (groups[k].kind == StepKind::side ? side_groups : end_groups).push_back(k);
-  // Ends: the larger end region first unless asked otherwise.
-  int first_group = -1, second_group = -1;
-  {
-    int top = -1, bottom = -1;
-    for (int k : end_groups) (groups[k].kind == StepKind::top ? top : bottom) = k;
-    auto area_of = [&](int k) {
-      double s = 0.0;
-      if (k >= 0)
-        for (int f : groups[k].faces) s += areas[f];
-      return s;
-    };
-    bool top_first = options.first_end == FirstEnd::top ||
-                     (options.first_end == FirstEnd::larger && area_of(top) >= area_of(bottom));
-    if (top < 0) top_first = false;
-    if (bottom < 0) top_first = true;
-    first_group = top_first ? top : bottom;
-    second_group = top_first ? bottom : top;
-    plan.first_end = top_first ? FirstEnd::top : FirstEnd::bottom;
-  }
+  const EndOrder ends = order_ends(groups, end_groups, areas, options.first_end);
+  const int first_group = ends.first, second_group = ends.second;
+  plan.first_end = ends.first_end;
   // The milling order: the sides first, in the order of their conflicts (known once their walls
   // are), then the first and the second end.
   std::vector<int> sequence(side_groups.size(), -1);
   if (first_group >= 0) sequence.push_back(first_group);
   if (second_group >= 0) sequence.push_back(second_group);
-  double stagger_bottom = 0.0, stagger_top = 0.0;  // mm per side position: the staggered clearing ends, below
+  auto position_of = [&](int k) { return static_cast<std::size_t>(std::find(sequence.begin(), sequence.end(), k) - sequence.begin()); };
+  ClearingStagger stagger;  // once the sides' walls are known (clearing_stagger)
 
   // The removal solids, by position in the order. Nested clearances: each step keeps
   // clearance_step more clearance than the one before, so that the clearance surfaces of two
@@ -369,8 +401,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     Group& g = groups[sequence[i]];
     g.domain.clearance_extra = options.clearance_step * static_cast<double>(i);
     if (g.kind == StepKind::side) {
-      g.domain.clear_x_min += static_cast<double>(i) * stagger_bottom;
-      g.domain.clear_x_max -= static_cast<double>(i) * stagger_top;
+      g.domain.clear_x_min += static_cast<double>(i) * stagger.bottom;
+      g.domain.clear_x_max -= static_cast<double>(i) * stagger.top;
     }
     const HeightSolid kept = height_grid_solid(removal_heights(g.field, transformed(part, g.to_step), g.domain, options),
                                                g.domain.z_bottom);
@@ -406,8 +438,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     if (progress) progress->advance();
     // The ends' places in the order do not depend on the sides' conflicts: their solids are built
     // right away, on a core that the walls of the last sides would leave idle.
-    if (g.kind != StepKind::side)
-      solids.build_ahead(static_cast<std::size_t>(std::find(sequence.begin(), sequence.end(), static_cast<int>(k)) - sequence.begin()));
+    if (g.kind != StepKind::side) solids.build_ahead(position_of(static_cast<int>(k)));
   });
   lap("walls");
 
@@ -436,23 +467,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   lap("order");
   for (std::size_t c = 0; c < side_order.size(); ++c) sequence[c] = side_groups[side_order[c]];
 
-  // Staggered clearing ends. A side step clears only along the part's length, so its clearance
-  // ends in a cliff across the stock at each end of the part. At the same x for every side step,
-  // these near-vertical sheets lie within a grid cell of each other and the bounding boxes of their
-  // faces overlap everywhere (kitten: two thirds of the chain's box overlaps), which corefinement
-  // pays for pair by pair. The step at position i of the order therefore stops its clearing i * 2
-  // cells inside the part's ends: the cliffs of two steps are then two cells apart and their boxes
-  // disjoint. The end steps clear all the stock beyond their end region's level anyway, so the
-  // stagger stays between the part's end and that level (without an end step at that end, no stagger).
-  if (side_order.size() > 1) {
-    const double most = 2.0 * options.grid_spacing;
-    const double positions = static_cast<double>(side_order.size() - 1);
-    for (int k : end_groups) {
-      const double level = groups[k].domain.clear_floor + options.clearance;  // in the end's frame: z = +x (top), -x (bottom)
-      if (groups[k].kind == StepKind::top) stagger_top = std::clamp((box.max.x() - level) / positions, 0.0, most);
-      else stagger_bottom = std::clamp((-level - box.min.x()) / positions, 0.0, most);
-    }
-  }
+  // The sides' clearing ends, staggered by position (the end steps clear beyond their levels).
+  stagger = clearing_stagger(groups, end_groups, side_order.size(), box.min.x(), box.max.x(), options);
 
   // The chain (sequential) starts as soon as the first solid is made: the others are built ahead
   // of it by the other cores, or by the chain itself when it gets to one first.

@@ -7,11 +7,13 @@
 #include "rotomill/machine.h"
 #include "rotomill/toolpath.h"
 #include "support/shapes.h"
+#include "toolpath/toolpath_detail.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 namespace rotomill {
 namespace {
@@ -58,6 +60,108 @@ double lowest_feed_over(const Toolpath& path, double x0, double x1, double y0, d
 TEST(Toolpath, ScallopStepOver) {
   EXPECT_NEAR(scallop_step_over(0.5, 0.01), 2.0 * std::sqrt(0.01 * 0.99), 1e-12);
   EXPECT_THROW((void)scallop_step_over(0.5, 0.0), UsageError);
+}
+
+// A rough field on a 0.1 mm grid (about 130 x 70 nodes, rows of more than one word), with
+// holes of no material.
+toolpath_detail::StepGrid random_grid(std::vector<double>& field, unsigned seed) {
+  toolpath_detail::StepGrid grid;
+  grid.shape = make_height_map(-6.5, 6.5, -3.5, 3.5, 0.1);
+  grid.shape.z.clear();
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> height(0.0, 10.0);
+  field.resize(grid.size());
+  for (double& z : field) z = height(random) < 1.0 ? HeightMap::empty : height(random);
+  return grid;
+}
+
+// The brute-force disc maximum: the nodes within `radius` (exact), or the lattice disc with each
+// row rounded up by up to a node.
+double brute_disc_max(const std::vector<double>& field, const toolpath_detail::StepGrid& grid, int i, int j,
+                      double radius, bool exact) {
+  const double rn = radius / grid.shape.spacing;
+  const int w = static_cast<int>(exact ? std::floor(rn + 1e-9) : std::ceil(rn));
+  double best = HeightMap::empty;
+  for (int dj = -w; dj <= w; ++dj) {
+    const double h = std::sqrt(std::max(0.0, rn * rn - static_cast<double>(dj) * dj));
+    const int half = static_cast<int>(exact ? std::floor(h + 1e-9) : std::ceil(h));
+    for (int di = -half; di <= half; ++di) {
+      const int a = i + di, b = j + dj;
+      if (a >= 0 && b >= 0 && a < grid.shape.nx && b < grid.shape.ny) best = std::max(best, field[grid.id(a, b)]);
+    }
+  }
+  return best;
+}
+
+TEST(ToolpathMaps, MasksAreTheThresholdedDiscMaxima) {
+  std::vector<double> field;
+  const toolpath_detail::StepGrid grid = random_grid(field, 7);
+  for (const double radius : {0.05, 0.1, 0.37, 0.5, 1.5, 3.2}) {
+    for (const bool exact : {false, true}) {
+      const toolpath_detail::NodeMask mask = toolpath_detail::dilate(toolpath_detail::above(field, grid, 9.0), grid, radius, exact);
+      int mismatches = 0, set = 0;
+      for (int j = 0; j < grid.shape.ny; ++j)
+        for (int i = 0; i < grid.shape.nx; ++i) {
+          const bool expected = brute_disc_max(field, grid, i, j, radius, exact) > 9.0;
+          mismatches += mask.test(i, j) != expected;
+          set += expected;
+        }
+      EXPECT_EQ(mismatches, 0) << "radius " << radius << " exact " << exact;
+      EXPECT_GT(set, 0);
+    }
+  }
+}
+
+TEST(ToolpathMaps, WideDiscsOnBlocksAreNeverBelowTheExactOnesAndBarelyWider) {
+  std::vector<double> field;
+  const toolpath_detail::StepGrid grid = random_grid(field, 11);
+  // Sparse material: most nodes empty, so a wider disc would show.
+  for (double& z : field)
+    if (z < 9.5) z = HeightMap::empty;
+  for (const double radius : {1.6, 2.5, 3.0}) {
+    for (const double block : {0.0, 0.3}) {
+      const std::vector<double> coarse = toolpath_detail::disc_max(field, grid, radius, false, block);
+      const std::vector<double> wider =
+          toolpath_detail::disc_max(field, grid, radius + std::max(0.02 * radius, 2.0 * block) + 0.15, false);
+      for (int j = 0; j < grid.shape.ny; ++j)
+        for (int i = 0; i < grid.shape.nx; ++i) {
+          const std::size_t k = grid.id(i, j);
+          ASSERT_GE(coarse[k], brute_disc_max(field, grid, i, j, radius, false)) << radius << " " << block;
+          ASSERT_LE(coarse[k], wider[k]) << radius << " " << block;
+        }
+    }
+  }
+}
+
+TEST(ToolpathMaps, SectionMasksAgreeWithTheSectionFloors) {
+  std::vector<double> field;
+  const toolpath_detail::StepGrid grid = random_grid(field, 5);
+  // Scattered material from 0 to 30 mm high, so that each section meets some of it.
+  std::mt19937 random(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (double& z : field) z = unit(random) < 0.015 ? 30.0 * unit(random) : HeightMap::empty;
+  // A small assembly so that no disc is wide enough for blocks: the two must agree exactly.
+  ToolAssembly tool = default_tools("wood").finishing;
+  tool.shank_diameter = 1.2;
+  tool.holder_diameter = 1.5;
+  tool.stick_out = 16.0;
+  tool.holder_length = 4.0;
+  for (const bool in_cut : {true, false}) {
+    const std::vector<double> floor = toolpath_detail::sections_floor(field, grid, tool, tool.flute_length, -1.0, 1e9, in_cut);
+    for (const double z : {0.0, 5.0, 10.0}) {
+      const toolpath_detail::NodeMask hit = toolpath_detail::sections_hit(field, grid, tool, tool.flute_length, z, in_cut);
+      int mismatches = 0, set = 0;
+      for (int j = 0; j < grid.shape.ny; ++j)
+        for (int i = 0; i < grid.shape.nx; ++i) {
+          const bool expected = floor[grid.id(i, j)] > z;
+          mismatches += hit.test(i, j) != expected;
+          set += expected;
+        }
+      EXPECT_EQ(mismatches, 0) << "z " << z << " in_cut " << in_cut;
+      EXPECT_GT(set, 0);
+      EXPECT_LT(set, static_cast<int>(grid.size()));
+    }
+  }
 }
 
 TEST(Toolpath, RoughingLeavesTheAllowanceAndFinishingReachesTheFace) {

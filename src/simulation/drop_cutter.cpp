@@ -246,19 +246,22 @@ void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip, const std
 namespace simulation_detail {
 
 void sliding_extreme(const double* in, int n, int h, double* out, bool maximum) {
-  // Monotonic deque of indices (stored in a vector used as a ring-free queue).
-  std::vector<int> queue(static_cast<std::size_t>(n));
-  int head = 0, tail = 0, next = 0;
-  const auto worse = [&](double a, double b) { return maximum ? a <= b : a >= b; };
-  for (int i = 0; i < n; ++i) {
-    const int last = std::min(n - 1, i + h);
-    for (; next <= last; ++next) {
-      while (tail > head && worse(in[queue[tail - 1]], in[next])) --tail;
-      queue[tail++] = next;
-    }
-    while (queue[head] < i - h) ++head;
-    out[i] = in[queue[head]];
-  }
+  // van Herk / Gil-Werman: blocks of the window's length over the row padded by h on each side;
+  // a window spans at most two blocks, so it is the suffix extreme of the first and the prefix
+  // extreme of the second. Three passes, no branch on the data.
+  if (n <= 0) return;
+  h = std::min(h, n);
+  const int k = 2 * h + 1, padded = n + 2 * h;
+  const double none = maximum ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
+  thread_local std::vector<double> prefix, suffix;
+  prefix.resize(static_cast<std::size_t>(padded));
+  suffix.resize(static_cast<std::size_t>(padded));
+  const auto value = [&](int p) { return p < h || p >= n + h ? none : in[p - h]; };
+  const auto pick = [maximum](double a, double b) { return maximum ? std::max(a, b) : std::min(a, b); };
+  for (int p = 0; p < padded; ++p) prefix[p] = p % k == 0 ? value(p) : pick(prefix[p - 1], value(p));
+  for (int p = padded - 1; p >= 0; --p)
+    suffix[p] = (p % k == k - 1 || p == padded - 1) ? value(p) : pick(suffix[p + 1], value(p));
+  for (int i = 0; i < n; ++i) out[i] = pick(suffix[i], prefix[i + 2 * h]);
 }
 
 void disc_filter(const std::vector<double>& in, int nx, int ny, double radius, bool round_up, bool maximum,

@@ -41,19 +41,53 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
   Vec3 lo, hi;
   frame_range(voxels, rot, shift, lo, hi);
   map.z.assign(static_cast<std::size_t>(map.nx) * map.ny, HeightMap::empty);
-  const auto index = [&](const Vec3& machine, int axis) {
-    return static_cast<int>(std::lround(machine[axis] / res)) - voxels.first[axis];
+  // Bricks with a solid voxel in them or in one of their 26 neighbours, on a lattice padded by a
+  // brick on every side: eight samples of a column's march lie within one brick of the first,
+  // so where the first's brick has no solid neighbour all eight are empty and are skipped.
+  const int bx = voxels.bricks[0] + 2, by = voxels.bricks[1] + 2, bz = voxels.bricks[2] + 2;
+  std::vector<char> near(static_cast<std::size_t>(bx) * by * bz, 0);
+  const auto near_id = [&](int a, int b, int c) {
+    return static_cast<std::size_t>(a) + static_cast<std::size_t>(bx) * (static_cast<std::size_t>(b) + static_cast<std::size_t>(by) * c);
   };
+  for (int c = 0; c < voxels.bricks[2]; ++c)
+    for (int b = 0; b < voxels.bricks[1]; ++b)
+      for (int a = 0; a < voxels.bricks[0]; ++a) {
+        const std::uint64_t* words = &voxels.words[(static_cast<std::size_t>(a) + static_cast<std::size_t>(voxels.bricks[0]) *
+                                                    (static_cast<std::size_t>(b) + static_cast<std::size_t>(voxels.bricks[1]) * c)) * 8];
+        std::uint64_t any = 0;
+        for (int z = 0; z < 8; ++z) any |= words[z];
+        if (!any) continue;
+        for (int dc = 0; dc <= 2; ++dc)
+          for (int db = 0; db <= 2; ++db)
+            for (int da = 0; da <= 2; ++da) near[near_id(a + da, b + db, c + dc)] = 1;
+      }
+  const auto voxel_index = [&](double machine, int axis) {
+    return static_cast<int>(std::floor(machine / res + 0.5)) - voxels.first[axis];
+  };
+  const auto brick_near = [&](const Vec3& m) {
+    // floor division by 8, shifted by the padding brick
+    const int a = (voxel_index(m.x(), 0) >> 3) + 1, b = (voxel_index(m.y(), 1) >> 3) + 1, c = (voxel_index(m.z(), 2) >> 3) + 1;
+    return a >= 0 && b >= 0 && c >= 0 && a < bx && b < by && c < bz && near[near_id(a, b, c)];
+  };
+  const int steps = static_cast<int>(std::floor((hi.z() - lo.z() + 2.0 * res) / res + 1e-9)) + 1;
   // Marching by a voxel at a time meets every voxel whose centre is within half a voxel of the column.
   tbb::parallel_for(0, map.ny, [&](int j) {
-    for (int i = 0; i < map.nx; ++i)
-      for (double z = hi.z() + res; z >= lo.z() - res; z -= res) {
-        const Vec3 m = back * (Vec3(map.x(i), map.y(j), z) - shift);
-        if (voxels.solid(index(m, 0), index(m, 1), index(m, 2))) {
-          map.z[static_cast<std::size_t>(i) + static_cast<std::size_t>(map.nx) * j] = z + lift;
-          break;
+    for (int i = 0; i < map.nx; ++i) {
+      const Vec3 column(map.x(i), map.y(j), 0.0);
+      for (int s = 0; s < steps; s += 8) {
+        if (!brick_near(back * (column + Vec3(0.0, 0.0, hi.z() + res - s * res) - shift))) continue;
+        bool found = false;
+        for (int t = s; t < std::min(steps, s + 8) && !found; ++t) {
+          const double z = hi.z() + res - t * res;
+          const Vec3 m = back * (column + Vec3(0.0, 0.0, z) - shift);
+          if (voxels.solid(voxel_index(m.x(), 0), voxel_index(m.y(), 1), voxel_index(m.z(), 2))) {
+            map.z[static_cast<std::size_t>(i) + static_cast<std::size_t>(map.nx) * j] = z + lift;
+            found = true;
+          }
         }
+        if (found) break;
       }
+    }
   });
 }
 

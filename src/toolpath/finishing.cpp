@@ -65,7 +65,8 @@ FinishingResult plan_finishing(const Mesh& target, const std::vector<double>& ma
     beyond_allowance[k] = material[k] > target_near[k] + options.stock_allowance + h ? material[k] : HeightMap::empty;
   const std::vector<double> narrow =
       sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
-  const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false);
+  // The links' heights: on blocks of two nodes (links only need to pass above).
+  const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
   std::vector<double> tip(n), clear(n);
   for (std::size_t k = 0; k < n; ++k) {
     tip[k] = std::max({drop[k], wide[k], narrow[k], zone_floor[k]});

@@ -126,15 +126,22 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
   for (const std::size_t level : order) {
     const double z = levels[level];
     const bool flat = is_flat[level];
-    // The material as it stands at the start of the level: the passes only lower it.
-    const std::vector<double> sections = sections_floor(material, grid, tool, tool.flute_length);
-    const std::vector<double> footprint = disc_max(material, grid, r);
+    // The material as it stands at the start of the level: the passes only lower it. Where the
+    // shank or holder would meet it with the tip at z, and where the cutter has something to cut.
+    const NodeMask blocked = sections_hit(material, grid, tool, tool.flute_length, z);
+    const NodeMask to_cut = dilate(above(material, grid, z + options.min_cut_depth), grid, r);
+    // The links' heights: every section over the material, on blocks of two nodes (links only
+    // need to pass above, 0.35 mm more conservative costs nothing).
+    const std::vector<double> sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
     std::vector<double> clear(grid.size());
-    std::vector<char> allowed(grid.size());
-    for (std::size_t k = 0; k < grid.size(); ++k) {
-      clear[k] = std::max({footprint[k], sections[k], zone_floor[k]});
-      allowed[k] = floor[k] <= z && zone_floor[k] <= z && sections[k] <= z;
-    }
+    std::vector<char> allowed(grid.size()), cuts(grid.size());
+    for (int j = 0; j < grid.shape.ny; ++j)
+      for (int i = 0; i < grid.shape.nx; ++i) {
+        const std::size_t k = grid.id(i, j);
+        clear[k] = std::max(sections[k], zone_floor[k]);
+        allowed[k] = floor[k] <= z && zone_floor[k] <= z && !blocked.test(i, j);
+        cuts[k] = to_cut.test(i, j);
+      }
     // Columns along Y first; then, on every line, rows along X and columns along Y over what
     // the first passes left between their ends and the walls.
     for (int sweep = 0; sweep < 3; ++sweep) {
@@ -144,15 +151,15 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
       if (flat && cleanup) continue;
       if (!cleanup) {
         for (std::size_t k = 0; k < grid.size(); ++k)
-          need[k] = allowed[k] && footprint[k] > z + options.min_cut_depth && (!flat || floor[k] > z - 0.02);
+          need[k] = allowed[k] && cuts[k] && (!flat || floor[k] > z - 0.02);
       } else {
         // Only along the border of the allowed region: between the first passes nothing is left.
-        const std::vector<double> now = disc_max(material, grid, r);
+        const NodeMask now = dilate(above(material, grid, z + options.min_cut_depth), grid, r);
         const int nx = grid.shape.nx, ny = grid.shape.ny;
         for (int j = 0; j < ny; ++j)
           for (int i = 0; i < nx; ++i) {
             const std::size_t k = grid.id(i, j);
-            if (!allowed[k] || !(now[k] > z + options.min_cut_depth)) continue;
+            if (!allowed[k] || !now.test(i, j)) continue;
             bool border = false;
             for (int dj = -1; dj <= 1 && !border; ++dj)
               for (int di = -1; di <= 1 && !border; ++di) {

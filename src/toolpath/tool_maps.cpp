@@ -46,38 +46,192 @@ std::vector<double> cutter_floor(const Mesh& mesh, const ToolAssembly& cutter, d
   return std::move(map.z);
 }
 
-std::vector<double> disc_max(const std::vector<double>& field, const StepGrid& grid, double radius, bool exact) {
+std::vector<double> disc_max(const std::vector<double>& field, const StepGrid& grid, double radius, bool exact,
+                             double block) {
+  const double h = grid.shape.spacing;
+  const int nx = grid.shape.nx, ny = grid.shape.ny;
   std::vector<double> out;
-  simulation_detail::disc_filter(field, grid.shape.nx, grid.shape.ny, radius / grid.shape.spacing, !exact, true, out);
+  // A wide disc (a holder over a fine grid) is taken on blocks of f x f nodes, each holding the
+  // largest value among its nodes: any node within the radius of a node lies in a block whose
+  // centre is within radius + (f - 1) h sqrt 2 of the centre of the node's own block, so the
+  // coarse disc of that radius covers it (conservative, reaching at most 2% of the radius
+  // further) at 1 / f^3 of the cost.
+  int f = exact || radius < 16.0 * h ? 1 : 1 + static_cast<int>(std::floor(0.02 * radius / (h * std::sqrt(2.0))));
+  if (!exact && block > 0.0) f = std::max(f, static_cast<int>(std::lround(block / h)));
+  if (f == 1) {
+    simulation_detail::disc_filter(field, nx, ny, radius / h, !exact, true, out);
+    return out;
+  }
+  const int cx = (nx + f - 1) / f, cy = (ny + f - 1) / f;
+  std::vector<double> blocks(static_cast<std::size_t>(cx) * cy, -std::numeric_limits<double>::infinity());
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      double& b = blocks[static_cast<std::size_t>(i / f) + static_cast<std::size_t>(cx) * (j / f)];
+      b = std::max(b, field[grid.id(i, j)]);
+    }
+  std::vector<double> coarse;
+  simulation_detail::disc_filter(blocks, cx, cy, (radius + (f - 1) * h * std::sqrt(2.0)) / (f * h), true, true, coarse);
+  out.resize(field.size());
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) out[grid.id(i, j)] = coarse[static_cast<std::size_t>(i / f) + static_cast<std::size_t>(cx) * (j / f)];
   return out;
 }
 
-std::vector<double> sections_floor(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool,
-                                   double from_height, double min_radius, double max_radius, bool in_cut) {
-  std::vector<double> floor(grid.size(), HeightMap::empty);
-  // Bands of at most this height: a taper is taken at the largest radius of each band.
+namespace {
+
+// One band of the tool's profile as the floors take it: its bottom `lo` above the tip, and the
+// disc it sweeps (radius `reach`; `exact` for the lattice disc, else rounded up).
+struct SectionBand {
+  double lo = 0.0;
+  double reach = 0.0;
+  bool exact = false;
+};
+
+// The bands of `tool` from `from_height` up whose radius lies in (min_radius, max_radius]: each
+// section, tapers split in bands of at most 2 mm taken at their largest radius. A section no
+// wider than the cutter, in its cut, sees the lattice disc the cutter's own passes clear, not
+// the uncut node just beyond it; the others reach half a cell diagonal further, so that material
+// between the nodes within their radius lies under a node they see. A band whose disc lies in
+// another's and whose bottom is no lower asks nothing more of the tip: it is left out.
+std::vector<SectionBand> section_bands(const ToolAssembly& tool, double from_height, double min_radius, double max_radius,
+                                       bool in_cut, double spacing) {
   constexpr double kBand = 2.0;
+  std::vector<SectionBand> bands;
   for (const ProfileSection& s : tool_profile(tool)) {
     if (s.z1 <= from_height + 1e-12) continue;
     const double z0 = std::max(s.z0, from_height);
     const bool tapered = std::abs(s.r1 - s.r0) > 1e-12;
-    const int bands = tapered ? std::max(1, static_cast<int>(std::ceil((s.z1 - z0) / kBand - 1e-9))) : 1;
-    for (int b = 0; b < bands; ++b) {
-      const double lo = z0 + (s.z1 - z0) * b / bands, hi = z0 + (s.z1 - z0) * (b + 1) / bands;
+    const int count = tapered ? std::max(1, static_cast<int>(std::ceil((s.z1 - z0) / kBand - 1e-9))) : 1;
+    for (int b = 0; b < count; ++b) {
+      const double lo = z0 + (s.z1 - z0) * b / count, hi = z0 + (s.z1 - z0) * (b + 1) / count;
       const auto radius_at = [&](double z) { return s.r0 + (s.r1 - s.r0) * (z - s.z0) / (s.z1 - s.z0); };
       const double r = std::max(radius_at(lo), radius_at(hi));
       if (r <= min_radius || r > max_radius) continue;
-      // A section no wider than the cutter, in its cut, sees the lattice disc the cutter's own
-      // passes clear, not the uncut node just beyond it. The others reach half a cell diagonal
-      // further: material between the nodes within their radius then lies under a node they see.
-      const bool shadowed = in_cut && r <= tool.radius() + 1e-9;
-      const std::vector<double> reach =
-          shadowed ? disc_max(top, grid, r, true) : disc_max(top, grid, r + 0.5 * std::sqrt(2.0) * grid.shape.spacing);
-      for (std::size_t k = 0; k < floor.size(); ++k)
-        if (reach[k] > HeightMap::empty) floor[k] = std::max(floor[k], reach[k] - lo);
+      const bool exact = in_cut && r <= tool.radius() + 1e-9;
+      bands.push_back({lo, exact ? r : r + 0.5 * std::sqrt(2.0) * spacing, exact});
     }
   }
+  // An exact disc lies in any disc at least as wide; a rounded-up one only in another rounded-up one.
+  const auto inside = [](const SectionBand& a, const SectionBand& b) {
+    return a.reach <= b.reach + 1e-12 && (a.exact || !b.exact);
+  };
+  std::vector<SectionBand> kept;
+  for (std::size_t a = 0; a < bands.size(); ++a) {
+    bool dominated = false;
+    for (std::size_t b = 0; b < bands.size() && !dominated; ++b) {
+      if (a == b || !inside(bands[a], bands[b]) || bands[a].lo < bands[b].lo - 1e-12) continue;
+      // of two equal bands, keep the first
+      const bool equal = inside(bands[b], bands[a]) && bands[b].lo >= bands[a].lo - 1e-12;
+      dominated = !equal || b < a;
+    }
+    if (!dominated) kept.push_back(bands[a]);
+  }
+  return kept;
+}
+
+}  // namespace
+
+std::vector<double> sections_floor(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool,
+                                   double from_height, double min_radius, double max_radius, bool in_cut, double block) {
+  std::vector<double> floor(grid.size(), HeightMap::empty);
+  for (const SectionBand& band : section_bands(tool, from_height, min_radius, max_radius, in_cut, grid.shape.spacing)) {
+    const std::vector<double> reach = disc_max(top, grid, band.reach, band.exact, block);
+    for (std::size_t k = 0; k < floor.size(); ++k)
+      if (reach[k] > HeightMap::empty) floor[k] = std::max(floor[k], reach[k] - band.lo);
+  }
   return floor;
+}
+
+NodeMask above(const std::vector<double>& field, const StepGrid& grid, double z) {
+  NodeMask mask;
+  mask.nx = grid.shape.nx;
+  mask.ny = grid.shape.ny;
+  mask.words = (mask.nx + 63) / 64;
+  mask.bits.assign(static_cast<std::size_t>(mask.words) * mask.ny, 0);
+  for (int j = 0; j < mask.ny; ++j) {
+    std::uint64_t* row = &mask.bits[static_cast<std::size_t>(mask.words) * j];
+    for (int i = 0; i < mask.nx; ++i)
+      if (field[grid.id(i, j)] > z) row[i >> 6] |= std::uint64_t{1} << (i & 63);
+  }
+  return mask;
+}
+
+namespace {
+
+// out = in shifted by s nodes towards higher i (s > 0) or lower i (s < 0), OR-ed into `out`.
+void or_shifted(const std::uint64_t* in, int words, int s, std::uint64_t* out) {
+  const int whole = std::abs(s) / 64, bit = std::abs(s) % 64;
+  if (s >= 0) {
+    for (int w = words - 1; w >= whole; --w) {
+      std::uint64_t v = in[w - whole] << bit;
+      if (bit && w - whole - 1 >= 0) v |= in[w - whole - 1] >> (64 - bit);
+      out[w] |= v;
+    }
+  } else {
+    for (int w = 0; w + whole < words; ++w) {
+      std::uint64_t v = in[w + whole] >> bit;
+      if (bit && w + whole + 1 < words) v |= in[w + whole + 1] << (64 - bit);
+      out[w] |= v;
+    }
+  }
+}
+
+}  // namespace
+
+NodeMask dilate(const NodeMask& mask, const StepGrid& grid, double radius, bool exact) {
+  const double rn = radius / grid.shape.spacing;
+  const int w = static_cast<int>(exact ? std::floor(rn + 1e-9) : std::ceil(rn));
+  const int words = mask.words, ny = mask.ny;
+  const std::size_t row = static_cast<std::size_t>(words);
+  // Half-width of each row of the disc, as disc_filter takes it.
+  std::vector<int> half(static_cast<std::size_t>(w) + 1);
+  for (int dj = 0; dj <= w; ++dj) {
+    const double h = std::sqrt(std::max(0.0, rn * rn - static_cast<double>(dj) * dj));
+    half[dj] = static_cast<int>(exact ? std::floor(h + 1e-9) : std::ceil(h));
+  }
+  // The mask widened along the rows by 0, 1, 2, ... nodes in turn; at each width, OR-ed into the
+  // result at the row offsets of the disc that have that half-width.
+  NodeMask out = mask;
+  std::fill(out.bits.begin(), out.bits.end(), 0);
+  std::vector<std::uint64_t> wide = mask.bits, grown(wide.size());
+  const std::uint64_t last = mask.nx % 64 ? (std::uint64_t{1} << (mask.nx % 64)) - 1 : ~std::uint64_t{0};
+  for (int width = 0; width <= half[0]; ++width) {
+    if (width > 0) {
+      // widened by `width` = widened by width - 1, plus the mask shifted by +-width
+      grown = wide;
+      for (int j = 0; j < ny; ++j) {
+        or_shifted(&mask.bits[row * j], words, width, &grown[row * j]);
+        or_shifted(&mask.bits[row * j], words, -width, &grown[row * j]);
+        grown[row * j + words - 1] &= last;
+      }
+      wide.swap(grown);
+    }
+    for (int dj = 0; dj <= w; ++dj) {
+      if (half[dj] != width) continue;
+      for (const int sign : {1, -1}) {
+        if (dj == 0 && sign < 0) continue;
+        // output row j reads row j + sign * dj
+        for (int j = 0; j < ny; ++j) {
+          const int src = j + sign * dj;
+          if (src < 0 || src >= ny) continue;
+          const std::uint64_t* in = &wide[row * src];
+          std::uint64_t* o = &out.bits[row * j];
+          for (int k = 0; k < words; ++k) o[k] |= in[k];
+        }
+      }
+    }
+  }
+  return out;
+}
+
+NodeMask sections_hit(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool, double from_height,
+                      double z, bool in_cut) {
+  NodeMask hit = above(top, grid, std::numeric_limits<double>::infinity());
+  for (const SectionBand& band : section_bands(tool, from_height, -1.0, 1e9, in_cut, grid.shape.spacing)) {
+    const NodeMask reach = dilate(above(top, grid, z + band.lo), grid, band.reach, band.exact);
+    for (std::size_t k = 0; k < hit.bits.size(); ++k) hit.bits[k] |= reach.bits[k];
+  }
+  return hit;
 }
 
 std::vector<double> zones_floor(const std::vector<HeldZone>& zones, const StepGrid& grid, const ToolAssembly& tool,

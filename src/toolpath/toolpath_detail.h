@@ -5,6 +5,7 @@
 #include "rotomill/simulation.h"
 #include "rotomill/toolpath.h"
 
+#include <cstdint>
 #include <vector>
 
 namespace rotomill::toolpath_detail {
@@ -29,9 +30,11 @@ struct StepGrid {
                                                const StepGrid& grid);
 
 // Disc maximum of `field` over `radius` (mm): by default conservative, each row of the lattice
-// disc rounded up by up to a node; with `exact`, the nodes within the radius only.
+// disc rounded up by up to a node (discs of 16 nodes or more on blocks of nodes, reaching up to
+// 2% of the radius further); with `exact`, the nodes within the radius only.
+// `block` (mm, without `exact`) asks for blocks at least that wide whatever the radius.
 [[nodiscard]] std::vector<double> disc_max(const std::vector<double>& field, const StepGrid& grid, double radius,
-                                           bool exact = false);
+                                           bool exact = false, double block = 0.0);
 
 // Lowest tip height at each node at which the sections of `tool` from height `from_height` up
 // (each taken at its largest radius; tapers split in bands) stay out of the material `top`;
@@ -41,7 +44,28 @@ struct StepGrid {
 // cell diagonal wider (material between nodes within their radius then lies under a node).
 [[nodiscard]] std::vector<double> sections_floor(const std::vector<double>& top, const StepGrid& grid,
                                                  const ToolAssembly& tool, double from_height, double min_radius = -1.0,
-                                                 double max_radius = 1e9, bool in_cut = true);
+                                                 double max_radius = 1e9, bool in_cut = true, double block = 0.0);
+
+// Nodes as bits, rows of 64-bit words: the roughing's per-level tests (is there material above
+// this height within that radius?) as thresholds and dilations, 64 nodes per operation.
+struct NodeMask {
+  int nx = 0, ny = 0, words = 0;  // words per row
+  std::vector<std::uint64_t> bits;
+  [[nodiscard]] bool test(int i, int j) const {
+    return (bits[static_cast<std::size_t>(words) * j + (i >> 6)] >> (i & 63)) & 1U;
+  }
+};
+// The nodes where `field` > z.
+[[nodiscard]] NodeMask above(const std::vector<double>& field, const StepGrid& grid, double z);
+// The nodes within `radius` (mm) of a node of `mask`: the lattice disc of disc_max (without
+// `exact`, rounded up; with it, the nodes within the radius only), so that
+// dilate(above(f, z), r)[k] == (disc_max(f, r)[k] > z) exactly.
+[[nodiscard]] NodeMask dilate(const NodeMask& mask, const StepGrid& grid, double radius, bool exact = false);
+// The nodes where a section of `tool` from `from_height` up (as sections_floor takes it) meets
+// `top` with the tip at height z: sections_floor(top, ...)[k] > z, without the blocks that
+// sections_floor takes wide discs on (so never more nodes than that).
+[[nodiscard]] NodeMask sections_hit(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool,
+                                    double from_height, double z, bool in_cut = true);
 
 // Lowest tip height at each node at which no section of `tool` enters a held zone (cylinders
 // about X; `to_step` maps the machine frame to the step frame, a rotation about X for the sides).

@@ -173,7 +173,7 @@ ordered_json programs_json(const std::vector<SetupProgram>& programs, const Plan
       for (const Toolpath& t : st.paths) {
         paths.push_back({{"operation", t.operation}, {"tool", t.tool}, {"moves", t.moves.size()},
                          {"passes", t.passes}, {"cut_length_mm", t.cut_length}, {"rapid_length_mm", t.rapid_length},
-                         {"ramp_length_mm", t.ramp_length}, {"slot_length_mm", t.slot_length},
+                         {"ramp_length_mm", t.ramp_length}, {"slot_length_mm", t.slot_length}, {"plunges", t.plunges},
                          {"estimated_s", estimated_seconds(t, m)}});
         cut += t.cut_length;
         rapid += t.rapid_length;

@@ -12,23 +12,25 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace rotomill::toolpath_detail {
 
 namespace {
 
-// Greedy line simplification of one pass: from each anchor, the longest run of nodes whose tip
+// Greedy line simplification of one pass: from each kept node, the longest run of nodes whose tip
 // heights all lie on or below the chord, and within `tolerance` of it. A step steeper than
 // `steep` between two nodes ends a run, so both its nodes are kept (the pass turns it into a
-// staircase).
-std::vector<int> simplify_pass(const std::vector<double>& z, double tolerance, double steep) {
+// staircase); so does a node flagged in `anchor` (the pass comes down onto it from above).
+std::vector<int> simplify_pass(const std::vector<double>& z, const std::vector<char>& anchor, double tolerance,
+                               double steep) {
   const int n = static_cast<int>(z.size());
   std::vector<int> keep{0};
   int a = 0;
   while (a < n - 1) {
     int best = a + 1;
     for (int b = a + 2; b < n && b - a <= 400; ++b) {
-      if (std::abs(z[b] - z[b - 1]) > steep) break;
+      if (std::abs(z[b] - z[b - 1]) > steep || anchor[b - 1]) break;
       bool ok = true;
       for (int c = a + 1; c < b && ok; ++c) {
         const double line = z[a] + (z[b] - z[a]) * (c - a) / (b - a);
@@ -67,7 +69,14 @@ FinishingResult plan_finishing(const Mesh& target, const std::vector<double>& ma
       sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
   // The links' heights: on blocks of two nodes (links only need to pass above).
   const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
+  // Where the neck would meet material the flutes have not cut from above: a wall's allowance
+  // higher than the flutes are long, beside or ahead of the tip (the neck is barely thinner than
+  // the cutter, so it never follows the flutes sideways or upwards into it). Such nodes are
+  // reached from above, the flutes first: up to the height at which the neck clears everything
+  // there, across, and down onto the node, the neck then following in the flutes' own column.
+  const std::vector<double> neck_clear = sections_floor(material, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
   std::vector<double> tip(n), clear(n);
+  const auto from_above = [&](std::size_t k) { return neck_clear[k] > tip[k] + 1e-9; };
   for (std::size_t k = 0; k < n; ++k) {
     tip[k] = std::max({drop[k], wide[k], narrow[k], zone_floor[k]});
     clear[k] = std::max(clear_sections[k], zone_floor[k]);
@@ -136,19 +145,45 @@ FinishingResult plan_finishing(const Mesh& target, const std::vector<double>& ma
       for (std::size_t q = 0; q < nodes.size(); ++q) z[q] = tip[grid.id(nodes[q], j)];
       const Vec3 start(grid.x(nodes.front()), grid.y(j), z.front());
       // Step over along the surface to the next row when it starts where the last one ended.
-      const bool adjacent = previous_row >= 0 && j - previous_row == row_nodes && std::abs(nodes.front() - previous_i) <= 1;
+      bool adjacent = previous_row >= 0 && j - previous_row == row_nodes && std::abs(nodes.front() - previous_i) <= 1;
+      // (only over nodes the neck may come to sideways; else the link comes down from above)
+      for (int jj = previous_row + 1; adjacent && jj < j; ++jj) adjacent = !from_above(grid.id(previous_i, jj));
+      adjacent = adjacent && !from_above(grid.id(nodes.front(), j));
       if (adjacent) {
         for (int jj = previous_row + 1; jj < j; ++jj)
           writer.feed(Vec3(grid.x(previous_i), grid.y(jj), tip[grid.id(previous_i, jj)]), cut.feed);
         writer.feed(start, cut.feed);
       } else {
-        writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed);
+        writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
+                    std::max(clear_at(material, grid, tool, start.x(), start.y()), zone_floor[grid.id(nodes.front(), j)]));
       }
       // A steep step between two nodes is taken as a staircase, at the higher node's height over
       // the lower one: a straight line across it would cut the corner of the envelope between
       // them (the drop-cutter is exact at the nodes only).
+      std::vector<char> anchor(nodes.size());
+      for (std::size_t q = 0; q < nodes.size(); ++q) anchor[q] = from_above(grid.id(nodes[q], j));
       int last = 0;
-      for (const int q : simplify_pass(z, options.simplify_tolerance, h)) {
+      double column_top = anchor[0] ? neck_clear[grid.id(nodes[0], j)] : z[0];  // the flutes' column at the current node is cut up to here
+      for (const int q : simplify_pass(z, anchor, options.simplify_tolerance, h)) {
+        if (anchor[q]) {
+          // From above: up where the tool stands (in its own column, then above it, where the
+          // neck clears everything), across at a height no node between is above, and down.
+          double over = neck_clear[grid.id(nodes[q], j)];
+          for (int c = last; c <= q; ++c) over = std::max(over, z[c]);
+          const double x_last = grid.x(nodes[last]), x_q = grid.x(nodes[q]);
+          writer.rapid(Vec3(x_last, grid.y(j), std::min(over, std::max(column_top, z[last]))));
+          writer.feed(Vec3(x_last, grid.y(j), over), cut.feed);
+          writer.feed(Vec3(x_q, grid.y(j), over), cut.feed);
+          // the side of the column at the feed, the last of the allowance under the cutter at the plunge feed
+          const double bottom_band = z[q] + options.stock_allowance + r;
+          if (over > bottom_band) writer.feed(Vec3(x_q, grid.y(j), bottom_band), cut.feed);
+          writer.feed(Vec3(x_q, grid.y(j), z[q]), cut.plunge_feed);
+          ++result.path.plunges;
+          column_top = over;
+          last = q;
+          continue;
+        }
+        column_top = -std::numeric_limits<double>::infinity();
         if (q == last + 1 && std::abs(z[q] - z[last]) > h) {
           const bool down = z[q] < z[last];
           const int at = down ? q : last;

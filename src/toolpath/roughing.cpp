@@ -2,12 +2,15 @@
 // Roughing: z-level clearing of stock minus target with a flat end mill, leaving the allowance.
 // Levels go down by the tool's step-down, with extra levels at the flat floors; at each level the
 // passes run along +Y in columns that advance along +X by the step-over, then, on every line,
-// along +X in rows that advance along -Y and along +Y again over what the first passes' ends
-// left beside the walls, so the uncut
-// material is always on the cutter's right: climb milling with a clockwise (M3) spindle. A pass enters from open air where the cutter's disc is
-// free at the level within a short lead-in, else by a ramp along the pass. The non-cutting
-// sections (shank, holder) and the held zones are kept out of the material as it stands at the
-// start of each level (the passes only lower it), so nothing but the flutes ever meets material.
+// along +X in rows that advance along -Y and along +Y again over what the first passes' ends left
+// beside the walls, so the uncut material is always on the cutter's right: climb milling with a
+// clockwise (M3) spindle. Only material the level can remove (under the cutter's disc at some
+// allowed node) calls for passes. A pass enters from open air where the cutter's disc is free at
+// the level within a short lead-in, else from a line already cut beside it, else by a ramp along
+// the pass; between passes of a level the tool stays down where the way through what the level
+// cleared is free. The non-cutting sections (shank, holder) and the held zones are kept out of
+// the material as it stands at the start of each level (the passes only lower it), so nothing
+// but the flutes ever meets material.
 #include "toolpath/toolpath_detail.h"
 
 #include <algorithm>
@@ -19,19 +22,30 @@ namespace rotomill::toolpath_detail {
 
 namespace {
 
-// Highest material under the cutter's disc at node (i, j), as it stands now.
-double footprint_now(const std::vector<double>& material, const StepGrid& grid, int i, int j, double radius) {
-  const double h = grid.shape.spacing;
-  const int w = static_cast<int>(std::ceil(radius / h));
+// Highest material under the cutter's disc at node (i, j), as it stands now (the lattice disc
+// rounded up). With `only`, the exact lattice disc the cutter clears, and only the nodes of `only`.
+double footprint_now(const std::vector<double>& material, const StepGrid& grid, int i, int j, double radius,
+                     const NodeMask* only = nullptr) {
+  const double h = grid.shape.spacing, rn = radius / h;
+  const int w = static_cast<int>(only ? std::floor(rn + 1e-9) : std::ceil(rn));
   double best = HeightMap::empty;
   for (int dj = -w; dj <= w; ++dj) {
     const int jj = j + dj;
     if (jj < 0 || jj >= grid.shape.ny) continue;
-    const int half = static_cast<int>(std::ceil(std::sqrt(std::max(0.0, radius * radius / (h * h) - dj * dj))));
+    const double span = std::sqrt(std::max(0.0, rn * rn - static_cast<double>(dj) * dj));
+    const int half = static_cast<int>(only ? std::floor(span + 1e-9) : std::ceil(span));
     for (int ii = std::max(0, i - half); ii <= std::min(grid.shape.nx - 1, i + half); ++ii)
-      best = std::max(best, material[grid.id(ii, jj)]);
+      if (!only || only->test(ii, jj)) best = std::max(best, material[grid.id(ii, jj)]);
   }
   return best;
+}
+
+NodeMask mask_of(const std::vector<char>& flags, const StepGrid& grid) {
+  NodeMask mask = above(std::vector<double>(flags.size(), 0.0), grid, 1.0);
+  for (int j = 0; j < grid.shape.ny; ++j)
+    for (int i = 0; i < grid.shape.nx; ++i)
+      if (flags[grid.id(i, j)]) mask.bits[static_cast<std::size_t>(mask.words) * j + (i >> 6)] |= std::uint64_t{1} << (i & 63);
+  return mask;
 }
 
 // The passes of one level run along lines of the grid: along Y in columns advancing along +X, or
@@ -56,21 +70,47 @@ struct Raster {
   }
 };
 
-// Heights of the flat parts of the cutter's floor (at least `min_nodes` nodes within 0.01 mm of
-// one height, under material): z levels at a fixed step leave them too high otherwise.
-std::vector<double> flat_levels(const std::vector<double>& floor, const std::vector<double>& material, double bottom,
-                                double top, double min_cut, std::size_t min_nodes) {
-  std::vector<long> keys;
-  for (std::size_t k = 0; k < floor.size(); ++k)
-    if (floor[k] > bottom && floor[k] < top && material[k] > floor[k] + min_cut) keys.push_back(std::lround(floor[k] * 100.0));
-  std::sort(keys.begin(), keys.end());
+// Heights of the flat parts of the cutter's floor under material: z levels at a fixed step
+// leave them too high otherwise. A flat part is a connected region of nodes (4-neighbours) whose
+// floor heights differ by at most 2 micrometres from node to node, spanning at most 0.01 mm, of
+// at least `min_area` mm2 (a flat end mill resting on a single peak makes a flat disc of its own
+// radius: the caller asks for more than that).
+std::vector<double> flat_levels(const std::vector<double>& floor, const std::vector<double>& material, const StepGrid& grid,
+                                double bottom, double top, double min_cut, double min_area) {
+  const int nx = grid.shape.nx, ny = grid.shape.ny;
+  const double cell = grid.shape.spacing * grid.shape.spacing;
+  const auto candidate = [&](std::size_t k) {
+    return floor[k] > bottom && floor[k] < top && material[k] > floor[k] + min_cut;
+  };
+  std::vector<char> seen(floor.size(), 0);
   std::vector<double> flats;
-  for (std::size_t a = 0; a < keys.size();) {
-    std::size_t b = a;
-    while (b < keys.size() && keys[b] == keys[a]) ++b;
-    if (b - a >= min_nodes) flats.push_back(static_cast<double>(keys[a]) / 100.0 + 0.005);
-    a = b;
+  std::vector<std::size_t> stack;
+  for (std::size_t start = 0; start < floor.size(); ++start) {
+    if (seen[start] || !candidate(start)) continue;
+    seen[start] = 1;
+    stack.assign(1, start);
+    double lo = floor[start], hi = floor[start];
+    std::size_t count = 0;
+    while (!stack.empty()) {
+      const std::size_t k = stack.back();
+      stack.pop_back();
+      ++count;
+      const int i = static_cast<int>(k % nx), j = static_cast<int>(k / nx);
+      const int di[4] = {1, -1, 0, 0}, dj[4] = {0, 0, 1, -1};
+      for (int d = 0; d < 4; ++d) {
+        const int a = i + di[d], b = j + dj[d];
+        if (a < 0 || b < 0 || a >= nx || b >= ny) continue;
+        const std::size_t m = grid.id(a, b);
+        if (seen[m] || !candidate(m) || std::abs(floor[m] - floor[k]) > 0.002) continue;
+        seen[m] = 1;
+        lo = std::min(lo, floor[m]);
+        hi = std::max(hi, floor[m]);
+        stack.push_back(m);
+      }
+    }
+    if (static_cast<double>(count) * cell >= min_area && hi - lo <= 0.01) flats.push_back(hi + 0.005);
   }
+  std::sort(flats.begin(), flats.end());
   return flats;
 }
 
@@ -102,11 +142,11 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
   std::vector<double> levels;
   for (double z = top - cut.step_down; z > bottom + 1e-6; z -= cut.step_down) levels.push_back(z);
   if (levels.empty() || levels.back() > bottom + 1e-6) levels.push_back(bottom);
-  // Flat floors of at least a square millimetre get a level of their own (within 0.01 mm above),
-  // cleared over the flat only.
+  // Flat floors (a square millimetre more than the disc a flat end mill resting on a peak makes)
+  // get a level of their own (5 micrometres above), cleared over the flat only.
   std::vector<char> is_flat(levels.size(), 0);
-  for (const double flat : flat_levels(floor, material, bottom, top, options.min_cut_depth,
-                                       static_cast<std::size_t>(std::ceil(1.0 / (h * h))))) {
+  const double peak_disc = M_PI * (r + options.stock_allowance) * (r + options.stock_allowance);
+  for (const double flat : flat_levels(floor, material, grid, bottom, top, options.min_cut_depth, peak_disc + 1.0)) {
     bool near = false;
     for (const double z : levels) near = near || std::abs(z - flat) < 0.05;
     if (near) continue;
@@ -129,7 +169,6 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
     // The material as it stands at the start of the level: the passes only lower it. Where the
     // shank or holder would meet it with the tip at z, and where the cutter has something to cut.
     const NodeMask blocked = sections_hit(material, grid, tool, tool.flute_length, z);
-    const NodeMask to_cut = dilate(above(material, grid, z + options.min_cut_depth), grid, r);
     // The links' heights: every section over the material, on blocks of two nodes (links only
     // need to pass above, 0.35 mm more conservative costs nothing).
     const std::vector<double> sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
@@ -140,8 +179,62 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
         const std::size_t k = grid.id(i, j);
         clear[k] = std::max(sections[k], zone_floor[k]);
         allowed[k] = floor[k] <= z && zone_floor[k] <= z && !blocked.test(i, j);
-        cuts[k] = to_cut.test(i, j);
       }
+    // What the level can remove: material above it that the cutter's disc covers from some
+    // allowed node. A wall's allowance beside the region is not, and must not call for passes.
+    const NodeMask reachable = dilate(mask_of(allowed, grid), grid, r, true);
+    const auto removable = [&] {
+      NodeMask m = above(material, grid, z + options.min_cut_depth);
+      for (std::size_t w = 0; w < m.bits.size(); ++w) m.bits[w] &= reachable.bits[w];
+      return m;
+    };
+    const NodeMask to_cut = dilate(removable(), grid, r, true);
+    for (int j = 0; j < grid.shape.ny; ++j)
+      for (int i = 0; i < grid.shape.nx; ++i) cuts[grid.id(i, j)] = to_cut.test(i, j);
+    // Between the passes of the level, through what it has cleared: a feed at the level where the
+    // cutter's disc (grown to cover the way between the nodes sampled) is free all the way and the
+    // shank and holder are allowed, instead of a link up over the material and down again.
+    // The way is straight, or else along the line just cut and then across (an L).
+    // Off the nodes, the sections no wider than the cutter are not in the cutter's cut of the
+    // levels above (those passes ran on the lattice's lines): at such a point they must clear the
+    // material itself, half a cell diagonal wider (the holder is wide enough to be safe at the
+    // nearest allowed node).
+    const auto shank_clear = [&](const Vec3& p) {
+      return clear_at(material, grid, tool, p.x(), p.y(), tool.flute_length, r + 1e-9) <= z;
+    };
+    const auto free_way = [&](const Vec3& from, const Vec3& to) {
+      const double length = std::hypot(to.x() - from.x(), to.y() - from.y());
+      const int samples = std::max(1, static_cast<int>(std::ceil(length / (0.5 * h))));
+      for (int t = 0; t <= samples; ++t) {
+        const Vec3 p = from + (to - from) * (static_cast<double>(t) / samples);
+        const double u = (p.x() - grid.shape.x0) / h, v = (p.y() - grid.shape.y0) / h, rn = r / h;
+        const int i = static_cast<int>(std::lround(u)), j = static_cast<int>(std::lround(v));
+        if (i < 0 || j < 0 || i >= grid.shape.nx || j >= grid.shape.ny || !allowed[grid.id(i, j)]) return false;
+        if (!shank_clear(p)) return false;
+        // every node within the cutter's radius of the point
+        for (int b = std::max(0, static_cast<int>(std::ceil(v - rn))); b <= std::min(grid.shape.ny - 1, static_cast<int>(std::floor(v + rn))); ++b)
+          for (int a = std::max(0, static_cast<int>(std::ceil(u - rn))); a <= std::min(grid.shape.nx - 1, static_cast<int>(std::floor(u + rn))); ++a)
+            if ((a - u) * (a - u) + (b - v) * (b - v) <= rn * rn + 1e-9 && material[grid.id(a, b)] > z + options.min_cut_depth)
+              return false;
+      }
+      return true;
+    };
+    const auto stay_down = [&](const Vec3& to) {
+      if (!writer.started() || std::abs(writer.position().z() - z) > 1e-9) return false;
+      const Vec3 from = writer.position();
+      if (std::abs(to.x() - from.x()) + std::abs(to.y() - from.y()) > options.stay_down_length) return false;
+      if (free_way(from, to)) {
+        writer.feed(to, cut.feed);
+        return true;
+      }
+      for (const Vec3& corner : {Vec3(from.x(), to.y(), z), Vec3(to.x(), from.y(), z)})
+        if (free_way(from, corner) && free_way(corner, to)) {
+          writer.feed(corner, cut.feed);
+          writer.feed(to, cut.feed);
+          return true;
+        }
+      return false;
+    };
     // Columns along Y first; then, on every line, rows along X and columns along Y over what
     // the first passes left between their ends and the walls.
     for (int sweep = 0; sweep < 3; ++sweep) {
@@ -154,7 +247,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
           need[k] = allowed[k] && cuts[k] && (!flat || floor[k] > z - 0.02);
       } else {
         // Only along the border of the allowed region: between the first passes nothing is left.
-        const NodeMask now = dilate(above(material, grid, z + options.min_cut_depth), grid, r);
+        const NodeMask now = dilate(removable(), grid, r, true);
         const int nx = grid.shape.nx, ny = grid.shape.ny;
         for (int j = 0; j < ny; ++j)
           for (int i = 0; i < nx; ++i) {
@@ -173,8 +266,8 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
       // needs the cutter: what one pass clears, the next line does not cut again.
       const auto needed = [&](int line, int pos) {
         const std::size_t k = raster.id(line, pos);
-        return need[k] && (!cleanup || footprint_now(material, grid, raster.i(line, pos), raster.j(line, pos), r) >
-                                           z + options.min_cut_depth);
+        return need[k] && (!cleanup || footprint_now(material, grid, raster.i(line, pos), raster.j(line, pos), r,
+                                                     &reachable) > z + options.min_cut_depth);
       };
       const int positions = raster.positions();
       for (int line = 0; line < raster.lines(); line += cleanup ? 1 : step_nodes) {
@@ -206,22 +299,59 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
             int entry = first;
             bool free_entry = false;
             for (int q = first - 1; q >= run_begin && first - q <= lead_nodes; --q)
-              if (footprint_now(material, grid, raster.i(line, q), raster.j(line, q), r) <= z + 1e-9) {
+              if (footprint_now(material, grid, raster.i(line, q), raster.j(line, q), r) <= z + options.min_cut_depth) {
                 entry = q;
                 free_entry = true;
                 break;
               }
+            // Else from the side the lines before have cleared: down where the disc is free on one
+            // of them, at most a lead-in ahead, then straight across (over allowed nodes only) into
+            // the pass's start, an engagement of about the step-over.
+            int side = 0, ahead = 0;
+            if (!free_entry)
+              for (int d = 1; d <= (cleanup ? 2 : step_nodes) && !side; ++d)
+                for (int e = 0; e <= lead_nodes && !side; ++e) {
+                  std::size_t k = 0;
+                  if (!raster.beside(line, first + e < positions ? first + e : first, -d, k) || first + e >= positions) break;
+                  if (!allowed[k] || footprint_now(material, grid, raster.i(line - d, first + e), raster.j(line - d, first + e), r) >
+                                         z + options.min_cut_depth)
+                    continue;
+                  // the way across, sampled every half node, each sample's nearest node allowed and the
+                  // shank clear of the material itself there (it is off the lines cut before)
+                  const int steps = 2 * std::max(d, e);
+                  const Vec3 from_point = raster.point(line - d, first + e, z), to_point = raster.point(line, first, z);
+                  bool clear_way = true;
+                  for (int t = 0; t <= steps && clear_way; ++t) {
+                    const double f = static_cast<double>(t) / steps;
+                    const int l = static_cast<int>(std::lround(line - d * (1.0 - f))), q = static_cast<int>(std::lround(first + e * (1.0 - f)));
+                    clear_way = allowed[raster.id(l, q)] && shank_clear(from_point + (to_point - from_point) * f);
+                  }
+                  if (clear_way) {
+                    side = d;
+                    ahead = e;
+                  }
+                }
             const Vec3 start = raster.point(line, entry, z), end = raster.point(line, last, z);
             const Vec3 along = (end - start).normalized();
             const double length = (end - start).norm();
             if (free_entry) {
-              writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed);
+              if (!stay_down(start))
+                writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
+                            footprint_now(material, grid, raster.i(line, entry), raster.j(line, entry), r));
+            } else if (side) {
+              const Vec3 aside = raster.point(line - side, first + ahead, z);
+              if (!stay_down(aside))
+                writer.link(aside, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
+                            footprint_now(material, grid, raster.i(line - side, first + ahead), raster.j(line - side, first + ahead), r));
+              writer.feed(start, cut.feed);
+              lower_under_segment(material, grid, aside, start, r);
             } else {
               if (length < 2.0 * h) continue;  // a pocket too small to ramp into: left, measured by the finishing
               const double above =
                   footprint_now(material, grid, raster.i(line, entry), raster.j(line, entry), r) + 0.1;
               const double ramp = (above - z) / tan_ramp;
-              writer.link(Vec3(start.x(), start.y(), above), clear, grid, options.link_clearance, safe_z, cut.plunge_feed);
+              writer.link(Vec3(start.x(), start.y(), above), clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
+                          above - 0.1);
               // Back and forth along the pass, an even number of legs so that the ramp ends at the start.
               int legs = std::max(1, static_cast<int>(std::ceil(ramp / length)));
               if (legs > 1 && legs % 2) ++legs;

@@ -234,6 +234,26 @@ NodeMask sections_hit(const std::vector<double>& top, const StepGrid& grid, cons
   return hit;
 }
 
+double clear_at(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool, double x, double y,
+                double from_height, double max_radius) {
+  const double h = grid.shape.spacing;
+  const double u = (x - grid.shape.x0) / h, v = (y - grid.shape.y0) / h;
+  double lowest = HeightMap::empty;
+  for (const SectionBand& band : section_bands(tool, from_height, -1.0, max_radius, false, h)) {
+    // The nodes within the band's reach of the point (the point may lie between nodes).
+    const double rn = band.reach / h;
+    const int j0 = std::max(0, static_cast<int>(std::ceil(v - rn))), j1 = std::min(grid.shape.ny - 1, static_cast<int>(std::floor(v + rn)));
+    double best = HeightMap::empty;
+    for (int j = j0; j <= j1; ++j) {
+      const double half = std::sqrt(std::max(0.0, rn * rn - (j - v) * (j - v)));
+      const int i0 = std::max(0, static_cast<int>(std::ceil(u - half))), i1 = std::min(grid.shape.nx - 1, static_cast<int>(std::floor(u + half)));
+      for (int i = i0; i <= i1; ++i) best = std::max(best, top[grid.id(i, j)]);
+    }
+    if (best > HeightMap::empty) lowest = std::max(lowest, best - band.lo);
+  }
+  return lowest;
+}
+
 std::vector<double> zones_floor(const std::vector<HeldZone>& zones, const StepGrid& grid, const ToolAssembly& tool,
                                 const Mat4& to_step) {
   std::vector<double> floor(grid.size(), HeightMap::empty);
@@ -337,7 +357,7 @@ void PathWriter::retract(double safe_z) {
 }
 
 void PathWriter::link(const Vec3& start, const std::vector<double>& clear, const StepGrid& grid, double clearance,
-                      double safe_z, double plunge) {
+                      double safe_z, double plunge, std::optional<double> free_over) {
   if (!started_) {
     rapid(Vec3(start.x(), start.y(), safe_z));
   } else {
@@ -346,7 +366,7 @@ void PathWriter::link(const Vec3& start, const std::vector<double>& clear, const
     rapid(Vec3(position_.x(), position_.y(), height));
     rapid(Vec3(start.x(), start.y(), height));
   }
-  const double above = std::max(start.z(), max_along(clear, grid, start, start) + clearance);
+  const double above = std::max(start.z(), (free_over ? *free_over : max_along(clear, grid, start, start)) + clearance);
   if (above < position_.z()) rapid(Vec3(start.x(), start.y(), above));
   feed(start, plunge);
 }

@@ -6,6 +6,7 @@
 #include "rotomill/toolpath.h"
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace rotomill::toolpath_detail {
@@ -67,6 +68,12 @@ struct NodeMask {
 [[nodiscard]] NodeMask sections_hit(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool,
                                     double from_height, double z, bool in_cut = true);
 
+// The lowest tip height over (x, y) at which every section of `tool` (as sections_floor takes
+// them from the tip, without `in_cut`) stays out of `top`: a link's descent may be rapid down to it.
+// `from_height` and `max_radius` restrict it to the sections from that height up, no wider.
+[[nodiscard]] double clear_at(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool, double x,
+                              double y, double from_height = 0.0, double max_radius = 1e9);
+
 // Lowest tip height at each node at which no section of `tool` enters a held zone (cylinders
 // about X; `to_step` maps the machine frame to the step frame, a rotation about X for the sides).
 [[nodiscard]] std::vector<double> zones_floor(const std::vector<HeldZone>& zones, const StepGrid& grid,
@@ -88,9 +95,10 @@ class PathWriter {
   [[nodiscard]] bool started() const { return started_; }
   // Goes from the current position to `start` over the material: up to the highest `clear`
   // height met on the way (plus `clearance`, at most `safe_z`), across, rapid down to
-  // `clearance` above clear(start), then down to `start` at `plunge`. `clear` is a map on `grid`.
+  // `clearance` above the tool's lowest free height over `start` (`free_over`, as the caller
+  // knows it there; else clear(start)), then down to `start` at `plunge`. `clear` is a map on `grid`.
   void link(const Vec3& start, const std::vector<double>& clear, const StepGrid& grid, double clearance,
-            double safe_z, double plunge);
+            double safe_z, double plunge, std::optional<double> free_over = std::nullopt);
   void retract(double safe_z);
 
  private:

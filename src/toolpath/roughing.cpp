@@ -168,7 +168,11 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
     const bool flat = is_flat[level];
     // The material as it stands at the start of the level: the passes only lower it. Where the
     // shank or holder would meet it with the tip at z, and where the cutter has something to cut.
-    const NodeMask blocked = sections_hit(material, grid, tool, tool.flute_length, z);
+    // The shank is as wide as the cutter, but the material it could meet above the flutes is not
+    // only what the cutter's passes of the levels above cleared on the lattice: a wall's allowance
+    // stands right at the cutter's reach, between the nodes. So every section takes its radius
+    // plus half a cell diagonal here (verify --gcode found the shank rubbing such walls otherwise).
+    const NodeMask blocked = sections_hit(material, grid, tool, tool.flute_length, z, false);
     // The links' heights: every section over the material, on blocks of two nodes (links only
     // need to pass above, 0.35 mm more conservative costs nothing).
     const std::vector<double> sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);

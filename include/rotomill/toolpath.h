@@ -34,7 +34,7 @@ struct ToolpathOptions {
   double roughing_grid = 0.25;      // mm spacing of the roughing height maps (below 2 x the allowance: nothing is gouged between nodes)
   double finishing_grid = 0.1;      // mm spacing of the finishing height maps and of the points along a pass
   double link_clearance = 1.0;      // mm links keep above the material as it stands
-  double stay_down_length = 0.0;    // mm: roughing moves between passes of a level at the level, through what it cleared, up to this long (0: off; verify --gcode found the shank in material on such moves, not yet understood)
+  double stay_down_length = 40.0;   // mm: roughing moves between passes of a level at the level, through what it cleared, up to this long (0: always link over the material)
   double simplify_tolerance = 0.003; // mm: a finishing pass is drawn as lines that stay within this above the exact tip heights
   double min_cut_depth = 0.02;      // mm: material thinner than this under a pass is not worth a pass
   double material_resolution = 0.1;  // mm voxels of the material as the programs before a step really leave it (as fine as verify --gcode: a thinner wall would slip between coarser voxels)

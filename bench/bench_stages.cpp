@@ -15,7 +15,9 @@
 // "fabrication_only_cpu <median CPU seconds of the process, all threads>" and
 // "fabrication_only_vs_visibility_120 <ratio of the medians>". Faster to repeat than --pipeline.
 //
-// Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--fabrication] [model.obj ...]   (default: ../shared/models)
+// --paper-sizes plans the paper's models at the paper's parameters (kitten 70/72/88, david 54/62/86,
+// 3holes 80 unfiltered), and prints "plan:toolpaths_vs_fabrication <ratio of the medians>".
+// Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--paper-sizes] [--fabrication] [model.obj ...]   (default: ../shared/models)
 #include "rotomill/axis.h"
 #include "bench_timing.h"
 #include "rotomill/fabrication.h"
@@ -88,6 +90,24 @@ void time_fabrication(const std::filesystem::path& path, int runs, const std::ve
   std::printf("%s %d fabrication_only_vs_visibility_120 %.2f\n", name.c_str(), faces, median(fabrication) / median(baseline));
 }
 
+// The paper's parameters for its models (../shared/models/README.md), defaults for the others.
+PlanOptions paper_options(const std::string& name) {
+  PlanOptions o;
+  const auto sizes = [&](double model_length, double diameter, double length) {
+    o.scale.mode = ScaleMode::model_length;
+    o.scale.model_length = model_length;
+    if (diameter > 0.0) o.stock.diameter = diameter;
+    if (length > 0.0) o.stock.length = length;
+  };
+  if (name == "kitten") sizes(70.0, 72.0, 88.0);
+  if (name == "david") sizes(54.0, 62.0, 86.0);
+  if (name == "3holes") {
+    sizes(80.0, 0.0, 0.0);
+    o.prefilter.smooth_iterations = 0;
+  }
+  return o;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -95,12 +115,14 @@ int main(int argc, char** argv) {
   bool brute_force = false;
   bool pipeline = false;
   bool fabrication_only = false;
+  bool paper_sizes = false;
   std::vector<std::filesystem::path> models;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--brute-force")) brute_force = true;
     else if (!std::strcmp(argv[i], "--pipeline")) pipeline = true;
     else if (!std::strcmp(argv[i], "--fabrication")) fabrication_only = true;
+    else if (!std::strcmp(argv[i], "--paper-sizes")) paper_sizes = true;
     else models.emplace_back(argv[i]);
   }
   if (models.empty()) {
@@ -161,11 +183,12 @@ int main(int argc, char** argv) {
       // as the same-run baseline of the fabrication stage.
       std::vector<std::pair<std::string, std::vector<double>>> stages;
       std::vector<double> exact_fabrication;
-      PlanOptions exact_options;
+      const PlanOptions options = paper_sizes ? paper_options(name) : PlanOptions{};
+      PlanOptions exact_options = options;
       exact_options.fabrication.exact_booleans = true;
       for (int run = 0; run < runs; ++run) {
         Progress quiet(true);
-        const PlanResult plan = run_plan(path, PlanOptions{}, quiet);
+        const PlanResult plan = run_plan(path, options, quiet);
         for (std::size_t k = 0; k < plan.timings.size(); ++k) {
           if (stages.size() <= k) stages.push_back({plan.timings[k].first, {}});
           stages[k].second.push_back(plan.timings[k].second);
@@ -182,6 +205,9 @@ int main(int argc, char** argv) {
         std::printf("%s %d plan:%s %.4f\n", name.c_str(), faces, key.c_str(), median(seconds));
         if (stage == "fabrication") fabrication = median(seconds);
       }
+      for (const auto& [stage, seconds] : stages)
+        if (stage == "toolpaths" && fabrication > 0.0)
+          std::printf("%s %d plan:toolpaths_vs_fabrication %.3f\n", name.c_str(), faces, median(seconds) / fabrication);
       if (!exact_fabrication.empty() && fabrication > 0.0) {
         std::printf("%s %d plan:fabrication_exact_booleans %.4f\n", name.c_str(), faces, median(exact_fabrication));
         std::printf("%s %d plan:fabrication_vs_exact_booleans %.3f\n", name.c_str(), faces, fabrication / median(exact_fabrication));

@@ -274,31 +274,9 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
                                                      &reachable) > z + options.min_cut_depth);
       };
       const int positions = raster.positions();
-      for (int line = 0; line < raster.lines(); line += cleanup ? 1 : step_nodes) {
-        int pos = 0;
-        while (pos < positions) {
-          if (!allowed[raster.id(line, pos)]) {
-            ++pos;
-            continue;
-          }
-          const int run_begin = pos;
-          while (pos < positions && allowed[raster.id(line, pos)]) ++pos;
-          const int run_end = pos;  // exclusive
-          // Passes within the run: needed nodes, split at long stretches of air.
-          int p = run_begin;
-          while (p < run_end) {
-            while (p < run_end && !needed(line, p)) ++p;
-            if (p == run_end) break;
-            const int first = p;
-            int last = p, gap = 0;
-            for (++p; p < run_end; ++p) {
-              if (needed(line, p)) {
-                last = p;
-                gap = 0;
-              } else if (++gap > (cleanup ? 1 : gap_nodes)) {
-                break;
-              }
-            }
+      // One pass on `line` over [first, last] (within the allowed run from run_begin): its entry,
+      // the cut and the material it removes.
+      const auto cut_pass = [&](int line, int run_begin, int first, int last) {
             // Lead-in: start where the cutter's disc is already free at this level.
             int entry = first;
             bool free_entry = false;
@@ -350,7 +328,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
               writer.feed(start, cut.feed);
               lower_under_segment(material, grid, aside, start, r);
             } else {
-              if (length < 2.0 * h) continue;  // a pocket too small to ramp into: left, measured by the finishing
+              if (length < 2.0 * h) return;  // a pocket too small to ramp into: left, measured by the finishing
               const double above =
                   footprint_now(material, grid, raster.i(line, entry), raster.j(line, entry), r) + 0.1;
               const double ramp = (above - z) / tan_ramp;
@@ -379,9 +357,83 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
             writer.feed(end, cut.feed);
             lower_under_segment(material, grid, start, end, r);
             ++result.path.passes;
+      };
+      struct Pass {
+        int line, run_begin, first, last;
+      };
+      std::vector<Pass> first_passes;
+      for (int line = 0; line < raster.lines(); line += cleanup ? 1 : step_nodes) {
+        int pos = 0;
+        while (pos < positions) {
+          if (!allowed[raster.id(line, pos)]) {
+            ++pos;
+            continue;
+          }
+          const int run_begin = pos;
+          while (pos < positions && allowed[raster.id(line, pos)]) ++pos;
+          const int run_end = pos;  // exclusive
+          // Passes within the run: needed nodes, split at long stretches of air.
+          int p = run_begin;
+          while (p < run_end) {
+            while (p < run_end && !needed(line, p)) ++p;
+            if (p == run_end) break;
+            const int first = p;
+            int last = p, gap = 0;
+            for (++p; p < run_end; ++p) {
+              if (needed(line, p)) {
+                last = p;
+                gap = 0;
+              } else if (++gap > (cleanup ? 1 : gap_nodes)) {
+                break;
+              }
+            }
+            if (cleanup)
+              cut_pass(line, run_begin, first, last);
+            else
+              first_passes.push_back({line, run_begin, first, last});
           }
         }
       }
+      // The first passes in cells (a boustrophedon decomposition): a cell is a chain of passes on
+      // lines a step-over apart, each overlapping the one before and no other pass of either line,
+      // so that the tool goes from one to the next along the line it has just cut (stay-down and
+      // side entries) instead of over the islands between. The cells are cut one after the other.
+      std::vector<std::vector<std::size_t>> cells;
+      std::vector<std::size_t> cell_of(first_passes.size(), 0);
+      const auto overlap = [](const Pass& a, const Pass& b) { return a.first <= b.last && b.first <= a.last; };
+      std::size_t previous_begin = 0, previous_end = 0;  // the passes of the line before
+      for (std::size_t a = 0; a < first_passes.size();) {
+        std::size_t b = a;
+        while (b < first_passes.size() && first_passes[b].line == first_passes[a].line) ++b;
+        const bool next_line =
+            previous_end > previous_begin && first_passes[a].line - first_passes[previous_begin].line == step_nodes;
+        for (std::size_t q = a; q < b; ++q) {
+          std::size_t match = 0;
+          int matches = 0;
+          for (std::size_t o = previous_begin; next_line && o < previous_end; ++o)
+            if (overlap(first_passes[o], first_passes[q])) {
+              match = o;
+              ++matches;
+            }
+          int others = 0;
+          for (std::size_t o = a; matches == 1 && o < b; ++o) others += overlap(first_passes[match], first_passes[o]);
+          if (matches == 1 && others == 1 && cells[cell_of[match]].back() == match) {
+            cell_of[q] = cell_of[match];
+            cells[cell_of[q]].push_back(q);
+          } else {
+            cell_of[q] = cells.size();
+            cells.push_back({q});
+          }
+        }
+        previous_begin = a;
+        previous_end = b;
+        a = b;
+      }
+      for (const std::vector<std::size_t>& cell : cells)
+        for (const std::size_t q : cell) {
+          const Pass& pass = first_passes[q];
+          cut_pass(pass.line, pass.run_begin, pass.first, pass.last);
+        }
     }
   }
   writer.retract(safe_z);

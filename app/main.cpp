@@ -6,12 +6,14 @@
 #include "rotomill/machine.h"
 #include "rotomill/pipeline.h"
 #include "rotomill/post.h"
+#include "rotomill/report.h"
 #include "rotomill/simulation.h"
 
 #include <CLI/CLI.hpp>
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -216,6 +218,17 @@ int run_verify(VerifyCommand& v) {
   return 0;
 }
 
+// The visual report of the plan in `dir` (report.h): DIR/report.html and DIR/images/*.png.
+void write_plan_report(const std::filesystem::path& dir, bool quiet) {
+  const auto start = std::chrono::steady_clock::now();
+  const ReportSummary s = write_report(dir);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (quiet) return;
+  for (const std::string& note : s.notes) std::fprintf(stderr, "[rotomill] report: %s\n", note.c_str());
+  std::fprintf(stderr, "[rotomill] wrote %s (%.1f MB) and %zu pictures in %s in %.2f s\n", s.html.string().c_str(),
+               s.html_bytes / 1e6, s.images.size(), (dir / "images").string().c_str(), seconds);
+}
+
 int run(int argc, char** argv) {
   CLI::App app{"RotoMill: automatic 4-axis milling plans from triangle meshes"};
   app.require_subcommand(1);
@@ -232,6 +245,13 @@ int run(int argc, char** argv) {
   add_verify_subcommand(app, verify);
   plan->add_option("--threads", threads, "Worker threads, 0 = all cores (results do not depend on it)")
       ->capture_default_str()->check(CLI::Range(0, 1024));
+  bool no_report = false;
+  plan->add_flag("--no-report", no_report, "Do not write report.html and images/ (rotomill report DIR writes them later)");
+  std::string report_dir;
+  bool report_quiet = false;
+  auto* report = app.add_subcommand("report", "Write DIR/report.html and DIR/images/*.png from the plan in DIR (and verify.json when present)");
+  report->add_option("dir", report_dir, "Plan directory written by `rotomill plan` (contains plan.json)")->required();
+  report->add_flag("-q,--quiet", report_quiet, "No output on stderr");
   bool verify_after = false;
   plan->add_flag("--verify", verify_after,
                  "Then simulate the plan as `rotomill verify DIR` does with its default tool (ball:1, holder 20x40)");
@@ -243,7 +263,17 @@ int run(int argc, char** argv) {
     app.exit(e);
     return static_cast<int>(ExitCode::usage);
   }
-  if (verify.command->parsed()) return run_verify(verify);
+  if (report->parsed()) {
+    write_plan_report(report_dir, report_quiet);
+    return 0;
+  }
+  if (verify.command->parsed()) {
+    const int code = run_verify(verify);
+    // A report already there is brought up to date with the deviation.
+    if (code == 0 && std::filesystem::exists(std::filesystem::path(verify.dir) / "report.html"))
+      write_plan_report(verify.dir, verify.quiet);
+    return code;
+  }
   if (verify_after && options.segment_only) throw UsageError("--verify needs the fabrication steps: drop --segment-only");
   load_program_files(program_files, options);
   if (model_length > 0.0) {
@@ -288,8 +318,10 @@ int run(int argc, char** argv) {
     VerifyCommand after;
     after.dir = output_dir.string();
     after.quiet = quiet;
-    return run_verify(after);
+    const int code = run_verify(after);
+    if (code != 0) return code;
   }
+  if (!no_report) write_plan_report(output_dir, quiet);
   return 0;
 }
 

@@ -79,3 +79,4 @@ target_link_libraries(rotomill
   PUBLIC Eigen3::Eigen
   PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW nlohmann_json::nlohmann_json)
 target_compile_options(rotomill PRIVATE -Wall -Wextra -Wpedantic)
+include(${CMAKE_CURRENT_SOURCE_DIR}/report/report.cmake)

@@ -362,7 +362,15 @@ void write_plan(const PlanResult& result, const PlanOptions& options, const std:
   const Mesh& mesh = result.charted.mesh;
   std::vector<Rgb> colors(mesh.num_faces());
   for (int f = 0; f < mesh.num_faces(); ++f) colors[f] = palette[result.charted.face_chart[f]];
-  write_ply(directory / "segmentation.ply", result.restored, {{"label", result.face_label}, {"chart", result.charted.face_chart}},
+  // The graph cut's saliency (paper eq. 5) per face, in thousandths: the report colours by it.
+  std::vector<int> saliency_permille(mesh.num_faces(), 0);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    const int parent = result.charted.parent_face[f];
+    if (parent >= 0 && parent < static_cast<int>(result.face_saliency.size()))
+      saliency_permille[f] = static_cast<int>(std::lround(1000.0 * result.face_saliency[parent]));
+  }
+  write_ply(directory / "segmentation.ply", result.restored,
+            {{"label", result.face_label}, {"chart", result.charted.face_chart}, {"saliency_permille", saliency_permille}},
             colors);
   if (result.fabricated) {
     pipeline_internal::write_fabrication(result.fabrication, directory,

@@ -177,7 +177,7 @@ std::string tables_html(const ReportPlan& r, const std::vector<std::string>& ima
     t.section("steps", "Steps and their files");
     t.head({"#", "kind", "A (deg)", "charts", "removed (mm³)", "own area (mm²)", "other directions' area (mm²)", "stock", "target"});
     for (const json& s : at(p, "steps"))
-      t.row({show(at(s, "index")), show(at(s, "kind")), show(at(s, "a_deg"), 1), show(at(s, "charts")),
+      t.row({show(at(s, "index")), show(at(s, "kind")), at(s, "kind") == "side" ? show(at(s, "a_deg"), 1) : "–", show(at(s, "charts")),
              show(at(s, "volume_removed_mm3"), 0), show(at(s, "own_area_mm2"), 1), show(at(s, "wrong_direction_area_mm2"), 2),
              show(at(s, "stock")), show(at(s, "target"))});
     t.end_table();
@@ -277,19 +277,9 @@ json page_data(const ReportPlan& r, const ReportOptions& o) {
   // A step's stock is an earlier step's target in another frame: drawn from it, not stored twice.
   std::vector<int> stock_from(r.steps.size(), -1);
   for (std::size_t i = 0; i < r.steps.size(); ++i) {
-    const StepMeshes& s = r.steps[i];
     work.push_back([&, i] { targets[i] = simplify_for_display(r.steps[i].target, {}, o.step_faces); });
-    if (s.stock.empty()) continue;
-    for (int j = static_cast<int>(i) - 1; j >= 0 && stock_from[i] < 0; --j) {
-      const Mesh& t = r.steps[j].target;
-      if (t.num_vertices() != s.stock.num_vertices() || t.num_faces() != s.stock.num_faces()) continue;
-      const Mat4 m = s.machine_to_step * r.steps[j].machine_to_step.inverse();
-      bool same = true;
-      for (int v = 0; v < t.num_vertices() && same; ++v)
-        same = ((m.topLeftCorner<3, 3>() * t.vertices[v] + m.topRightCorner<3, 1>()) - s.stock.vertices[v]).norm() < 1e-3;
-      if (same) stock_from[i] = j;
-    }
-    if (stock_from[i] < 0) work.push_back([&, i] { stocks[i] = simplify_for_display(r.steps[i].stock, {}, o.step_faces); });
+    stock_from[i] = r.steps[i].stock_from;
+    if (!r.steps[i].stock.empty()) work.push_back([&, i] { stocks[i] = simplify_for_display(r.steps[i].stock, {}, o.step_faces); });
   }
   if (r.deviation) work.push_back([&] { deviation = simplify_for_display(r.deviation->mesh, {}, o.model_faces); });
   tbb::parallel_for(std::size_t{0}, work.size(), [&](std::size_t k) { work[k](); });
@@ -310,15 +300,15 @@ json page_data(const ReportPlan& r, const ReportOptions& o) {
     for (int a = 0; a < 4; ++a) rows.push_back({s.machine_to_step(a, 0), s.machine_to_step(a, 1), s.machine_to_step(a, 2), s.machine_to_step(a, 3)});
     step["transform"] = rows;
     step["target"] = mesh_json(targets[i].positions, targets[i].faces);
-    if (s.stock.empty()) {
-      step["stock"] = nullptr;
-    } else if (stock_from[i] >= 0) {
+    if (stock_from[i] >= 0) {
       const Mat4 m = s.machine_to_step * r.steps[stock_from[i]].machine_to_step.inverse();
       json mr = json::array();
       for (int a = 0; a < 4; ++a) mr.push_back({m(a, 0), m(a, 1), m(a, 2), m(a, 3)});
       step["stock"] = {{"target_of", stock_from[i]}, {"matrix", mr}};
-    } else {
+    } else if (!s.stock.empty()) {
       step["stock"] = mesh_json(stocks[i].positions, stocks[i].faces);
+    } else {
+      step["stock"] = nullptr;
     }
     d["steps"].push_back(std::move(step));
   }

@@ -54,10 +54,12 @@ std::vector<std::pair<std::string, Image>> render_pictures(const ReportPlan& pla
   jobs.push_back({"segmentation_top.png", [=] { return segmentation_picture({Vec3::UnitX(), Vec3::UnitZ()}, false); }});
   jobs.push_back({"segmentation_bottom.png", [=] { return segmentation_picture({-Vec3::UnitX(), Vec3::UnitZ()}, false); }});
 
-  for (const StepMeshes& step : plan.steps) {
-    jobs.push_back({"step_" + step.name + ".png", [&step, w, h, ss] {
+  for (std::size_t i = 0; i < plan.steps.size(); ++i) {
+    const StepMeshes& step = plan.steps[i];
+    jobs.push_back({"step_" + step.name + ".png", [&plan, &step, i, w, h, ss] {
                       // The target as the tool sees it, framed with the stock it is cut from.
-                      const BoundingBox box = bounds_of({step.stock.empty() ? &step.target : &step.stock});
+                      const Mesh stock = stock_of(plan.steps, i);
+                      const BoundingBox box = bounds_of({stock.empty() ? &step.target : &stock});
                       Canvas canvas(w, h, ss, box, oblique_view(), background);
                       canvas.draw_mesh(step.target, {}, {}, part_color);
                       return canvas.resolve();

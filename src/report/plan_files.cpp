@@ -7,12 +7,19 @@
 #include "rotomill/mesh.h"
 #include "rotomill/post.h"
 
+#include <meshoptimizer.h>
+
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <exception>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <sstream>
+#include <string_view>
 
 namespace rotomill::report_internal {
 namespace fs = std::filesystem;
@@ -62,10 +69,42 @@ Mat4 matrix_of(const json& rows, const fs::path& file, const std::string& what) 
   return m;
 }
 
+// A binary STL as the plan writes its steps, welded on exactly equal points as read_mesh welds
+// them, by meshoptimizer's hash rather than a sort (the steps are most of what the report reads).
+// Anything else goes to read_mesh.
+Mesh read_step_mesh(const fs::path& path) {
+  std::error_code ec;
+  const auto size = fs::file_size(path, ec);
+  if (ec || size < 84) return read_mesh(path);
+  std::ifstream in(path, std::ios::binary);
+  char header[84];
+  if (!in.read(header, 84)) return read_mesh(path);
+  std::uint32_t count = 0;
+  std::memcpy(&count, header + 80, 4);
+  if (count == 0 || size != 84 + 50ull * count) return read_mesh(path);  // ASCII, or not what the plan writes
+  std::string body(50ull * count, '\0');
+  if (!in.read(body.data(), static_cast<std::streamsize>(body.size()))) return read_mesh(path);
+  std::vector<float> corners(9ull * count);
+  for (std::uint32_t f = 0; f < count; ++f) std::memcpy(&corners[9ull * f], body.data() + 50ull * f + 12, 36);
+  for (float x : corners)
+    if (!std::isfinite(x)) return read_mesh(path);  // read_mesh names the problem
+  std::vector<unsigned int> remap(3ull * count);
+  const std::size_t vertices = meshopt_generateVertexRemap(remap.data(), nullptr, remap.size(), corners.data(), remap.size(),
+                                                           3 * sizeof(float));
+  Mesh mesh;
+  mesh.vertices.resize(vertices);
+  for (std::size_t i = 0; i < remap.size(); ++i)
+    mesh.vertices[remap[i]] = Vec3(corners[3 * i], corners[3 * i + 1], corners[3 * i + 2]);
+  mesh.faces.resize(count);
+  for (std::uint32_t f = 0; f < count; ++f)
+    mesh.faces[f] = {static_cast<int>(remap[3 * f]), static_cast<int>(remap[3 * f + 1]), static_cast<int>(remap[3 * f + 2])};
+  return mesh;
+}
+
 Mesh read_listed_mesh(const fs::path& dir, const json& name) {
   if (!name.is_string()) return {};
   const fs::path path = dir / name.get<std::string>();
-  Mesh mesh = read_mesh(path);  // names the file in its errors
+  Mesh mesh = read_step_mesh(path);  // read_mesh names the file in its errors
   if (mesh.empty()) throw InputError(path.string() + ": no faces");
   return mesh;
 }
@@ -198,28 +237,23 @@ Mesh read_model(const json& plan, std::vector<std::string>& notes) {
   }
 }
 
-// Cutting moves of every LinuxCNC program, grouped by program step. A side program indexes A
-// between its steps; a move belongs to the step whose A angle it is cut at.
-std::vector<StepPaths> read_paths(const fs::path& dir, const json& plan, const std::vector<StepMeshes>& steps,
-                                  std::vector<std::string>& notes) {
+// The LinuxCNC file of a program, relative to the plan directory, or empty.
+std::string linuxcnc_file(const json& program) {
+  const json& files = program.value("files", json::object());
+  return files.is_object() && files.contains("linuxcnc") && files["linuxcnc"].is_string() ? files["linuxcnc"].get<std::string>()
+                                                                                          : std::string();
+}
+
+// Cutting moves of every LinuxCNC program (as read, one entry per plan.json program, absent when
+// it could not be read), grouped by program step. A side program indexes A between its steps; a
+// move belongs to the step whose A angle it is cut at.
+std::vector<StepPaths> group_paths(const json& plan, const std::vector<std::optional<GcodeProgramRead>>& reads,
+                                   const std::vector<StepMeshes>& steps) {
   std::vector<StepPaths> out;
-  if (!plan.contains("programs")) return out;
-  const char rotary = plan.value("machine", json::object()).value("rotary_letter", std::string("A")).front();
-  for (const json& program : plan["programs"]) {
-    std::string file;
-    const json& files = program.value("files", json::object());
-    if (files.is_object() && files.contains("linuxcnc")) file = files["linuxcnc"].get<std::string>();
-    if (file.empty()) {
-      notes.push_back("program " + program.value("name", std::string("?")) + " has no LinuxCNC file: its paths are not drawn");
-      continue;
-    }
-    GcodeProgramRead read;
-    try {
-      read = read_gcode(dir / file, rotary);
-    } catch (const Error& e) {
-      notes.push_back(std::string(e.what()) + ": its paths are not drawn");
-      continue;
-    }
+  for (std::size_t g = 0; g < reads.size(); ++g) {
+    if (!reads[g]) continue;
+    const json& program = plan["programs"][g];
+    const GcodeProgramRead& read = *reads[g];
     const json offset_json = program.value("work_offset_mm", json::array({0.0, 0.0, 0.0}));
     const Vec3 offset(offset_json[0].get<double>(), offset_json[1].get<double>(), offset_json[2].get<double>());
     const json& program_steps = program.value("steps", json::array());
@@ -253,7 +287,7 @@ std::vector<StepPaths> read_paths(const fs::path& dir, const json& plan, const s
         continue;
       }
       StepPaths& target = out[step_of(m.a)];
-      if (run == nullptr || run != &target.cuts.back() || !(run->back() - (m.from - offset)).isZero(1e-9)) {
+      if (run == nullptr || target.cuts.empty() || run != &target.cuts.back() || !(run->back() - (m.from - offset)).isZero(1e-9)) {
         target.cuts.emplace_back();
         run = &target.cuts.back();
         run->push_back(m.from - offset);
@@ -266,7 +300,28 @@ std::vector<StepPaths> read_paths(const fs::path& dir, const json& plan, const s
   return out;
 }
 
+// Runs every job, two at a time on two cores; the first failure in job order is rethrown, so
+// that the message does not depend on timing.
+void run_all(const std::vector<std::function<void()>>& jobs) {
+  std::vector<std::exception_ptr> failed(jobs.size());
+  tbb::parallel_for(std::size_t{0}, jobs.size(), [&](std::size_t i) {
+    try {
+      jobs[i]();
+    } catch (...) {
+      failed[i] = std::current_exception();
+    }
+  });
+  for (const auto& e : failed)
+    if (e) std::rethrow_exception(e);
+}
+
 }  // namespace
+
+Mesh stock_of(const std::vector<StepMeshes>& steps, std::size_t step) {
+  const StepMeshes& s = steps[step];
+  if (s.stock_from < 0) return s.stock;
+  return transformed(steps[s.stock_from].target, s.machine_to_step * steps[s.stock_from].machine_to_step.inverse());
+}
 
 Mesh to_machine_frame(const Mesh& mesh, const Mat4& machine_to_step) {
   Mesh out = transformed(mesh, machine_to_step.inverse());
@@ -279,28 +334,68 @@ ReportPlan read_report_plan(const fs::path& dir, const ReportOptions& options) {
   ReportPlan r;
   r.dir = dir;
   r.plan = read_plan_json(dir);
-  r.segmentation = read_segmentation(dir, r.notes);
-  for (const json& step : r.plan.value("steps", json::array())) {
-    StepMeshes s;
+  // What to read is decided first; the files are then read side by side.
+  std::vector<std::function<void()>> jobs;
+  std::vector<std::string> segmentation_notes, model_notes;
+  jobs.push_back([&] { r.segmentation = read_segmentation(dir, segmentation_notes); });
+  const json steps = r.plan.value("steps", json::array());
+  r.steps.resize(steps.size());
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const json& step = steps[i];
+    StepMeshes& s = r.steps[i];
     s.index = step.value("index", 0);
     s.kind = step.value("kind", std::string());
     s.machine_to_step = matrix_of(step["transform"], dir / "plan.json", "steps[" + std::to_string(s.index) + "].transform");
-    s.stock = read_listed_mesh(dir, step.value("stock", json()));
-    s.target = read_listed_mesh(dir, step.value("target", json()));
     const std::string target = fs::path(step.value("target", std::string())).stem().string();
     s.name = target.size() > 7 && target.ends_with("_target") ? target.substr(0, target.size() - 7) : target;
-    r.steps.push_back(std::move(s));
+    jobs.push_back([&dir, &s, target = step.value("target", json())] { s.target = read_listed_mesh(dir, target); });
+    const json& stock = step.value("stock", json());
+    if (!stock.is_string()) continue;
+    // The stock file repeats the last milled target (the mold aside) in this step's frame
+    // (plan-json.md); reading it again would only cost time. The sizes tell when it does not.
+    for (int j = static_cast<int>(i) - 1; j >= 0; --j) {
+      if (r.steps[j].kind == "mold") continue;
+      std::error_code ec, ec2;
+      const auto stock_size = fs::file_size(dir / stock.get<std::string>(), ec);
+      const auto target_size = fs::file_size(dir / steps[j].value("target", std::string()), ec2);
+      if (!ec && !ec2 && stock_size == target_size) s.stock_from = j;
+      break;
+    }
+    if (s.stock_from < 0) jobs.push_back([&dir, &s, stock] { s.stock = read_listed_mesh(dir, stock); });
   }
   if (fs::exists(dir / "verify.json")) r.verify = read_json(dir / "verify.json");
   if (fs::exists(dir / "verify_gcode.json")) r.verify_gcode = read_json(dir / "verify_gcode.json");
   // The mesh-based verify first: it is the plan's own deviation; the programs' comes second.
   for (const char* name : {"verify_deviation.ply", "verify_gcode_deviation.ply"}) {
     if (!fs::exists(dir / name)) continue;
-    r.deviation = read_deviation_ply(dir / name);
+    jobs.push_back([&r, path = dir / name] { r.deviation = read_deviation_ply(path); });
     break;
   }
-  r.model = read_model(r.plan, r.notes);
-  if (options.path_points > 0) r.paths = read_paths(dir, r.plan, r.steps, r.notes);
+  jobs.push_back([&] { r.model = read_model(r.plan, model_notes); });
+  const json programs = r.plan.value("programs", json::array());
+  std::vector<std::optional<GcodeProgramRead>> reads(options.path_points > 0 ? programs.size() : 0);
+  std::vector<std::string> program_notes(reads.size());
+  const char rotary = r.plan.value("machine", json::object()).value("rotary_letter", std::string("A")).append("A").front();
+  for (std::size_t g = 0; g < reads.size(); ++g) {
+    const std::string file = linuxcnc_file(programs[g]);
+    if (file.empty()) {
+      program_notes[g] = "program " + programs[g].value("name", std::string("?")) + " has no LinuxCNC file: its paths are not drawn";
+      continue;
+    }
+    jobs.push_back([&, g, path = dir / file] {
+      try {
+        reads[g] = read_gcode(path, rotary);
+      } catch (const Error& e) {
+        program_notes[g] = std::string(e.what()) + ": its paths are not drawn";
+      }
+    });
+  }
+  run_all(jobs);
+  r.notes = segmentation_notes;
+  r.notes.insert(r.notes.end(), model_notes.begin(), model_notes.end());
+  for (const std::string& n : program_notes)
+    if (!n.empty()) r.notes.push_back(n);
+  if (!reads.empty()) r.paths = group_paths(r.plan, reads, r.steps);
   return r;
 }
 

@@ -28,7 +28,9 @@ struct SegmentedModel {
 struct StepMeshes {
   int index = 0;
   std::string kind, name;  // name: the target file's stem without "_target", e.g. "02_side_A90"
-  Mesh stock, target;      // stock empty for the mold
+  Mesh stock, target;      // stock empty for the mold, or when it is an earlier step's target:
+  int stock_from = -1;     // the step whose target this stock is (plan-json.md: a step's target is
+                           // the next step's stock), moved into this frame; -1: `stock` itself
   Eigen::Matrix4d machine_to_step = Eigen::Matrix4d::Identity();
 };
 
@@ -66,6 +68,9 @@ struct ReportPlan {
 // missing, unparsable or not a RotoMill plan, or when segmentation.ply or a listed step file
 // cannot be read; the optional files (verify, programs, the input mesh) only add notes.
 [[nodiscard]] ReportPlan read_report_plan(const std::filesystem::path& dir, const ReportOptions& options);
+
+// The stock of `step` in its frame (read, or the earlier target moved); empty for the mold.
+[[nodiscard]] Mesh stock_of(const std::vector<StepMeshes>& steps, std::size_t step);
 
 // Step frame -> machine frame for the step's meshes.
 [[nodiscard]] Mesh to_machine_frame(const Mesh& mesh, const Eigen::Matrix4d& machine_to_step);

@@ -50,10 +50,11 @@ std::string encode_png(const Image& image) {
     const std::uint8_t* line = image.rgb.data() + y * row;
     for (std::size_t i = 0; i < row; ++i) raw += static_cast<char>(i < 3 ? line[i] : static_cast<std::uint8_t>(line[i] - line[i - 3]));
   }
+  // Level 2: flat-shaded pictures pack nearly as well as at the default level, in a third of the time.
   uLongf packed_size = compressBound(static_cast<uLong>(raw.size()));
   std::string packed(packed_size, '\0');
   if (compress2(reinterpret_cast<Bytef*>(packed.data()), &packed_size, reinterpret_cast<const Bytef*>(raw.data()),
-                static_cast<uLong>(raw.size()), 6) != Z_OK)
+                static_cast<uLong>(raw.size()), 2) != Z_OK)
     throw Error("PNG: deflate failed");
   packed.resize(packed_size);
 

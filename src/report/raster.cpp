@@ -67,28 +67,44 @@ void Canvas::draw_mesh(const Mesh& mesh, const std::vector<Rgb>& face_colors, co
     const Face& face = mesh.faces[f];
     const Vec3 &a = screen[face[0]], &b = screen[face[1]], &c = screen[face[2]];
     const double area = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
-    if (std::abs(area) < 1e-12) continue;
+    // Screen y points down, so a face turned to the eye winds clockwise here (area < 0). The
+    // meshes are closed and outward: faces turned away are hidden and skipped.
+    if (area > -1e-12) continue;
     const Vec3 normal = (mesh.vertices[face[1]] - mesh.vertices[face[0]]).cross(mesh.vertices[face[2]] - mesh.vertices[face[0]]);
     const double n = normal.norm();
     if (n <= 0.0) continue;
-    // Two-sided: a face seen from behind is lit as if it faced the eye (step meshes are closed,
-    // so such faces are hidden anyway; this keeps an open or flipped mesh readable).
-    const double intensity = 0.32 + 0.68 * std::abs(normal.dot(light_) / n);
+    const double intensity = 0.32 + 0.68 * std::max(0.0, normal.dot(light_) / n);
     const Rgb flat = shade(per_face ? face_colors[f] : color, intensity);
-    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
-    const int x1 = std::min(sw_ - 1, static_cast<int>(std::ceil(std::max({a.x(), b.x(), c.x()}))));
     const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
     const int y1 = std::min(sh_ - 1, static_cast<int>(std::ceil(std::max({a.y(), b.y(), c.y()}))));
+    // Each weight is linear along a row, w = wx * x + w_row; the row's span is where all three are
+    // >= 0, found directly, so a long sliver costs its rows, not its bounding box.
+    const double inv = 1.0 / area;
+    const double w0x = (b.y() - c.y()) * inv, w1x = (c.y() - a.y()) * inv;
+    constexpr double eps = -1e-9;  // pixel centres on a shared edge belong to both faces: no cracks
     for (int y = y0; y <= y1; ++y) {
       const double py = y + 0.5;
-      for (int x = x0; x <= x1; ++x) {
+      const double w0r = ((b.x()) * (c.y() - py) - (b.y() - py) * (c.x())) * inv;
+      const double w1r = ((c.x()) * (a.y() - py) - (c.y() - py) * (a.x())) * inv;
+      // w2 = 1 - w0 - w1
+      const double w2x = -w0x - w1x, w2r = 1.0 - w0r - w1r;
+      double lo = 0.0, hi = sw_ - 1.0;
+      bool empty = false;
+      for (const auto& [wx, wr] : {std::pair{w0x, w0r}, std::pair{w1x, w1r}, std::pair{w2x, w2r}}) {
+        // wx * (x + 0.5) + wr >= eps
+        if (std::abs(wx) < 1e-300) {
+          if (wr < eps) empty = true;
+          continue;
+        }
+        const double x = (eps - wr) / wx - 0.5;
+        if (wx > 0) lo = std::max(lo, std::ceil(x));
+        else hi = std::min(hi, std::floor(x));
+      }
+      if (empty || lo > hi) continue;
+      for (int x = static_cast<int>(lo); x <= static_cast<int>(hi); ++x) {
         const double px = x + 0.5;
-        // Barycentric weights from the edge functions, of either winding.
-        const double w0 = ((b.x() - px) * (c.y() - py) - (b.y() - py) * (c.x() - px)) / area;
-        const double w1 = ((c.x() - px) * (a.y() - py) - (c.y() - py) * (a.x() - px)) / area;
-        const double w2 = 1.0 - w0 - w1;
-        // A hair of tolerance: pixel centres on a shared edge belong to both faces, none falls between.
-        if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
+        const double w0 = w0x * px + w0r, w1 = w1x * px + w1r, w2 = 1.0 - w0 - w1;
+        if (w0 < eps || w1 < eps || w2 < eps) continue;  // rounding at the span's ends
         const float z = static_cast<float>(w0 * a.z() + w1 * b.z() + w2 * c.z());
         const std::size_t at = static_cast<std::size_t>(y) * sw_ + x;
         if (z <= depth_[at]) continue;

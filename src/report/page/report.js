@@ -7,7 +7,9 @@
 (function () {
   'use strict';
   const status = window.rotomill_status;
+  status.marks = { script_ms: performance.now() };
   const data = JSON.parse(document.getElementById('rotomill-data').textContent);
+  status.marks.data_ms = performance.now();
   const plan = data.plan;
   const $ = (id) => document.getElementById(id);
 
@@ -187,8 +189,15 @@
   // ---- steps ------------------------------------------------------------------------------
   const steps_group = new THREE.Group();
   scene.add(steps_group);
+  // The steps' meshes are decoded when the steps are first shown: the first frame does not wait.
   const target_geometries = [];
-  const step_objects = data.steps.map((s) => {
+  const step_objects = [];
+  function build_steps() {
+    if (step_objects.length > 0 || data.steps.length === 0) return;
+    data.steps.forEach((s) => step_objects.push(build_step(s)));
+    build_paths();
+  }
+  function build_step(s) {
     const group = new THREE.Group();
     const target_geometry = geometry_of(s.target);
     target_geometries.push(target_geometry);
@@ -220,10 +229,11 @@
     group.visible = false;
     steps_group.add(group);
     return group;
-  });
+  }
   // Tool paths over their step (the programs' cutting moves, thinned to the page's budget).
   const path_objects = [];
-  for (const p of data.paths) {
+  function build_paths() {
+   for (const p of data.paths) {
     if (p.step < 0 || p.step >= step_objects.length) continue;
     const points = positions_of(p.points);
     const runs = new Uint32Array(bytes_of(p.runs).buffer);
@@ -242,9 +252,12 @@
     lines.name = 'paths';
     step_objects[p.step].add(lines);
     path_objects.push(lines);
+   }
+   $('show-paths').disabled = path_objects.length === 0;
   }
   let current_step = 0;
   function show_step(i) {
+    build_steps();
     current_step = Math.max(0, Math.min(step_objects.length - 1, i));
     step_objects.forEach((g, k) => { g.visible = k === current_step; });
     const s = plan.steps[current_step];
@@ -277,12 +290,13 @@
     slider.addEventListener('input', () => show_step(+slider.value));
     $('show-stock').addEventListener('change', () => show_step(current_step));
     $('show-paths').addEventListener('change', () => show_step(current_step));
-    $('show-paths').disabled = path_objects.length === 0;
+    $('show-paths').disabled = data.paths.length === 0;
   }
 
   // ---- deviation after verify -------------------------------------------------------------
   let deviation_mesh = null;
-  if (data.deviation) {
+  function build_deviation() {
+    if (deviation_mesh || !data.deviation) return;
     const g = geometry_of(data.deviation.mesh);
     const values = new Float32Array(bytes_of(data.deviation.values).buffer);
     const v = data.verify || {};
@@ -307,6 +321,7 @@
     $('deviation-labels').innerHTML = '<span>−' + fmt(span, 2) + ' mm gouge</span><span>±' + fmt(tol, 2) +
       ' mm on target</span><span>+' + fmt(span, 2) + ' mm left</span>';
   }
+
 
   // ---- saliency brush (paper 3.3.2) ---------------------------------------------------------
   // Strokes are kept as stamps (centre, radius, paint or erase) in the machine frame, so that the
@@ -416,8 +431,10 @@
   const front = new THREE.Vector3(0.15, -1, 0.45);
   function set_mode(m) {
     if (m === 'saliency' && !vertex_saliency) m = 'charts';
-    if (m === 'deviation' && !deviation_mesh) m = 'charts';
-    if (m === 'steps' && step_objects.length === 0) m = 'charts';
+    if (m === 'deviation' && !data.deviation) m = 'charts';
+    if (m === 'deviation') build_deviation();
+    if (m === 'steps' && data.steps.length === 0) m = 'charts';
+    if (m === 'steps') build_steps();
     const was = mode;
     mode = m;
     for (const b of document.querySelectorAll('#modes button')) b.classList.toggle('active', b.dataset.mode === m);
@@ -441,8 +458,8 @@
   let framed = false;
   for (const b of document.querySelectorAll('#modes button')) {
     b.addEventListener('click', () => set_mode(b.dataset.mode));
-    if ((b.dataset.mode === 'saliency' && !vertex_saliency) || (b.dataset.mode === 'deviation' && !deviation_mesh) ||
-        (b.dataset.mode === 'steps' && step_objects.length === 0) || (b.dataset.mode === 'paint' && !data.brush))
+    if ((b.dataset.mode === 'saliency' && !vertex_saliency) || (b.dataset.mode === 'deviation' && !data.deviation) ||
+        (b.dataset.mode === 'steps' && data.steps.length === 0) || (b.dataset.mode === 'paint' && !data.brush))
       b.disabled = true;
   }
   for (const [name, dir] of [['view-front', front], ['view-top', new THREE.Vector3(0, 0, 1)],
@@ -454,6 +471,7 @@
     });
   window.addEventListener('resize', () => { resize(); render(); });
 
+  status.marks.model_ms = performance.now();
   build_legend();
   build_step_list();
   setup_brush();
@@ -479,11 +497,11 @@
     return { drawn_fraction: drawn / (w * h), hash: hash };
   }
   function selftest() {
-    const out = { first_frame_ms: status.first_frame_ms };
+    const out = { first_frame_ms: status.first_frame_ms, marks: status.marks };
     set_mode('charts');
     out.charts = canvas_stats();
     out.legend = Array.from(document.querySelectorAll('#legend tr[data-chart]')).map((r) => +r.dataset.chart);
-    if (step_objects.length > 0) {
+    if (data.steps.length > 0) {
       set_mode('steps');
       const slider = $('step-slider');
       const frames = [];
@@ -498,7 +516,7 @@
       set_mode('saliency');
       out.saliency = canvas_stats();
     }
-    if (deviation_mesh) {
+    if (data.deviation) {
       set_mode('deviation');
       out.deviation = canvas_stats();
     }

@@ -50,3 +50,11 @@ rotomill_add_test(machine_test)
 rotomill_add_test(toolpath_test)
 target_include_directories(toolpath_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 rotomill_add_test(post_test)
+# The report's tests are named report_test.* so that `ctest -R report` selects them.
+add_executable(report_test report_test.cpp)
+target_link_libraries(report_test PRIVATE rotomill_test_support GTest::gtest_main)
+target_compile_options(report_test PRIVATE -Wall -Wextra)
+# The pictures are decoded with the module's own PNG reader (src/report/png.h).
+target_include_directories(report_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
+add_dependencies(report_test rotomill_cli)
+gtest_discover_tests(report_test TEST_PREFIX report_test. DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)

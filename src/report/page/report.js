@@ -94,8 +94,8 @@
   const camera = new THREE.PerspectiveCamera(35, 1, 0.1, 10000);
   camera.up.set(0, 0, 1);
   scene.add(camera);
-  scene.add(new THREE.AmbientLight(0xffffff, 0.45));
-  const head_light = new THREE.DirectionalLight(0xffffff, 0.7);
+  scene.add(new THREE.AmbientLight(0xffffff, 0.4));
+  const head_light = new THREE.DirectionalLight(0xffffff, 0.6);
   head_light.position.set(0.3, 0.5, 1);
   camera.add(head_light);
   const controls = new THREE.OrbitControls(camera, canvas);
@@ -133,8 +133,9 @@
     group.add(rod, tip);
     return group;
   }
+  // Matte (no highlight): a lit face keeps its hue, so the chart colours read true.
   const flat = (color, extra) => new THREE.MeshPhongMaterial(Object.assign(
-    { color: color, flatShading: true, shininess: 8, side: THREE.DoubleSide }, extra || {}));
+    { color: color, flatShading: true, specular: 0x000000, shininess: 1, side: THREE.DoubleSide }, extra || {}));
 
   // ---- the segmented model -----------------------------------------------------------------
   const seg_geometry = geometry_of(data.segmentation.mesh);
@@ -449,7 +450,7 @@
     if (family(was) !== family(m) || !framed) {
       framed = true;
       if (m === 'steps') frame(step_objects[0], new THREE.Vector3(0.3, -0.8, 0.9));
-      else if (m === 'deviation') frame(deviation_mesh, front);
+      else if (m === 'deviation') frame(deviation_mesh.children[0], front);
       else frame(charts_group.children[0], front);
     }
     if (m === 'steps') show_step(current_step);
@@ -465,7 +466,7 @@
   for (const [name, dir] of [['view-front', front], ['view-top', new THREE.Vector3(0, 0, 1)],
                              ['view-end', new THREE.Vector3(1, 0, 0)]])
     $(name).addEventListener('click', () => {
-      const target = mode === 'steps' ? step_objects[current_step] : mode === 'deviation' ? deviation_mesh : charts_group.children[0];
+      const target = mode === 'steps' ? step_objects[current_step] : mode === 'deviation' ? deviation_mesh.children[0] : charts_group.children[0];
       frame(target, dir);
       render();
     });

@@ -11,6 +11,8 @@ packages=(
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libgtest-dev libbenchmark-dev
   linuxcnc-uspace  # /usr/bin/rs274, LinuxCNC's standalone G-code interpreter: post_test reads the programs with it
+  libjs-three libmeshoptimizer-dev zlib1g-dev  # the report: three.js bundled into report.html, display meshes, PNG
+  chromium  # report_test opens report.html in headless Chromium
 )
 
 missing=()

@@ -354,10 +354,14 @@ TEST(ReportInChromium, PageRunsOfflineWithNoErrorAndItsBrushPlansAgain) {
   for (const json& c : plan["charts"]) charts.push_back(c["id"].get<int>());
   EXPECT_EQ(out["legend"].get<std::vector<int>>(), charts);
   // The canvas shows the model, and each colouring draws.
-  EXPECT_GT(out["charts"]["drawn_fraction"].get<double>(), 0.03);
-  EXPECT_GT(out["saliency"]["drawn_fraction"].get<double>(), 0.03);
+  // The canvas shows the model in colour (a surface without light or normals draws black), in
+  // each colouring.
+  for (const char* view : {"charts", "saliency", "deviation"}) {
+    EXPECT_GT(out[view]["drawn_fraction"].get<double>(), 0.03) << view;
+    EXPECT_GT(out[view]["coloured_fraction"].get<double>(), 0.6 * out[view]["drawn_fraction"].get<double>()) << view;
+  }
   EXPECT_NE(out["saliency"]["hash"], out["charts"]["hash"]);
-  EXPECT_GT(out["deviation"]["drawn_fraction"].get<double>(), 0.03);
+  EXPECT_NE(out["deviation"]["hash"], out["charts"]["hash"]);
   // The step slider changes the view: first and last step differ in picture and caption.
   ASSERT_EQ(out["steps"].size(), 2u);
   EXPECT_EQ(out["steps"][0]["step"], 0);

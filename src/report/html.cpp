@@ -71,7 +71,7 @@ class Tables {
  public:
   void section(const std::string& id, const std::string& title) {
     close();
-    out_ << "<section id=\"" << id << "\"><h2>" << esc(title) << "</h2>\n";
+    out_ << "<section id=\"table-" << id << "\"><h2>" << esc(title) << "</h2>\n";
     open_ = true;
   }
   void head(const std::vector<std::string>& cells) {
@@ -221,6 +221,14 @@ std::string tables_html(const ReportPlan& r, const std::vector<std::string>& ima
         if (value.is_object()) t.key_values(value, key + ".", 4);
         else if (!value.is_array()) t.row({esc(key), show(value, 4)});
       }
+  }
+  if (r.verify && at(*r.verify, "steps").is_array()) {
+    t.end_table();
+    t.note("Per step in the simulation (verify.json <code>steps</code>): what it removed and where the holder or an end zone met material.");
+    t.head({"#", "kind", "removed (mm³)", "holder collisions", "holder area (mm²)", "holder depth (mm)", "end zone (mm³)"});
+    for (const json& s : at(*r.verify, "steps"))
+      t.row({show(at(s, "index")), show(at(s, "kind")), show(at(s, "removed_mm3"), 0), show(at(s, "holder_collision_positions")),
+             show(at(s, "holder_collision_area_mm2"), 1), show(at(s, "holder_max_depth_mm"), 2), show(at(s, "end_zone_removed_mm3"), 1)});
   }
   if (r.verify_gcode) {
     t.end_table();
@@ -405,7 +413,8 @@ std::string build_page(const ReportPlan& r, const ReportOptions& options, const 
 <p class="note">Each step in its own frame, as on the machine at its A angle: the tool (red arrow) comes from +Z. Wood: the target; grey: the stock it is cut from.</p></div>
 <div class="panel" data-mode="deviation"><h2>Deviation</h2>
 <div id="deviation-bar"></div><div id="deviation-labels"></div>
-<p class="note">The simulated part against the model (verify): red where material is left, blue where the tool cut into the model.</p></div>
+<p class="note">The simulated part against the model (verify): red where material is left, blue where the tool cut into the model.</p>
+<div id="deviation-stats"></div></div>
 <div class="panel" data-mode="paint"><h2>Paint saliency</h2>
 <p>Drag on the model to mark what must not be crossed by a chart boundary (a face, a signature); drag off the model to turn it. Export writes a file for <code>rotomill plan MESH --saliency saliency.txt</code>.</p>
 <label>radius (mm) <input type="range" id="brush-radius" min="0.5" max="20" step="0.1" value="4"></label><br>

@@ -299,6 +299,7 @@
   function build_deviation() {
     if (deviation_mesh || !data.deviation) return;
     const g = geometry_of(data.deviation.mesh);
+    g.computeVertexNormals();  // smooth shading: the colours vary per vertex
     const values = new Float32Array(bytes_of(data.deviation.values).buffer);
     const v = data.verify || {};
     const dev = v.deviation || {};
@@ -319,6 +320,20 @@
       stops.push(css(deviation_color(x, tol, span)) + ' ' + (5 * i) + '%');
     }
     $('deviation-bar').style.background = 'linear-gradient(to right,' + stops.join(',') + ')';
+    const stat = (o) => 'mean ' + fmt((o || {}).mean_mm, 3) + ', 95% ' + fmt((o || {}).p95_mm, 3) + ', max ' + fmt((o || {}).max_mm, 3) + ' mm';
+    const collisions = v.collisions || {};
+    let html = '<table><tbody><tr><td>material left</td><td>' + stat(dev.material_left) + '</td></tr><tr><td>gouge</td><td>' +
+      stat(dev.gouge) + '</td></tr><tr><td>within ±' + fmt(tol, 2) + ' mm</td><td>' +
+      fmt(100 * ((dev.within_tolerance || {}).area_fraction || 0), 1) + '% of the area</td></tr><tr><td>collisions</td><td>' +
+      (collisions.count === undefined ? '–' : collisions.count + ' step(s): holder ' + collisions.holder_steps + ', end zones ' +
+      collisions.end_zone_steps) + '</td></tr></tbody></table>';
+    $('deviation-stats').innerHTML = html;
+    for (const line of v.problems || []) {  // verify's own words, as text
+      const el = document.createElement('p');
+      el.className = 'note';
+      el.textContent = line;
+      $('deviation-stats').appendChild(el);
+    }
     $('deviation-labels').innerHTML = '<span>−' + fmt(span, 2) + ' mm gouge</span><span>±' + fmt(tol, 2) +
       ' mm on target</span><span>+' + fmt(span, 2) + ' mm left</span>';
   }
@@ -490,12 +505,14 @@
     const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight, px = new Uint8Array(4 * w * h);
     gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
     const bg = [background.r * 255, background.g * 255, background.b * 255];
-    let drawn = 0, hash = 2166136261;
+    let drawn = 0, coloured = 0, hash = 2166136261;
     for (let i = 0; i < px.length; i += 4) {
       if (Math.abs(px[i] - bg[0]) + Math.abs(px[i + 1] - bg[1]) + Math.abs(px[i + 2] - bg[2]) > 24) ++drawn;
+      // A coloured pixel, not a grey one: an unlit or failed surface draws black or grey.
+      if (Math.max(px[i], px[i + 1], px[i + 2]) - Math.min(px[i], px[i + 1], px[i + 2]) > 40) ++coloured;
       hash = Math.imul(hash ^ px[i] ^ (px[i + 1] << 8) ^ (px[i + 2] << 16), 16777619) >>> 0;
     }
-    return { drawn_fraction: drawn / (w * h), hash: hash };
+    return { drawn_fraction: drawn / (w * h), coloured_fraction: coloured / (w * h), hash: hash };
   }
   function selftest() {
     const out = { first_frame_ms: status.first_frame_ms, marks: status.marks };
@@ -538,4 +555,6 @@
     $('selftest').textContent = JSON.stringify(out);
   }
   if (location.hash === '#selftest') selftest();
+  // #steps, #saliency, #deviation, #paint open the page in that mode (links, screenshots).
+  else if (['#steps', '#saliency', '#deviation', '#paint'].indexOf(location.hash) >= 0) set_mode(location.hash.slice(1));
 })();

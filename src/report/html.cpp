@@ -83,7 +83,7 @@ class Tables {
   void row(const std::vector<std::string>& cells, const std::string& attributes = "") {
     if (!in_table_) head({});
     out_ << "<tr" << attributes << ">";
-    for (std::size_t i = 0; i < cells.size(); ++i) out_ << "<td" << (i + 1 == cells.size() && cells.size() > 2 && cells[i].size() > 40 ? " class=\"text\"" : "") << ">" << cells[i] << "</td>";
+    for (std::size_t i = 0; i < cells.size(); ++i) out_ << "<td" << (i + 1 == cells.size() && cells[i].size() > 40 ? " class=\"text\"" : "") << ">" << cells[i] << "</td>";
     out_ << "</tr>\n";
   }
   void end_table() {

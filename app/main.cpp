@@ -321,7 +321,14 @@ int run(int argc, char** argv) {
     const int code = run_verify(after);
     if (code != 0) return code;
   }
-  if (!no_report) write_plan_report(output_dir, quiet);
+  if (!no_report) {
+    write_plan_report(output_dir, quiet);
+  } else {
+    // A report left by an earlier plan in this directory would not match the new plan.json.
+    std::error_code ec;
+    std::filesystem::remove(output_dir / "report.html", ec);
+    std::filesystem::remove_all(output_dir / "images", ec);
+  }
   return 0;
 }
 

@@ -311,15 +311,17 @@ TEST(Report, BadInputExitsWith3NamingTheFile) {
 TEST(Report, NoReportSkipsItAndASegmentationOnlyPlanHasOne) {
   const fs::path dir = rotomill::test::fresh_temp_dir("report-flags");
   write_obj(dir / "capsule.obj", rotomill::test::make_capsule(Vec3(0.3, 0.2, 1).normalized(), 8, 30, 24, 12));
-  Outcome r = run_cli("plan " + (dir / "capsule.obj").string() + " -o " + (dir / "a").string() + quick + " --segment-only --no-report", dir);
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_FALSE(fs::exists(dir / "a" / "report.html"));
-  EXPECT_FALSE(fs::exists(dir / "a" / "images"));
-  r = run_cli("plan " + (dir / "capsule.obj").string() + " -o " + (dir / "b").string() + quick + " --segment-only", dir);
+  Outcome r = run_cli("plan " + (dir / "capsule.obj").string() + " -o " + (dir / "b").string() + quick + " --segment-only", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "b" / "report.html"));
   EXPECT_TRUE(fs::exists(dir / "b" / "images" / "segmentation_A0.png"));
   EXPECT_FALSE(fs::exists(dir / "b" / "images" / "final.png"));  // no steps
+  // Planned again without a report: the old one, which would not match, is gone.
+  r = run_cli("plan " + (dir / "capsule.obj").string() + " -o " + (dir / "b").string() + quick + " --segment-only --no-report", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "b" / "plan.json"));
+  EXPECT_FALSE(fs::exists(dir / "b" / "report.html"));
+  EXPECT_FALSE(fs::exists(dir / "b" / "images"));
 }
 
 TEST(ReportInChromium, PageRunsOfflineWithNoErrorAndItsBrushPlansAgain) {

@@ -234,27 +234,27 @@
   // Tool paths over their step (the programs' cutting moves, thinned to the page's budget).
   const path_objects = [];
   function build_paths() {
-   for (const p of data.paths) {
-    if (p.step < 0 || p.step >= step_objects.length) continue;
-    const points = positions_of(p.points);
-    const runs = new Uint32Array(bytes_of(p.runs).buffer);
-    const segs = [];
-    let at = 0;
-    for (const n of runs) {
-      for (let i = 0; i + 1 < n; ++i) {
-        for (let k = 0; k < 3; ++k) segs.push(points[3 * (at + i) + k]);
-        for (let k = 0; k < 3; ++k) segs.push(points[3 * (at + i + 1) + k]);
+    for (const p of data.paths) {
+      if (p.step < 0 || p.step >= step_objects.length) continue;
+      const points = positions_of(p.points);
+      const runs = new Uint32Array(bytes_of(p.runs).buffer);
+      const segs = [];
+      let at = 0;
+      for (const n of runs) {
+        for (let i = 0; i + 1 < n; ++i) {
+          for (let k = 0; k < 3; ++k) segs.push(points[3 * (at + i) + k]);
+          for (let k = 0; k < 3; ++k) segs.push(points[3 * (at + i + 1) + k]);
+        }
+        at += n;
       }
-      at += n;
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(segs), 3));
+      const lines = new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color: p.program_index % 2 ? 0x1d5fa8 : 0x2a7a3a }));
+      lines.name = 'paths';
+      step_objects[p.step].add(lines);
+      path_objects.push(lines);
     }
-    const g = new THREE.BufferGeometry();
-    g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(segs), 3));
-    const lines = new THREE.LineSegments(g, new THREE.LineBasicMaterial({ color: p.program_index % 2 ? 0x1d5fa8 : 0x2a7a3a }));
-    lines.name = 'paths';
-    step_objects[p.step].add(lines);
-    path_objects.push(lines);
-   }
-   $('show-paths').disabled = path_objects.length === 0;
+    $('show-paths').disabled = path_objects.length === 0;
   }
   let current_step = 0;
   function show_step(i) {

@@ -324,6 +324,63 @@ TEST(Report, NoReportSkipsItAndASegmentationOnlyPlanHasOne) {
   EXPECT_FALSE(fs::exists(dir / "b" / "images"));
 }
 
+// The page's JSON block (html.cpp), as report.js reads it.
+json page_data(const fs::path& html) {
+  const std::string page = slurp(html);
+  const std::string open = "<script type=\"application/json\" id=\"rotomill-data\">";
+  const auto begin = page.find(open);
+  if (begin == std::string::npos) return json();
+  const auto start = begin + open.size();
+  return json::parse(page.substr(start, page.find("</script>", start) - start));
+}
+
+TEST(Report, ToolPathsAreDrawnOverTheStepTheyAreCutIn) {
+  // A hand-made program of two side steps (the real ones take minutes to plan): the moves at each
+  // step's A angle go to that step, less the work offset; rapids are left out.
+  const fs::path dir = rotomill::test::fresh_temp_dir("report-paths");
+  fs::copy(shared_plan(), dir / "plan", fs::copy_options::recursive);
+  json plan = plan_json(dir / "plan");
+  const json& s0 = plan["steps"][0];
+  const json& s1 = plan["steps"][1];
+  ASSERT_EQ(s0["kind"], "side");
+  ASSERT_EQ(s1["kind"], "side");
+  const auto stem = [](const json& step) {
+    std::string name = fs::path(step["target"].get<std::string>()).stem().string();
+    return name.substr(0, name.size() - 7);  // less "_target"
+  };
+  fs::create_directories(dir / "plan" / "gcode");
+  std::ofstream(dir / "plan" / "gcode" / "01_sides.ngc")
+      << "G21 G90\nG0 A" << s0["a_deg"].get<double>() << "\nG0 X60 Y0 Z30\nG1 Z20 F500\nG1 X70\nG1 Y5\nG0 Z30\n"
+      << "G0 A" << s1["a_deg"].get<double>() << "\nG0 X55 Y1 Z30\nG1 Z25 F500\nG1 X65\nM2\n";
+  plan["machine"] = {{"rotary_letter", "A"}};
+  plan["programs"] = json::array();
+  plan["programs"].push_back({{"name", "sides"},
+                              {"files", {{"linuxcnc", "gcode/01_sides.ngc"}}},
+                              {"work_offset_mm", {50.0, 0.0, 0.0}},
+                              {"steps", {{{"name", stem(s0)}, {"a_deg", s0["a_deg"]}}, {{"name", stem(s1)}, {"a_deg", s1["a_deg"]}}}}});
+  plan["programs"].push_back({{"name", "top"}, {"files", {{"linuxcnc", "gcode/02_top.ngc"}}}, {"steps", json::array()}});
+  std::ofstream(dir / "plan" / "plan.json") << plan.dump(1);
+  const Outcome r = run_cli("report -q " + (dir / "plan").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json data = page_data(dir / "plan" / "report.html");
+  ASSERT_EQ(data["paths"].size(), 2u);
+  const json& p0 = data["paths"][0];
+  const json& p1 = data["paths"][1];
+  EXPECT_EQ(p0["step"], 0);
+  EXPECT_EQ(p1["step"], 1);
+  EXPECT_EQ(p0["points"]["vertices"], 4);  // (10,0,30) (10,0,20) (20,0,20) (20,5,20): one run
+  EXPECT_EQ(p1["points"]["vertices"], 3);  // (5,1,30) (5,1,25) (15,1,25)
+  const double min0[3] = {10, 0, 20}, min1[3] = {5, 1, 25};  // the runs' boxes, work offset taken off
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(p0["points"]["min"][k].get<double>(), min0[k], 1e-9);
+    EXPECT_NEAR(p1["points"]["min"][k].get<double>(), min1[k], 1e-9);
+  }
+  // The missing program only costs its paths, and the page says so.
+  bool noted = false;
+  for (const json& n : data["notes"]) noted = noted || n.get<std::string>().find("02_top.ngc") != std::string::npos;
+  EXPECT_TRUE(noted) << data["notes"].dump();
+}
+
 TEST(ReportInChromium, PageRunsOfflineWithNoErrorAndItsBrushPlansAgain) {
   if (chromium().empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it): browser test skipped";
   const fs::path plan_dir = shared_plan();

@@ -149,17 +149,21 @@ Image Canvas::resolve() const {
   image.height = height_;
   image.rgb.resize(3 * static_cast<std::size_t>(width_) * height_);
   const int n = ss_ * ss_;
-  for (int y = 0; y < height_; ++y)
-    for (int x = 0; x < width_; ++x) {
-      int sum[3] = {0, 0, 0};
-      for (int dy = 0; dy < ss_; ++dy)
-        for (int dx = 0; dx < ss_; ++dx) {
-          const Rgb& c = color_[static_cast<std::size_t>(y * ss_ + dy) * sw_ + x * ss_ + dx];
-          for (int k = 0; k < 3; ++k) sum[k] += c[k];
-        }
-      for (int k = 0; k < 3; ++k)
-        image.rgb[3 * (static_cast<std::size_t>(y) * width_ + x) + k] = static_cast<std::uint8_t>((sum[k] + n / 2) / n);
+  // Row by row: the samples of one output row are summed in order of memory, then averaged.
+  std::vector<int> sum(3 * static_cast<std::size_t>(width_));
+  const auto* samples = reinterpret_cast<const std::uint8_t*>(color_.data());
+  static_assert(sizeof(Rgb) == 3, "samples are packed RGB");
+  for (int y = 0; y < height_; ++y) {
+    std::fill(sum.begin(), sum.end(), 0);
+    for (int dy = 0; dy < ss_; ++dy) {
+      const std::uint8_t* row = samples + 3 * static_cast<std::size_t>(y * ss_ + dy) * sw_;
+      for (int x = 0; x < width_; ++x)
+        for (int dx = 0; dx < ss_; ++dx)
+          for (int k = 0; k < 3; ++k) sum[3 * x + k] += row[3 * (x * ss_ + dx) + k];
     }
+    std::uint8_t* out = image.rgb.data() + 3 * static_cast<std::size_t>(y) * width_;
+    for (std::size_t i = 0; i < sum.size(); ++i) out[i] = static_cast<std::uint8_t>((sum[i] + n / 2) / n);
+  }
   return image;
 }
 

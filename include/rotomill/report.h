@@ -33,8 +33,9 @@ struct ReportSummary {
 // Writes the report of the plan in `dir` from plan.json, segmentation.ply, steps/*.stl, the
 // input mesh (for the saliency brush), verify.json / verify_deviation.ply and the programs when
 // present. The page is written atomically; images/ is replaced as a whole.
-// Throws InputError naming the file when plan.json is missing or not a plan, or a file it lists
-// is missing or unreadable; IoError when writing fails.
+// Throws InputError or IoError (exit code 3 both) naming the file when plan.json is missing, not
+// JSON or not a plan, or segmentation.ply or a step file it lists is missing or unreadable; IoError
+// when writing fails. The optional files (verify, programs, the input) only add notes.
 ReportSummary write_report(const std::filesystem::path& dir, const ReportOptions& options = {});
 
 }  // namespace rotomill

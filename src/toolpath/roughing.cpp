@@ -361,7 +361,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
       struct Pass {
         int line, run_begin, first, last;
       };
-      std::vector<Pass> first_passes;
+      std::vector<Pass> first_passes;  // the sweep's passes, as the material stands before it
       for (int line = 0; line < raster.lines(); line += cleanup ? 1 : step_nodes) {
         int pos = 0;
         while (pos < positions) {
@@ -387,17 +387,16 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
                 break;
               }
             }
-            if (cleanup)
-              cut_pass(line, run_begin, first, last);
-            else
-              first_passes.push_back({line, run_begin, first, last});
+            first_passes.push_back({line, run_begin, first, last});
           }
         }
       }
-      // The first passes in cells (a boustrophedon decomposition): a cell is a chain of passes on
-      // lines a step-over apart, each overlapping the one before and no other pass of either line,
-      // so that the tool goes from one to the next along the line it has just cut (stay-down and
-      // side entries) instead of over the islands between. The cells are cut one after the other.
+      // The passes in cells (a boustrophedon decomposition): a cell is a chain of passes on lines
+      // a step-over apart (a line apart in the clean-up), each overlapping the one before and no
+      // other pass of either line, so that the tool goes from one to the next along the line it
+      // has just cut (stay-down and side entries) instead of over the islands between. The cells
+      // are cut one after the other, the nearest first.
+      const int line_step = cleanup ? 1 : step_nodes;
       std::vector<std::vector<std::size_t>> cells;
       std::vector<std::size_t> cell_of(first_passes.size(), 0);
       const auto overlap = [](const Pass& a, const Pass& b) { return a.first <= b.last && b.first <= a.last; };
@@ -406,7 +405,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
         std::size_t b = a;
         while (b < first_passes.size() && first_passes[b].line == first_passes[a].line) ++b;
         const bool next_line =
-            previous_end > previous_begin && first_passes[a].line - first_passes[previous_begin].line == step_nodes;
+            previous_end > previous_begin && first_passes[a].line - first_passes[previous_begin].line == line_step;
         for (std::size_t q = a; q < b; ++q) {
           std::size_t match = 0;
           int matches = 0;
@@ -429,11 +428,32 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
         previous_end = b;
         a = b;
       }
-      for (const std::vector<std::size_t>& cell : cells)
-        for (const std::size_t q : cell) {
-          const Pass& pass = first_passes[q];
+      std::vector<char> done(cells.size(), 0);
+      for (std::size_t n = 0; n < cells.size(); ++n) {
+        std::size_t next = 0;
+        double best = std::numeric_limits<double>::infinity();
+        for (std::size_t c = 0; c < cells.size(); ++c) {
+          if (done[c]) continue;
+          const Pass& head = first_passes[cells[c].front()];
+          const Vec3 at = raster.point(head.line, head.first, z);
+          const double d = writer.started() ? std::hypot(at.x() - writer.position().x(), at.y() - writer.position().y()) : 0.0;
+          if (d < best) {
+            best = d;
+            next = c;
+          }
+        }
+        done[next] = 1;
+        for (const std::size_t q : cells[next]) {
+          Pass pass = first_passes[q];
+          if (cleanup) {
+            // what the passes before left of it, as the material stands now
+            while (pass.first <= pass.last && !needed(pass.line, pass.first)) ++pass.first;
+            while (pass.last >= pass.first && !needed(pass.line, pass.last)) --pass.last;
+            if (pass.first > pass.last) continue;
+          }
           cut_pass(pass.line, pass.run_begin, pass.first, pass.last);
         }
+      }
     }
   }
   writer.retract(safe_z);

@@ -99,7 +99,12 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   const BoundingBox target_box = bounding_box(step.target);
   box.min = box.min.cwiseMin(target_box.min);
   box.max = box.max.cwiseMax(target_box.max);
-  const double top = step.kind == StepKind::side ? std::max(box.max.z(), stock_radius) : box.max.z();
+  double top = step.kind == StepKind::side ? std::max(box.max.z(), stock_radius) : box.max.z();
+  // A side step's retracts, links and moves between paths also clear the chuck and the tailstock
+  // (a chuck wider than the stock stands above the stock's top: a tool crossing near its face at
+  // the stock's safe height would meet it).
+  if (step.kind == StepKind::side)
+    for (const HeldZone& zone : zones) top = std::max(top, zone.radius);
   out.safe_z = top + machine.safe_clearance;
   const double grow = std::max(tools.roughing.radius(), tools.finishing.radius()) + 1.0;
   box.min -= Vec3(grow, grow, 0.0);

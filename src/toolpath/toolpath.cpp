@@ -99,6 +99,20 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   const BoundingBox target_box = bounding_box(step.target);
   box.min = box.min.cwiseMin(target_box.min);
   box.max = box.max.cwiseMax(target_box.max);
+  // The material as it stands may reach beyond the step's stock mesh (a held ring of the stock
+  // that the plan's stock for an end step leaves out): the maps cover all of it, or a wide
+  // section near it would not see it.
+  if (material && !material->words.empty()) {
+    const Mat3 rot = step.machine_to_step.topLeftCorner<3, 3>();
+    const Vec3 shift = step.machine_to_step.topRightCorner<3, 1>();
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner = material->center((c & 1) ? material->size[0] - 1 : 0, (c & 2) ? material->size[1] - 1 : 0,
+                                           (c & 4) ? material->size[2] - 1 : 0);
+      const Vec3 p = rot * corner + shift;
+      box.min = box.min.cwiseMin(p);
+      box.max = box.max.cwiseMax(p);
+    }
+  }
   double top = step.kind == StepKind::side ? std::max(box.max.z(), stock_radius) : box.max.z();
   // A side step's retracts, links and moves between paths also clear the chuck and the tailstock
   // (a chuck wider than the stock stands above the stock's top: a tool crossing near its face at

@@ -45,17 +45,38 @@ StepGrid make_grid(const BoundingBox& box, double spacing) {
   return grid;
 }
 
-// The material's top over the grid: the stock mesh's, raised to the voxels' where those are
-// given, the voxels grown by half their diagonal up and sideways (so never below or inside the
-// material they stand for).
-std::vector<double> standing_top(const Mesh& stock, const VoxelGrid* material, const Mat4& to_step, const StepGrid& grid) {
+// The voxels' top seen from the step, on a map as fine as the voxels (the finest grid's
+// spacing at most) over the step's box: grown by half a voxel diagonal up and sideways, so never
+// below or inside the material it stands for.
+HeightMap voxel_map(const VoxelGrid& material, const Mat4& to_step, const BoundingBox& box, double finest) {
+  const double grow = 0.5 * std::sqrt(3.0) * material.spacing;
+  HeightMap map = make_height_map(box.min.x(), box.max.x(), box.min.y(), box.max.y(), std::min(finest, material.spacing));
+  voxel_top(material, to_step, grow, map);
+  StepGrid grid;
+  grid.shape = map;
+  map.z = toolpath_detail::disc_max(map.z, grid, grow);
+  return map;
+}
+
+// The material's top over the grid: the stock mesh's, raised to the highest voxel top within half
+// a cell diagonal of each node (a wall thinner than the grid's spacing stands between its nodes:
+// the nodes beside it see it).
+std::vector<double> standing_top(const Mesh& stock, const HeightMap* voxels, const StepGrid& grid) {
   std::vector<double> top = toolpath_detail::top_of(stock, grid);
-  if (!material) return top;
-  const double grow = 0.5 * std::sqrt(3.0) * material->spacing;
-  HeightMap voxels = grid.shape;
-  voxel_top(*material, to_step, grow, voxels);
-  const std::vector<double> grown = toolpath_detail::disc_max(voxels.z, grid, grow);
-  for (std::size_t k = 0; k < top.size(); ++k) top[k] = std::max(top[k], grown[k]);
+  if (!voxels) return top;
+  const double reach = 0.5 * std::sqrt(2.0) * grid.shape.spacing + 1e-9;
+  const double h = voxels->spacing;
+  for (int j = 0; j < grid.shape.ny; ++j)
+    for (int i = 0; i < grid.shape.nx; ++i) {
+      const double x = grid.x(i), y = grid.y(j);
+      const int i0 = std::max(0, static_cast<int>(std::floor((x - reach - voxels->x0) / h)));
+      const int i1 = std::min(voxels->nx - 1, static_cast<int>(std::ceil((x + reach - voxels->x0) / h)));
+      const int j0 = std::max(0, static_cast<int>(std::floor((y - reach - voxels->y0) / h)));
+      const int j1 = std::min(voxels->ny - 1, static_cast<int>(std::ceil((y + reach - voxels->y0) / h)));
+      double& t = top[grid.id(i, j)];
+      for (int b = j0; b <= j1; ++b)
+        for (int a = i0; a <= i1; ++a) t = std::max(t, voxels->at(a, b));
+    }
   return top;
 }
 
@@ -129,13 +150,17 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   // Roughing with T1 on its grid.
   const StepGrid rough = make_grid(box, options.roughing_grid);
   const std::vector<double> rough_zones = toolpath_detail::zones_floor(step_zones, rough, tools.roughing, step.machine_to_step);
-  const std::vector<double> rough_top = standing_top(stock, material, step.machine_to_step, rough);
+  const double step_over = scallop_step_over(tools.finishing.radius(), options.scallop);
+  const double finest = std::min(options.finishing_grid, 0.5 * step_over);
+  HeightMap voxels;
+  if (material) voxels = voxel_map(*material, step.machine_to_step, box, finest);
+  const HeightMap* standing_voxels = material ? &voxels : nullptr;
+  const std::vector<double> rough_top = standing_top(stock, standing_voxels, rough);
   toolpath_detail::RoughingResult roughing =
       toolpath_detail::plan_roughing(step.target, rough_top, rough, tools.roughing, rough_zones, out.safe_z, options);
 
   // Finishing with T2 on a grid of half its step-over (or finer).
-  const double step_over = scallop_step_over(tools.finishing.radius(), options.scallop);
-  const StepGrid fine = make_grid(box, std::min(options.finishing_grid, 0.5 * step_over));
+  const StepGrid fine = make_grid(box, finest);
   const std::vector<double> stock_top = toolpath_detail::top_of(stock, fine);
   const std::vector<double> target_top = toolpath_detail::top_of(step.target, fine);
   std::vector<char> removed(fine.size());
@@ -143,7 +168,7 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
     removed[k] = stock_top[k] > HeightMap::empty && stock_top[k] > target_top[k] + options.min_cut_depth;
   // The surface the step exposes is the plan's (stock above target); the material the finisher
   // meets is what the roughing left of whatever stands.
-  const std::vector<double> standing = standing_top(stock, material, step.machine_to_step, fine);
+  const std::vector<double> standing = standing_top(stock, standing_voxels, fine);
   // what the roughing's passes leave of it, on the finishing grid (their stadiums replayed there:
   // the coarse map knows the material at its nodes only).
   std::vector<double> left = standing;

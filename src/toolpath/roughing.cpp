@@ -125,6 +125,13 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
   result.material = stock_top;
   std::vector<double>& material = result.material;
   const double r = tool.radius(), h = grid.shape.spacing;
+  // Two maps of the material as the passes leave it. `material` lowers every node a pass sweeps:
+  // it says where there is still something to cut. `standing` lowers only the nodes whose whole
+  // neighbourhood (half a cell diagonal) a pass swept, so that a sliver between a pass's edge and
+  // a node beyond it still counts as material for what must not meet any: descents, entries,
+  // links, the moves that stay down, the shank and the holder.
+  const double r_cleared = r - 0.5 * std::sqrt(2.0) * h;
+  std::vector<double> standing = material;
   const CuttingData& cut = tool.cutting;
   const std::vector<double> floor = cutter_floor(target, tool, options.stock_allowance, grid);
 
@@ -172,10 +179,10 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
     // only what the cutter's passes of the levels above cleared on the lattice: a wall's allowance
     // stands right at the cutter's reach, between the nodes. So every section takes its radius
     // plus half a cell diagonal here (verify --gcode found the shank rubbing such walls otherwise).
-    const NodeMask blocked = sections_hit(material, grid, tool, tool.flute_length, z, false);
+    const NodeMask blocked = sections_hit(standing, grid, tool, tool.flute_length, z, false);
     // The links' heights: every section over the material, on blocks of two nodes (links only
     // need to pass above, 0.35 mm more conservative costs nothing).
-    const std::vector<double> sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
+    const std::vector<double> sections = sections_floor(standing, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
     std::vector<double> clear(grid.size());
     std::vector<char> allowed(grid.size()), cuts(grid.size());
     for (int j = 0; j < grid.shape.ny; ++j)
@@ -204,7 +211,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
     // material itself, half a cell diagonal wider (the holder is wide enough to be safe at the
     // nearest allowed node).
     const auto shank_clear = [&](const Vec3& p) {
-      return clear_at(material, grid, tool, p.x(), p.y(), tool.flute_length, r + 1e-9) <= z;
+      return clear_at(standing, grid, tool, p.x(), p.y(), tool.flute_length, r + 1e-9) <= z;
     };
     const auto free_way = [&](const Vec3& from, const Vec3& to) {
       const double length = std::hypot(to.x() - from.x(), to.y() - from.y());
@@ -218,7 +225,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
         // every node within the cutter's radius of the point
         for (int b = std::max(0, static_cast<int>(std::ceil(v - rn))); b <= std::min(grid.shape.ny - 1, static_cast<int>(std::floor(v + rn))); ++b)
           for (int a = std::max(0, static_cast<int>(std::ceil(u - rn))); a <= std::min(grid.shape.nx - 1, static_cast<int>(std::floor(u + rn))); ++a)
-            if ((a - u) * (a - u) + (b - v) * (b - v) <= rn * rn + 1e-9 && material[grid.id(a, b)] > z + options.min_cut_depth)
+            if ((a - u) * (a - u) + (b - v) * (b - v) <= rn * rn + 1e-9 && standing[grid.id(a, b)] > z + options.min_cut_depth)
               return false;
       }
       return true;
@@ -281,7 +288,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
             int entry = first;
             bool free_entry = false;
             for (int q = first - 1; q >= run_begin && first - q <= lead_nodes; --q)
-              if (footprint_now(material, grid, raster.i(line, q), raster.j(line, q), r) <= z + options.min_cut_depth) {
+              if (footprint_now(standing, grid, raster.i(line, q), raster.j(line, q), r) <= z + options.min_cut_depth) {
                 entry = q;
                 free_entry = true;
                 break;
@@ -295,7 +302,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
                 for (int e = 0; e <= lead_nodes && !side; ++e) {
                   std::size_t k = 0;
                   if (!raster.beside(line, first + e < positions ? first + e : first, -d, k) || first + e >= positions) break;
-                  if (!allowed[k] || footprint_now(material, grid, raster.i(line - d, first + e), raster.j(line - d, first + e), r) >
+                  if (!allowed[k] || footprint_now(standing, grid, raster.i(line - d, first + e), raster.j(line - d, first + e), r) >
                                          z + options.min_cut_depth)
                     continue;
                   // the way across, sampled every half node, each sample's nearest node allowed and the
@@ -319,18 +326,19 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
             if (free_entry) {
               if (!stay_down(start))
                 writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
-                            footprint_now(material, grid, raster.i(line, entry), raster.j(line, entry), r));
+                            footprint_now(standing, grid, raster.i(line, entry), raster.j(line, entry), r));
             } else if (side) {
               const Vec3 aside = raster.point(line - side, first + ahead, z);
               if (!stay_down(aside))
                 writer.link(aside, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
-                            footprint_now(material, grid, raster.i(line - side, first + ahead), raster.j(line - side, first + ahead), r));
+                            footprint_now(standing, grid, raster.i(line - side, first + ahead), raster.j(line - side, first + ahead), r));
               writer.feed(start, cut.feed);
               lower_under_segment(material, grid, aside, start, r);
+              lower_under_segment(standing, grid, aside, start, r_cleared);
             } else {
               if (length < 2.0 * h) return;  // a pocket too small to ramp into: left, measured by the finishing
               const double above =
-                  footprint_now(material, grid, raster.i(line, entry), raster.j(line, entry), r) + 0.1;
+                  footprint_now(standing, grid, raster.i(line, entry), raster.j(line, entry), r) + 0.1;
               const double ramp = (above - z) / tan_ramp;
               writer.link(Vec3(start.x(), start.y(), above), clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
                           above - 0.1);
@@ -356,6 +364,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
             }
             writer.feed(end, cut.feed);
             lower_under_segment(material, grid, start, end, r);
+            lower_under_segment(standing, grid, start, end, r_cleared);
             ++result.path.passes;
       };
       struct Pass {

@@ -172,9 +172,7 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   // what the roughing's passes leave of it, on the finishing grid (their stadiums replayed there:
   // the coarse map knows the material at its nodes only).
   std::vector<double> left = standing;
-  // (each node lowered where the passes swept its whole neighbourhood, as the roughing takes it)
-  toolpath_detail::lower_under_level_moves(left, fine, roughing.path,
-                                           tools.roughing.radius() - 0.5 * std::sqrt(2.0) * fine.shape.spacing);
+  toolpath_detail::lower_under_level_moves(left, fine, roughing.path, tools.roughing.radius());
   const std::vector<double> fine_zones = toolpath_detail::zones_floor(step_zones, fine, tools.finishing, step.machine_to_step);
   toolpath_detail::FinishingResult finishing = toolpath_detail::plan_finishing(
       step.target, left, removed, fine, tools.finishing, fine_zones, out.safe_z, options);

@@ -2,6 +2,7 @@
 // End-to-end tests of the rotomill program: exit codes, one-line errors, outputs.
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
+#include "support/cli.h"
 #include "support/models.h"
 #include "support/shapes.h"
 
@@ -19,25 +20,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct RunResult {
-  int exit_code = -1;
-  bool signalled = false;
-  std::string err;
-};
-
-RunResult run_cli(const std::string& args, const fs::path& dir) {
-  const fs::path err_file = dir / "stderr.txt";
-  const std::string command = std::string(ROTOMILL_CLI_PATH) + " " + args + " 2> '" + err_file.string() + "' > /dev/null";
-  const int status = std::system(command.c_str());
-  RunResult r;
-  r.signalled = WIFSIGNALED(status) || (WIFEXITED(status) && WEXITSTATUS(status) >= 128);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.err = ss.str();
-  return r;
-}
+using RunResult = rotomill::test::CommandRun;
+using rotomill::test::run_cli;
 
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);

@@ -3,6 +3,7 @@
 // page opened in a real browser (headless Chromium, skipped only when it is not installed).
 #include "report/png.h"
 #include "rotomill/io.h"
+#include "support/cli.h"
 #include "support/models.h"
 #include "support/shapes.h"
 
@@ -28,35 +29,10 @@ using json = nlohmann::json;
 
 namespace {
 
-struct Outcome {
-  int exit_code = -1;
-  std::string err;
-};
-
-// Runs a shell command with stderr captured (stdout to `out` when given, else discarded).
-Outcome shell(const std::string& command, const fs::path& err_file, const fs::path& out = "/dev/null") {
-  const std::string full = command + " > '" + out.string() + "' 2> '" + err_file.string() + "'";
-  const int status = std::system(full.c_str());
-  Outcome r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream in(err_file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  r.err = ss.str();
-  return r;
-}
-
-Outcome run_cli(const std::string& args, const fs::path& dir) {
-  return shell(std::string(ROTOMILL_CLI_PATH) + " " + args, dir / "stderr.txt");
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
+using Outcome = rotomill::test::CommandRun;
+using rotomill::test::run_cli;
+using rotomill::test::read_text;
+using rotomill::test::run_command;
 // The line of stderr that carries the error.
 std::string error_line(const std::string& err) {
   const auto pos = err.find("error:");
@@ -84,7 +60,7 @@ fs::path shared_plan() {
   return dir;
 }
 
-json plan_json(const fs::path& dir) { return json::parse(slurp(dir / "plan.json")); }
+json plan_json(const fs::path& dir) { return json::parse(read_text(dir / "plan.json")); }
 
 // Background of the pictures (images.cpp) and of the page's viewer (report.js).
 constexpr int picture_background[3] = {250, 250, 248};
@@ -154,7 +130,7 @@ std::string unescape_html(std::string s) {
 
 // Requests the page itself started (initiator: its file origin, "null"), from Chromium's log.
 std::vector<std::string> page_requests(const fs::path& net_log) {
-  std::string text = slurp(net_log);
+  std::string text = read_text(net_log);
   json log;
   try {
     log = json::parse(text);
@@ -180,7 +156,7 @@ std::vector<std::string> page_requests(const fs::path& net_log) {
 TEST(Report, PlanWritesASelfContainedPageUnder15MB) {
   const fs::path dir = shared_plan();
   ASSERT_TRUE(fs::exists(dir / "report.html"));
-  const std::string page = slurp(dir / "report.html");
+  const std::string page = read_text(dir / "report.html");
   std::printf("[report] kitten's report.html: %.2f MB\n", page.size() / 1e6);
   EXPECT_LT(page.size(), 15u * 1000 * 1000);
   EXPECT_NE(page.find("Content-Security-Policy\" content=\"default-src 'none'"), std::string::npos);
@@ -203,7 +179,7 @@ TEST(Report, PlanWritesASelfContainedPageUnder15MB) {
     EXPECT_NE(page.find(area), std::string::npos) << area;
   }
   // verify.json's figures too.
-  const json verify = json::parse(slurp(dir / "verify.json"));
+  const json verify = json::parse(read_text(dir / "verify.json"));
   char p95[48];
   std::snprintf(p95, sizeof p95, "<td>%.4f</td>", verify["deviation"]["material_left"]["p95_mm"].get<double>());
   EXPECT_NE(page.find(p95), std::string::npos) << p95;
@@ -224,7 +200,7 @@ TEST(Report, PicturesHaveTheirSizeAndAreNotBlank) {
   for (const auto& entry : fs::directory_iterator(dir / "images")) written.insert(entry.path().stem().string());
   EXPECT_EQ(written, std::set<std::string>(expected.begin(), expected.end()));
   for (const std::string& name : expected) {
-    const Image image = decode_png(slurp(dir / "images" / (name + ".png")), name);
+    const Image image = decode_png(read_text(dir / "images" / (name + ".png")), name);
     EXPECT_EQ(image.width, 960) << name;
     EXPECT_EQ(image.height, 640) << name;
     EXPECT_GT(fraction_unlike(image, picture_background), 0.04) << name << " is (nearly) blank";
@@ -241,7 +217,7 @@ TEST(Report, SegmentationPicturesShowEveryChartInItsColour) {
   ASSERT_EQ(colours.size(), plan_json(dir)["charts"].size());
   std::vector<Image> views;
   for (const char* v : {"A0", "A90", "A180", "A270", "top", "bottom"})
-    views.push_back(decode_png(slurp(dir / "images" / (std::string("segmentation_") + v + ".png")), v));
+    views.push_back(decode_png(read_text(dir / "images" / (std::string("segmentation_") + v + ".png")), v));
   for (const auto& [chart, colour] : colours) {
     long pixels = 0;
     for (const Image& image : views) pixels += pixels_of_color(image, colour);
@@ -257,8 +233,8 @@ TEST(Report, SegmentationPicturesShowEveryChartInItsColour) {
 TEST(Report, RebuildingIsDeterministicAndQuick) {
   const fs::path dir = rotomill::test::fresh_temp_dir("report-rebuild");
   fs::copy(shared_plan(), dir / "plan", fs::copy_options::recursive);
-  const std::string first = slurp(dir / "plan" / "report.html");
-  const std::string first_final = slurp(dir / "plan" / "images" / "final.png");
+  const std::string first = read_text(dir / "plan" / "report.html");
+  const std::string first_final = read_text(dir / "plan" / "images" / "final.png");
   fs::remove_all(dir / "plan" / "images");
   fs::remove(dir / "plan" / "report.html");
   const auto start = std::chrono::steady_clock::now();
@@ -267,8 +243,8 @@ TEST(Report, RebuildingIsDeterministicAndQuick) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::printf("[report] rotomill report on kitten's plan: %.2f s\n", seconds);
   EXPECT_NE(r.err.find("report.html"), std::string::npos) << r.err;
-  EXPECT_EQ(slurp(dir / "plan" / "report.html"), first);
-  EXPECT_EQ(slurp(dir / "plan" / "images" / "final.png"), first_final);
+  EXPECT_EQ(read_text(dir / "plan" / "report.html"), first);
+  EXPECT_EQ(read_text(dir / "plan" / "images" / "final.png"), first_final);
   // No temporary is left beside the outputs.
   for (const auto& entry : fs::directory_iterator(dir / "plan"))
     EXPECT_EQ(entry.path().filename().string().find("tmp"), std::string::npos) << entry.path();
@@ -326,7 +302,7 @@ TEST(Report, NoReportSkipsItAndASegmentationOnlyPlanHasOne) {
 
 // The page's JSON block (html.cpp), as report.js reads it.
 json page_data(const fs::path& html) {
-  const std::string page = slurp(html);
+  const std::string page = read_text(html);
   const std::string open = "<script type=\"application/json\" id=\"rotomill-data\">";
   const auto begin = page.find(open);
   if (begin == std::string::npos) return json();
@@ -386,14 +362,14 @@ TEST(ReportInChromium, PageRunsOfflineWithNoErrorAndItsBrushPlansAgain) {
   const fs::path plan_dir = shared_plan();
   const fs::path dir = rotomill::test::fresh_temp_dir("report-chromium");
   const std::string url = "'file://" + (plan_dir / "report.html").string() + "#selftest'";
-  const Outcome r = shell(chromium_command(dir / "profile") + " --enable-logging=stderr --v=0 --log-net-log='" +
+  const Outcome r = run_command(chromium_command(dir / "profile") + " --enable-logging=stderr --v=0 --log-net-log='" +
                           (dir / "net.json").string() + "' --dump-dom " + url,
                       dir / "chromium.txt", dir / "dom.html");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // The page logged nothing to the console (three.js warnings and errors included).
   std::istringstream lines(r.err);
   for (std::string line; std::getline(lines, line);) EXPECT_EQ(line.find(":CONSOLE"), std::string::npos) << line;
-  const std::string dom = slurp(dir / "dom.html");
+  const std::string dom = read_text(dir / "dom.html");
   // (std::regex recurses per character: not for a page of megabytes.)
   const auto open = dom.find("<pre id=\"selftest\"");
   ASSERT_NE(open, std::string::npos) << "no self-test element in the page";
@@ -456,11 +432,11 @@ TEST(ReportInChromium, ScreenshotShowsTheModelInTheViewer) {
   if (chromium().empty()) GTEST_SKIP() << "chromium is not installed (scripts/setup.sh installs it): browser test skipped";
   const fs::path plan_dir = shared_plan();
   const fs::path dir = rotomill::test::fresh_temp_dir("report-screenshot");
-  const Outcome r = shell(chromium_command(dir / "profile") + " --screenshot='" + (dir / "shot.png").string() + "' 'file://" +
+  const Outcome r = run_command(chromium_command(dir / "profile") + " --screenshot='" + (dir / "shot.png").string() + "' 'file://" +
                           (plan_dir / "report.html").string() + "'",
                       dir / "chromium.txt");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const Image shot = decode_png(slurp(dir / "shot.png"), "screenshot");
+  const Image shot = decode_png(read_text(dir / "shot.png"), "screenshot");
   ASSERT_EQ(shot.width, 1400);
   ASSERT_EQ(shot.height, 1000);
   // The viewer: left of the 410 px side panel, below the header and the buttons.

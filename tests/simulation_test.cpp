@@ -6,6 +6,7 @@
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/simulation.h"
+#include "support/cli.h"
 #include "support/models.h"
 #include "support/shapes.h"
 
@@ -319,13 +320,9 @@ fs::path write_box_plan_dir(const std::string& name) {
 }
 
 int run_cli(const std::string& args, std::string& err) {
-  const fs::path err_file = rotomill::test::fresh_temp_dir("verify-cli") / "stderr.txt";
-  const int status = std::system((std::string(ROTOMILL_CLI_PATH) + " " + args + " 2> '" + err_file.string() + "' > /dev/null").c_str());
-  std::ifstream in(err_file);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  err = ss.str();
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  const rotomill::test::CommandRun run = rotomill::test::run_cli(args, rotomill::test::fresh_temp_dir("verify-cli"));
+  err = run.err;
+  return run.exit_code;
 }
 
 }  // namespace

@@ -9,7 +9,8 @@
 //     lifted over the material, the holder kept above the material as it stands at that level;
 //   * finishing (T2): a raster over the surface the step exposes, step-over from the scallop
 //     height, drop-cutter against the target; the sections wider than the cutter are kept out of
-//     the material the roughing left.
+//     the material the roughing left, and where the neck would meet a wall's allowance taller than
+//     the flutes the tool comes down onto the node from above, flutes first.
 // No tool position lets a non-cutting section touch material or any section enter a held zone;
 // what the assembly cannot reach is left and measured (area, volume, thickest), never gouged.
 // Method: docs/toolpath.md.

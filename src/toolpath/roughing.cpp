@@ -370,7 +370,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
       struct Pass {
         int line, run_begin, first, last;
       };
-      std::vector<Pass> first_passes;  // the sweep's passes, as the material stands before it
+      std::vector<Pass> sweep_passes;  // the sweep's passes, as the material stands before it
       for (int line = 0; line < raster.lines(); line += cleanup ? 1 : step_nodes) {
         int pos = 0;
         while (pos < positions) {
@@ -396,7 +396,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
                 break;
               }
             }
-            first_passes.push_back({line, run_begin, first, last});
+            sweep_passes.push_back({line, run_begin, first, last});
           }
         }
       }
@@ -407,24 +407,24 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
       // are cut one after the other, the nearest first.
       const int line_step = cleanup ? 1 : step_nodes;
       std::vector<std::vector<std::size_t>> cells;
-      std::vector<std::size_t> cell_of(first_passes.size(), 0);
+      std::vector<std::size_t> cell_of(sweep_passes.size(), 0);
       const auto overlap = [](const Pass& a, const Pass& b) { return a.first <= b.last && b.first <= a.last; };
       std::size_t previous_begin = 0, previous_end = 0;  // the passes of the line before
-      for (std::size_t a = 0; a < first_passes.size();) {
+      for (std::size_t a = 0; a < sweep_passes.size();) {
         std::size_t b = a;
-        while (b < first_passes.size() && first_passes[b].line == first_passes[a].line) ++b;
+        while (b < sweep_passes.size() && sweep_passes[b].line == sweep_passes[a].line) ++b;
         const bool next_line =
-            previous_end > previous_begin && first_passes[a].line - first_passes[previous_begin].line == line_step;
+            previous_end > previous_begin && sweep_passes[a].line - sweep_passes[previous_begin].line == line_step;
         for (std::size_t q = a; q < b; ++q) {
           std::size_t match = 0;
           int matches = 0;
           for (std::size_t o = previous_begin; next_line && o < previous_end; ++o)
-            if (overlap(first_passes[o], first_passes[q])) {
+            if (overlap(sweep_passes[o], sweep_passes[q])) {
               match = o;
               ++matches;
             }
           int others = 0;
-          for (std::size_t o = a; matches == 1 && o < b; ++o) others += overlap(first_passes[match], first_passes[o]);
+          for (std::size_t o = a; matches == 1 && o < b; ++o) others += overlap(sweep_passes[match], sweep_passes[o]);
           if (matches == 1 && others == 1 && cells[cell_of[match]].back() == match) {
             cell_of[q] = cell_of[match];
             cells[cell_of[q]].push_back(q);
@@ -443,7 +443,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
         double best = std::numeric_limits<double>::infinity();
         for (std::size_t c = 0; c < cells.size(); ++c) {
           if (done[c]) continue;
-          const Pass& head = first_passes[cells[c].front()];
+          const Pass& head = sweep_passes[cells[c].front()];
           const Vec3 at = raster.point(head.line, head.first, z);
           const double d = writer.started() ? std::hypot(at.x() - writer.position().x(), at.y() - writer.position().y()) : 0.0;
           if (d < best) {
@@ -453,7 +453,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
         }
         done[next] = 1;
         for (const std::size_t q : cells[next]) {
-          Pass pass = first_passes[q];
+          Pass pass = sweep_passes[q];
           if (cleanup) {
             // what the passes before left of it, as the material stands now
             while (pass.first <= pass.last && !needed(pass.line, pass.first)) ++pass.first;

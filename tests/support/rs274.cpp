@@ -2,6 +2,8 @@
 // Running LinuxCNC's rs274 on a program and reading its canonical moves back.
 #include "support/rs274.h"
 
+#include "support/cli.h"
+
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,13 +15,6 @@
 namespace rotomill::test {
 namespace fs = std::filesystem;
 namespace {
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  return text.str();
-}
 
 // Single-quoted for sh, quotes inside escaped.
 std::string quoted(const std::string& s) {

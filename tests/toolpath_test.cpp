@@ -93,6 +93,35 @@ double brute_disc_max(const std::vector<double>& field, const toolpath_detail::S
   return best;
 }
 
+TEST(ToolpathMaps, DiscMaximaAreTheBruteForceOnes) {
+  std::vector<double> field;
+  const toolpath_detail::StepGrid grid = random_grid(field, 13);
+  // from a node's own value to discs wider than the grid is tall (a rounded-up disc that wide is
+  // taken on blocks: the next test)
+  for (const double radius : {0.0, 0.1, 0.25, 0.73, 1.5, 4.9, 9.0}) {
+    for (const bool exact : {false, true}) {
+      if (!exact && radius > 5.0) continue;
+      const std::vector<double> disc = toolpath_detail::disc_max(field, grid, radius, exact);
+      int mismatches = 0;
+      for (int j = 0; j < grid.shape.ny; ++j)
+        for (int i = 0; i < grid.shape.nx; ++i)
+          mismatches += disc[grid.id(i, j)] != brute_disc_max(field, grid, i, j, radius, exact);
+      EXPECT_EQ(mismatches, 0) << "radius " << radius << " exact " << exact;
+    }
+  }
+  // a grid one node wide and one node tall
+  for (const auto& [x1, y1] : {std::pair{0.0, 2.0}, std::pair{2.0, 0.0}}) {
+    toolpath_detail::StepGrid thin;
+    thin.shape = make_height_map(0.0, x1, 0.0, y1, 0.1);
+    std::vector<double> values(thin.size());
+    for (std::size_t k = 0; k < values.size(); ++k) values[k] = static_cast<double>((k * 7) % 5);
+    const std::vector<double> disc = toolpath_detail::disc_max(values, thin, 0.35, true);
+    for (int j = 0; j < thin.shape.ny; ++j)
+      for (int i = 0; i < thin.shape.nx; ++i)
+        EXPECT_EQ(disc[thin.id(i, j)], brute_disc_max(values, thin, i, j, 0.35, true));
+  }
+}
+
 TEST(ToolpathMaps, MasksAreTheThresholdedDiscMaxima) {
   std::vector<double> field;
   const toolpath_detail::StepGrid grid = random_grid(field, 7);

@@ -245,41 +245,80 @@ void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip, const std
 
 namespace simulation_detail {
 
-void sliding_extreme(const double* in, int n, int h, double* out, bool maximum) {
-  // van Herk / Gil-Werman: blocks of the window's length over the row padded by h on each side;
-  // a window spans at most two blocks, so it is the suffix extreme of the first and the prefix
-  // extreme of the second. Three passes, no branch on the data.
-  if (n <= 0) return;
-  h = std::min(h, n);
-  const int k = 2 * h + 1, padded = n + 2 * h;
-  const double none = maximum ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity();
-  thread_local std::vector<double> prefix, suffix;
-  prefix.resize(static_cast<std::size_t>(padded));
-  suffix.resize(static_cast<std::size_t>(padded));
-  const auto value = [&](int p) { return p < h || p >= n + h ? none : in[p - h]; };
-  const auto pick = [maximum](double a, double b) { return maximum ? std::max(a, b) : std::min(a, b); };
-  for (int p = 0; p < padded; ++p) prefix[p] = p % k == 0 ? value(p) : pick(prefix[p - 1], value(p));
-  for (int p = padded - 1; p >= 0; --p)
-    suffix[p] = (p % k == k - 1 || p == padded - 1) ? value(p) : pick(suffix[p + 1], value(p));
-  for (int i = 0; i < n; ++i) out[i] = pick(suffix[i], prefix[i + 2 * h]);
+namespace {
+
+// The disc as rows: out(i, j) is the extreme over d in [-w, w] of the row j + d's extreme over
+// [i - half(d), i + half(d)]. Each input row's window extremes grow by one node a time
+// (the window of half-width k is the union of the windows of half-width k - 1 at i - 1 and
+// i + 1), and each is combined into the output rows that take it: about 3 w operations per node
+// instead of a sliding window per output row and d. Output rows are split in blocks, each
+// reading the input rows within w of it, so that no two threads write one row.
+template <bool Maximum>
+void disc_rows(const std::vector<double>& in, int nx, int ny, const std::vector<int>& half, std::vector<double>& out) {
+  const int w = static_cast<int>(half.size()) - 1;
+  const auto pick = [](double a, double b) { return Maximum ? (a > b ? a : b) : (a < b ? a : b); };
+  const int max_half = w < 0 ? 0 : *std::max_element(half.begin(), half.end());
+  // for each half-width k, the offsets d >= 0 whose row takes it
+  std::vector<std::vector<int>> takes(static_cast<std::size_t>(max_half) + 1);
+  for (int d = 0; d <= w; ++d) takes[half[d]].push_back(d);
+  const int block = std::max(32, (ny + 7) / 8);
+  const int blocks = (ny + block - 1) / block;
+  tbb::parallel_for(0, blocks, [&](int bk) {
+    const int j0 = bk * block, j1 = std::min(ny, j0 + block);
+    std::vector<double> cur(static_cast<std::size_t>(nx)), next(static_cast<std::size_t>(nx));
+    for (int jj = std::max(0, j0 - w); jj < std::min(ny, j1 + w); ++jj) {
+      const double* row = &in[static_cast<std::size_t>(nx) * jj];
+      std::copy(row, row + nx, cur.begin());
+      for (int k = 0; k <= max_half; ++k) {
+        if (k == 1) {
+          for (int i = 0; i < nx; ++i) {
+            double v = row[i];
+            if (i > 0) v = pick(v, row[i - 1]);
+            if (i + 1 < nx) v = pick(v, row[i + 1]);
+            next[i] = v;
+          }
+          cur.swap(next);
+        } else if (k > 1) {
+          if (nx == 1) {
+            // a one-node row: every window is the node
+          } else {
+            next[0] = pick(cur[0], cur[1]);
+            for (int i = 1; i + 1 < nx; ++i) next[i] = pick(cur[i - 1], cur[i + 1]);
+            next[nx - 1] = pick(cur[nx - 2], cur[nx - 1]);
+            cur.swap(next);
+          }
+        }
+        for (const int d : takes[k])
+          for (const int j : {jj - d, jj + d}) {
+            if (j < j0 || j >= j1 || (d == 0 && j != jj)) continue;
+            double* target = &out[static_cast<std::size_t>(nx) * j];
+            for (int i = 0; i < nx; ++i) target[i] = pick(target[i], cur[i]);
+            if (d == 0) break;
+          }
+      }
+    }
+  });
 }
+
+}  // namespace
 
 void disc_filter(const std::vector<double>& in, int nx, int ny, double radius, bool round_up, bool maximum,
                  std::vector<double>& out) {
-  out = in;
   const int w = static_cast<int>(round_up ? std::ceil(radius) : std::floor(radius + 1e-9));
-  tbb::parallel_for(0, ny, [&](int j) {
-    std::vector<double> row(static_cast<std::size_t>(nx));
-    double* target = &out[static_cast<std::size_t>(nx) * j];
-    for (int dj = -w; dj <= w; ++dj) {
-      const int jj = j + dj;
-      if (jj < 0 || jj >= ny) continue;
-      const double half = std::sqrt(std::max(0.0, radius * radius - static_cast<double>(dj) * dj));
-      sliding_extreme(&in[static_cast<std::size_t>(nx) * jj], nx, static_cast<int>(round_up ? std::ceil(half) : std::floor(half + 1e-9)),
-                      row.data(), maximum);
-      for (int i = 0; i < nx; ++i) target[i] = maximum ? std::max(target[i], row[i]) : std::min(target[i], row[i]);
-    }
-  });
+  std::vector<int> half(static_cast<std::size_t>(std::max(0, w)) + 1);
+  for (int d = 0; d <= w; ++d) {
+    const double extent = std::sqrt(std::max(0.0, radius * radius - static_cast<double>(d) * d));
+    half[d] = std::min(nx, static_cast<int>(round_up ? std::ceil(extent) : std::floor(extent + 1e-9)));
+  }
+  out.assign(in.size(), maximum ? -std::numeric_limits<double>::infinity() : std::numeric_limits<double>::infinity());
+  if (w < 0 || nx <= 0 || ny <= 0) {
+    out = in;
+    return;
+  }
+  if (maximum)
+    disc_rows<true>(in, nx, ny, half, out);
+  else
+    disc_rows<false>(in, nx, ny, half, out);
 }
 
 TipIndex make_tip_index(const HeightMap& tip) {

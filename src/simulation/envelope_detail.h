@@ -11,9 +11,6 @@ namespace rotomill::simulation_detail {
 // The stock cylinder as voxels: every voxel whose centre lies inside it.
 [[nodiscard]] VoxelGrid voxelise_stock(const SimulationStock& stock, double res);
 
-// Sliding minimum (or maximum) over the window [i - h, i + h] clipped to [0, n).
-void sliding_extreme(const double* in, int n, int h, double* out, bool maximum);
-
 // Disc filter on an nx x ny grid: out(i, j) = extreme of `in` over the nodes within `radius`
 // node spacings, row half-widths rounded up (a conservative bound) or down (the lattice disc).
 void disc_filter(const std::vector<double>& in, int nx, int ny, double radius, bool round_up, bool maximum,

@@ -70,16 +70,54 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
     return a >= 0 && b >= 0 && c >= 0 && a < bx && b < by && c < bz && near[near_id(a, b, c)];
   };
   const int steps = static_cast<int>(std::floor((hi.z() - lo.z() + 2.0 * res) / res + 1e-9)) + 1;
+  // Where a column's march may start: every sample in a near brick lies in the box of a solid
+  // brick grown by a brick; the highest such box over a coarse cell bounds the samples of every
+  // column through the cell, so the march skips the air above it (the result is the same).
+  const double cell = 8.0 * res;
+  const int cx = static_cast<int>(std::floor((hi.x() - lo.x()) / cell)) + 3;
+  const int cy = static_cast<int>(std::floor((hi.y() - lo.y()) / cell)) + 3;
+  const double cx0 = lo.x() - cell, cy0 = lo.y() - cell;
+  std::vector<double> start_z(static_cast<std::size_t>(cx) * cy, -std::numeric_limits<double>::infinity());
+  const Vec3 brick_half = rot.cwiseAbs() * Vec3::Constant(12.0 * res);  // half a brick plus a brick, each way
+  for (int c = 0; c < voxels.bricks[2]; ++c)
+    for (int b = 0; b < voxels.bricks[1]; ++b)
+      for (int a = 0; a < voxels.bricks[0]; ++a) {
+        if (!near[near_id(a + 1, b + 1, c + 1)]) continue;
+        const std::uint64_t* words = &voxels.words[(static_cast<std::size_t>(a) + static_cast<std::size_t>(voxels.bricks[0]) *
+                                                    (static_cast<std::size_t>(b) + static_cast<std::size_t>(voxels.bricks[1]) * c)) * 8];
+        std::uint64_t any = 0;
+        for (int z = 0; z < 8; ++z) any |= words[z];
+        if (!any) continue;
+        const Vec3 mid = rot * (voxels.center(a * 8, b * 8, c * 8) + Vec3::Constant(3.5 * res)) + shift;
+        const Vec3 top = mid + brick_half, bottom = mid - brick_half;
+        const int i0 = std::max(0, static_cast<int>(std::floor((bottom.x() - cx0) / cell)));
+        const int i1 = std::min(cx - 1, static_cast<int>(std::floor((top.x() - cx0) / cell)));
+        const int j0 = std::max(0, static_cast<int>(std::floor((bottom.y() - cy0) / cell)));
+        const int j1 = std::min(cy - 1, static_cast<int>(std::floor((top.y() - cy0) / cell)));
+        for (int jj = j0; jj <= j1; ++jj)
+          for (int ii = i0; ii <= i1; ++ii) {
+            double& t = start_z[static_cast<std::size_t>(ii) + static_cast<std::size_t>(cx) * jj];
+            t = std::max(t, top.z());
+          }
+      }
+  const Vec3 down = back * Vec3(0.0, 0.0, 1.0);
   // Marching by a voxel at a time meets every voxel whose centre is within half a voxel of the column.
   tbb::parallel_for(0, map.ny, [&](int j) {
     for (int i = 0; i < map.nx; ++i) {
       const Vec3 column(map.x(i), map.y(j), 0.0);
-      for (int s = 0; s < steps; s += 8) {
-        if (!brick_near(back * (column + Vec3(0.0, 0.0, hi.z() + res - s * res) - shift))) continue;
+      const int ci = static_cast<int>(std::floor((column.x() - cx0) / cell));
+      const int cj = static_cast<int>(std::floor((column.y() - cy0) / cell));
+      if (ci < 0 || cj < 0 || ci >= cx || cj >= cy) continue;
+      const double highest = start_z[static_cast<std::size_t>(ci) + static_cast<std::size_t>(cx) * cj];
+      if (highest == -std::numeric_limits<double>::infinity()) continue;
+      const int first = std::max(0, static_cast<int>(std::floor((hi.z() + res - highest) / res)) - 1);
+      const Vec3 base = back * (column - shift);
+      for (int s = first; s < steps; s += 8) {
+        if (!brick_near(base + (hi.z() + res - s * res) * down)) continue;
         bool found = false;
         for (int t = s; t < std::min(steps, s + 8) && !found; ++t) {
           const double z = hi.z() + res - t * res;
-          const Vec3 m = back * (column + Vec3(0.0, 0.0, z) - shift);
+          const Vec3 m = base + z * down;
           if (voxels.solid(voxel_index(m.x(), 0), voxel_index(m.y(), 1), voxel_index(m.z(), 2))) {
             map.z[static_cast<std::size_t>(i) + static_cast<std::size_t>(map.nx) * j] = z + lift;
             found = true;
@@ -99,14 +137,18 @@ long remove_above(VoxelGrid& voxels, const Mat4& to_frame, const HeightMap& surf
   // below the lowest surface under its footprint keeps all its voxels.
   constexpr int kTile = 8;
   const int tx = (surface.nx + kTile - 1) / kTile, ty = (surface.ny + kTile - 1) / kTile;
+  // Highest too: a brick entirely above the highest surface over its footprint (inside the map)
+  // loses all its voxels at once (the bilinear surface lies between its nodes' extremes).
   std::vector<double> tile_min(static_cast<std::size_t>(tx) * ty, std::numeric_limits<double>::infinity());
+  std::vector<double> tile_max(tile_min.size(), -std::numeric_limits<double>::infinity());
   for (int j = 0; j < surface.ny; ++j)
     for (int i = 0; i < surface.nx; ++i) {
       const double z = surface.at(i, j);
       for (int b = std::max(0, (j - 1) / kTile); b <= j / kTile; ++b)
         for (int a = std::max(0, (i - 1) / kTile); a <= i / kTile; ++a) {
-          double& t = tile_min[static_cast<std::size_t>(a) + static_cast<std::size_t>(tx) * b];
-          t = std::min(t, z);
+          const std::size_t t = static_cast<std::size_t>(a) + static_cast<std::size_t>(tx) * b;
+          tile_min[t] = std::min(tile_min[t], z);
+          tile_max[t] = std::max(tile_max[t], z);
         }
     }
   const Vec3 half_extent = rot.cwiseAbs() * Vec3::Constant(4.0 * res);
@@ -127,11 +169,31 @@ long remove_above(VoxelGrid& voxels, const Mat4& to_frame, const HeightMap& surf
       const auto tile = [&](double v, double v0, int n) {
         return std::clamp(static_cast<int>(std::floor((v - v0) / surface.spacing)), 0, n - 1) / kTile;
       };
-      double lowest = std::numeric_limits<double>::infinity();
+      double lowest = std::numeric_limits<double>::infinity(), highest = -lowest;
       for (int t = tile(blo.y(), surface.y0, surface.ny); t <= tile(bhi.y(), surface.y0, surface.ny); ++t)
-        for (int s = tile(blo.x(), surface.x0, surface.nx); s <= tile(bhi.x(), surface.x0, surface.nx); ++s)
+        for (int s = tile(blo.x(), surface.x0, surface.nx); s <= tile(bhi.x(), surface.x0, surface.nx); ++s) {
           lowest = std::min(lowest, tile_min[static_cast<std::size_t>(s) + static_cast<std::size_t>(tx) * t]);
+          highest = std::max(highest, tile_max[static_cast<std::size_t>(s) + static_cast<std::size_t>(tx) * t]);
+        }
       if (bhi.z() <= lowest) continue;
+      // the voxel centres' footprint inside the map (a centre off it is kept)
+      const double reach = 3.5 * res * std::sqrt(3.0);
+      const bool inside = mid.x() - reach >= surface.x0 && mid.y() - reach >= surface.y0 &&
+                          mid.x() + reach <= surface.x0 + (surface.nx - 1) * surface.spacing &&
+                          mid.y() + reach <= surface.y0 + (surface.ny - 1) * surface.spacing;
+      if (inside && mid.z() - reach > highest + 1e-9) {
+        for (int z = 0; z < 8; ++z) {
+          const int n = std::popcount(words[z]);
+          local += n;
+          if (x_limit < 1e299)
+            for (std::uint64_t w = words[z]; w; w &= w - 1) {
+              const int bit = std::countr_zero(w);
+              if (std::abs(voxels.center(bi * 8 + (bit & 7), bj * 8 + (bit >> 3), bk * 8 + z).x()) > x_limit) ++local_beyond;
+            }
+          words[z] = 0;
+        }
+        continue;
+      }
       for (int z = 0; z < 8; ++z)
         for (std::uint64_t w = words[z]; w; w &= w - 1) {
           const int bit = std::countr_zero(w);

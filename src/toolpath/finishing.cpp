@@ -47,28 +47,50 @@ std::vector<int> simplify_pass(const std::vector<double>& z, const std::vector<c
 
 }  // namespace
 
-FinishingResult plan_finishing(const Mesh& target, const std::vector<double>& material, const std::vector<char>& removed,
-                               const StepGrid& grid, const ToolAssembly& tool, const std::vector<double>& zone_floor,
-                               double safe_z, const ToolpathOptions& options) {
+FinishingMaps finishing_maps(const Mesh& target, const std::vector<double>& target_top, const std::vector<char>& removed,
+                             const StepGrid& grid, const ToolAssembly& tool, const ToolpathOptions& options) {
+  const double r = tool.radius(), h = grid.shape.spacing;
+  const std::size_t n = grid.size();
+  FinishingMaps maps;
+  std::vector<double> flag(n);
+  for (std::size_t k = 0; k < n; ++k) flag[k] = removed[k] ? 1.0 : 0.0;
+  const std::vector<double> grown = disc_max(flag, grid, r + options.finish_margin);
+  maps.in_reach.resize(n);
+  for (std::size_t k = 0; k < n; ++k) maps.in_reach[k] = grown[k] > 0.5;
+  // The drop-cutter where the passes may go: the raster's region, and the nodes between its rows
+  // that a step-over along the surface feeds through (within a step-over of the region).
+  const double step_over = scallop_step_over(r, options.scallop);
+  const std::vector<double> wider = disc_max(flag, grid, r + options.finish_margin + step_over + h);
+  std::vector<char> near_region(n);
+  for (std::size_t k = 0; k < n; ++k) near_region[k] = wider[k] > 0.5;
+  maps.drop = cutter_floor(target, tool, 0.0, grid, &near_region);
+  // What the neck may pass through: the allowance the roughing left on the target (within the
+  // allowance and a node of the target's top, sideways and above).
+  maps.target_near = disc_max(target_top, grid, options.stock_allowance + h);
+  return maps;
+}
+
+FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<double>& material,
+                               const std::vector<char>& removed, const StepGrid& grid, const ToolAssembly& tool,
+                               const std::vector<double>& zone_floor, double safe_z, const ToolpathOptions& options) {
   FinishingResult result;
   result.path.operation = "finishing";
   result.path.tool = tool.number;
   const double r = tool.radius(), h = grid.shape.spacing;
   const CuttingData& cut = tool.cutting;
-  const std::vector<double> drop = cutter_floor(target, tool, 0.0, grid);
+  const std::vector<double>& drop = maps.drop;
   const std::vector<double> wide = sections_floor(material, grid, tool, tool.flute_length, r + 1e-9);
   const std::size_t n = grid.size();
-  // What the neck may pass through: the allowance the roughing left on the target (within the
-  // allowance and a node of the target's top, sideways and above). Anything thicker, such as
-  // stock the roughing could not reach, it must stay out of.
-  const std::vector<double> target_near = disc_max(top_of(target, grid), grid, options.stock_allowance + h);
+  // Anything thicker than the allowance, such as stock the roughing could not reach, the neck
+  // must stay out of.
+  const std::vector<double>& target_near = maps.target_near;
   std::vector<double> beyond_allowance(n);
   for (std::size_t k = 0; k < n; ++k)
     beyond_allowance[k] = material[k] > target_near[k] + options.stock_allowance + h ? material[k] : HeightMap::empty;
   const std::vector<double> narrow =
       sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
-  // The links' heights: on blocks of two nodes (links only need to pass above).
-  const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
+  // The links' heights: on blocks of four nodes (links only need to pass above).
+  const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 4.0 * h);
   // Where the neck would meet material the flutes have not cut from above: a wall's allowance
   // higher than the flutes are long, beside or ahead of the tip (the neck is barely thinner than
   // the cutter, so it never follows the flutes sideways or upwards into it). Such nodes are
@@ -82,14 +104,11 @@ FinishingResult plan_finishing(const Mesh& target, const std::vector<double>& ma
     clear[k] = std::max(clear_sections[k], zone_floor[k]);
   }
   // The raster covers the exposed surface grown by the cutter's radius and the margin.
-  std::vector<double> flag(n);
-  for (std::size_t k = 0; k < n; ++k) flag[k] = removed[k] ? 1.0 : 0.0;
-  const std::vector<double> grown = disc_max(flag, grid, r + options.finish_margin);
   std::vector<char> region(n);
   // Nodes where a held zone keeps the tool above the safe height are out of the raster: the
   // links at the safe height could not reach them.
   for (std::size_t k = 0; k < n; ++k)
-    region[k] = grown[k] > 0.5 && drop[k] > HeightMap::empty && zone_floor[k] <= safe_z - options.link_clearance;
+    region[k] = maps.in_reach[k] && drop[k] > HeightMap::empty && zone_floor[k] <= safe_z - options.link_clearance;
 
   // What the assembly cannot reach: where it stays above the cutter's envelope.
   for (std::size_t k = 0; k < n; ++k) {

@@ -180,9 +180,10 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
     // stands right at the cutter's reach, between the nodes. So every section takes its radius
     // plus half a cell diagonal here (verify --gcode found the shank rubbing such walls otherwise).
     const NodeMask blocked = sections_hit(standing, grid, tool, tool.flute_length, z, false);
-    // The links' heights: every section over the material, on blocks of two nodes (links only
-    // need to pass above, 0.35 mm more conservative costs nothing).
-    const std::vector<double> sections = sections_floor(standing, grid, tool, 0.0, -1.0, 1e9, false, 2.0 * h);
+    // The links' heights: every section over the material, on blocks of four nodes (links only
+    // need to pass above: a section reaching 1.1 mm further costs a little height on some links,
+    // and this map is remade on every level).
+    const std::vector<double> sections = sections_floor(standing, grid, tool, 0.0, -1.0, 1e9, false, 4.0 * h);
     std::vector<double> clear(grid.size());
     std::vector<char> allowed(grid.size()), cuts(grid.size());
     for (int j = 0; j < grid.shape.ny; ++j)

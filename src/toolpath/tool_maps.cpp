@@ -4,6 +4,8 @@
 #include "simulation/envelope_detail.h"
 #include "toolpath/toolpath_detail.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -21,23 +23,67 @@ HeightMap with_shape(const StepGrid& grid) {
 }  // namespace
 
 std::vector<double> top_of(const Mesh& mesh, const StepGrid& grid) {
-  // A flat cutter of a micrometre: its drop is the highest point of the mesh over the node.
-  Tool point;
-  point.shape = CutterShape::flat;
-  point.diameter = 1e-3;
-  point.holder_diameter = 0.0;
-  HeightMap map = with_shape(grid);
-  drop_cutter(mesh, point, map);
-  return std::move(map.z);
+  // Each face's projection rasterised: the nodes inside it (or within a fraction of a micrometre
+  // of its edges, so that no node falls between two faces that share an edge) take its plane's
+  // height. Faces standing vertical cover no area; the faces they meet along their top edge
+  // carry that edge's height. (A drop of a cutter of a micrometre gives the same map at far
+  // more cost.)
+  constexpr double kEdge = 5e-4;  // mm: a node this close outside a face's edge is on it
+  const HeightMap& g = grid.shape;
+  std::vector<double> top(grid.size(), HeightMap::empty);
+  for (const Face& f : mesh.faces) {
+    const Vec3& a = mesh.vertices[f[0]];
+    const Vec3& b = mesh.vertices[f[1]];
+    const Vec3& c = mesh.vertices[f[2]];
+    const double area2 = (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+    if (std::abs(area2) < 1e-12) continue;
+    const double sign = area2 > 0.0 ? 1.0 : -1.0;
+    // signed distance of (x, y) inside the edge p -> q (positive inside)
+    struct Edge {
+      double nx, ny, d;
+    };
+    const auto edge = [&](const Vec3& p, const Vec3& q) {
+      const double ex = q.x() - p.x(), ey = q.y() - p.y(), len = std::hypot(ex, ey);
+      Edge e{-ey * sign / len, ex * sign / len, 0.0};
+      e.d = -(e.nx * p.x() + e.ny * p.y());
+      return e;
+    };
+    const Edge e0 = edge(a, b), e1 = edge(b, c), e2 = edge(c, a);
+    // the plane z = a.z + gx (x - a.x) + gy (y - a.y)
+    const double gx = ((b.z() - a.z()) * (c.y() - a.y()) - (c.z() - a.z()) * (b.y() - a.y())) / area2;
+    const double gy = ((c.z() - a.z()) * (b.x() - a.x()) - (b.z() - a.z()) * (c.x() - a.x())) / area2;
+    const double xmin = std::min({a.x(), b.x(), c.x()}) - kEdge, xmax = std::max({a.x(), b.x(), c.x()}) + kEdge;
+    const double ymin = std::min({a.y(), b.y(), c.y()}) - kEdge, ymax = std::max({a.y(), b.y(), c.y()}) + kEdge;
+    const double zmax = std::max({a.z(), b.z(), c.z()});
+    const int i0 = std::max(0, static_cast<int>(std::ceil((xmin - g.x0) / g.spacing)));
+    const int i1 = std::min(g.nx - 1, static_cast<int>(std::floor((xmax - g.x0) / g.spacing)));
+    const int j0 = std::max(0, static_cast<int>(std::ceil((ymin - g.y0) / g.spacing)));
+    const int j1 = std::min(g.ny - 1, static_cast<int>(std::floor((ymax - g.y0) / g.spacing)));
+    for (int j = j0; j <= j1; ++j) {
+      const double y = g.y(j);
+      for (int i = i0; i <= i1; ++i) {
+        const double x = g.x(i);
+        if (e0.nx * x + e0.ny * y + e0.d < -kEdge || e1.nx * x + e1.ny * y + e1.d < -kEdge ||
+            e2.nx * x + e2.ny * y + e2.d < -kEdge)
+          continue;
+        // a node just outside a steep face's edge would take its plane far beyond the face
+        const double z = std::min(zmax, a.z() + gx * (x - a.x()) + gy * (y - a.y()));
+        double& t = top[grid.id(i, j)];
+        t = std::max(t, z);
+      }
+    }
+  }
+  return top;
 }
 
-std::vector<double> cutter_floor(const Mesh& mesh, const ToolAssembly& cutter, double offset, const StepGrid& grid) {
+std::vector<double> cutter_floor(const Mesh& mesh, const ToolAssembly& cutter, double offset, const StepGrid& grid,
+                                 const std::vector<char>* nodes) {
   Tool tool;
   tool.shape = cutter.kind == CutterKind::ball ? CutterShape::ball : CutterShape::flat;
   tool.diameter = cutter.diameter + 2.0 * offset;
   tool.holder_diameter = 0.0;
   HeightMap map = with_shape(grid);
-  drop_cutter(mesh, tool, map);
+  drop_cutter(mesh, tool, map, nodes);
   // A ball grown by the offset has its tip `offset` lower than the real ball whose offset
   // surface it follows; a flat end's tip sits `offset` above the offset surface's contact.
   const double lift = cutter.kind == CutterKind::ball ? 0.0 : offset;
@@ -308,13 +354,17 @@ double max_along(const std::vector<double>& field, const StepGrid& grid, const V
   return best;
 }
 
-void lower_under_segment(std::vector<double>& material, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius) {
+namespace {
+
+// lower_under_segment on the rows [row_begin, row_end) only.
+void lower_rows(std::vector<double>& material, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius,
+                int row_begin, int row_end) {
   const double h = grid.shape.spacing, r2 = radius * radius + 1e-9;
   const double dx = b.x() - a.x(), dy = b.y() - a.y(), len2 = dx * dx + dy * dy;
   const int i0 = std::max(0, static_cast<int>(std::ceil((std::min(a.x(), b.x()) - radius - grid.shape.x0) / h - 1e-6)));
   const int i1 = std::min(grid.shape.nx - 1, static_cast<int>(std::floor((std::max(a.x(), b.x()) + radius - grid.shape.x0) / h + 1e-6)));
-  const int j0 = std::max(0, static_cast<int>(std::ceil((std::min(a.y(), b.y()) - radius - grid.shape.y0) / h - 1e-6)));
-  const int j1 = std::min(grid.shape.ny - 1, static_cast<int>(std::floor((std::max(a.y(), b.y()) + radius - grid.shape.y0) / h + 1e-6)));
+  const int j0 = std::max(row_begin, static_cast<int>(std::ceil((std::min(a.y(), b.y()) - radius - grid.shape.y0) / h - 1e-6)));
+  const int j1 = std::min(row_end - 1, static_cast<int>(std::floor((std::max(a.y(), b.y()) + radius - grid.shape.y0) / h + 1e-6)));
   for (int j = j0; j <= j1; ++j)
     for (int i = i0; i <= i1; ++i) {
       const double px = grid.x(i) - a.x(), py = grid.y(j) - a.y();
@@ -326,13 +376,30 @@ void lower_under_segment(std::vector<double>& material, const StepGrid& grid, co
     }
 }
 
+}  // namespace
+
+void lower_under_segment(std::vector<double>& material, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius) {
+  lower_rows(material, grid, a, b, radius, 0, grid.shape.ny);
+}
+
 void lower_under_level_moves(std::vector<double>& material, const StepGrid& grid, const Toolpath& path, double radius) {
-  for (std::size_t m = 1; m < path.moves.size(); ++m) {
-    const Move& move = path.moves[m];
-    const Vec3& a = path.moves[m - 1].tip;
-    if (move.kind == MoveKind::feed && std::abs(a.z() - move.tip.z()) <= 1e-9)
-      lower_under_segment(material, grid, a, move.tip, radius);
-  }
+  // Lowering takes the minimum, so the order of the moves does not matter: bands of rows in
+  // parallel, each taking every move's part in it.
+  std::vector<std::size_t> level_moves;
+  for (std::size_t m = 1; m < path.moves.size(); ++m)
+    if (path.moves[m].kind == MoveKind::feed && std::abs(path.moves[m - 1].tip.z() - path.moves[m].tip.z()) <= 1e-9)
+      level_moves.push_back(m);
+  const int ny = grid.shape.ny, band = std::max(8, (ny + 31) / 32);
+  tbb::parallel_for(0, (ny + band - 1) / band, [&](int b) {
+    const int j0 = b * band, j1 = std::min(ny, j0 + band);
+    const double y0 = grid.y(j0) - radius - grid.shape.spacing, y1 = grid.y(j1 - 1) + radius + grid.shape.spacing;
+    for (const std::size_t m : level_moves) {
+      const Vec3& a = path.moves[m - 1].tip;
+      const Vec3& e = path.moves[m].tip;
+      if (std::max(a.y(), e.y()) < y0 || std::min(a.y(), e.y()) > y1) continue;
+      lower_rows(material, grid, a, e, radius, j0, j1);
+    }
+  });
 }
 
 void PathWriter::rapid(const Vec3& p) {

@@ -10,6 +10,8 @@
 #include <limits>
 #include <sstream>
 
+#include <tbb/parallel_invoke.h>
+
 namespace rotomill {
 
 using toolpath_detail::StepGrid;
@@ -61,8 +63,7 @@ HeightMap voxel_map(const VoxelGrid& material, const Mat4& to_step, const Boundi
 // The material's top over the grid: the stock mesh's, raised to the highest voxel top within half
 // a cell diagonal of each node (a wall thinner than the grid's spacing stands between its nodes:
 // the nodes beside it see it).
-std::vector<double> standing_top(const Mesh& stock, const HeightMap* voxels, const StepGrid& grid) {
-  std::vector<double> top = toolpath_detail::top_of(stock, grid);
+std::vector<double> standing_top(std::vector<double> top, const HeightMap* voxels, const StepGrid& grid) {
   if (!voxels) return top;
   const double reach = 0.5 * std::sqrt(2.0) * grid.shape.spacing + 1e-9;
   const double h = voxels->spacing;
@@ -155,27 +156,36 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   HeightMap voxels;
   if (material) voxels = voxel_map(*material, step.machine_to_step, box, finest);
   const HeightMap* standing_voxels = material ? &voxels : nullptr;
-  const std::vector<double> rough_top = standing_top(stock, standing_voxels, rough);
-  toolpath_detail::RoughingResult roughing =
-      toolpath_detail::plan_roughing(step.target, rough_top, rough, tools.roughing, rough_zones, out.safe_z, options);
-
-  // Finishing with T2 on a grid of half its step-over (or finer).
+  // The roughing, and meanwhile what the finishing needs of the target and the stock alone.
   const StepGrid fine = make_grid(box, finest);
-  const std::vector<double> stock_top = toolpath_detail::top_of(stock, fine);
-  const std::vector<double> target_top = toolpath_detail::top_of(step.target, fine);
+  toolpath_detail::RoughingResult roughing;
   std::vector<char> removed(fine.size());
-  for (std::size_t k = 0; k < fine.size(); ++k)
-    removed[k] = stock_top[k] > HeightMap::empty && stock_top[k] > target_top[k] + options.min_cut_depth;
-  // The surface the step exposes is the plan's (stock above target); the material the finisher
-  // meets is what the roughing left of whatever stands.
-  const std::vector<double> standing = standing_top(stock, standing_voxels, fine);
-  // what the roughing's passes leave of it, on the finishing grid (their stadiums replayed there:
-  // the coarse map knows the material at its nodes only).
+  std::vector<double> standing, fine_zones;
+  toolpath_detail::FinishingMaps finishing_maps;
+  tbb::parallel_invoke(
+      [&] {
+        const std::vector<double> rough_top = standing_top(toolpath_detail::top_of(stock, rough), standing_voxels, rough);
+        roughing = toolpath_detail::plan_roughing(step.target, rough_top, rough, tools.roughing, rough_zones, out.safe_z,
+                                                  options);
+      },
+      [&] {
+        // The surface the step exposes is the plan's (stock above target); the material the
+        // finisher meets is what the roughing leaves of whatever stands.
+        const std::vector<double> stock_top = toolpath_detail::top_of(stock, fine);
+        const std::vector<double> target_top = toolpath_detail::top_of(step.target, fine);
+        for (std::size_t k = 0; k < fine.size(); ++k)
+          removed[k] = stock_top[k] > HeightMap::empty && stock_top[k] > target_top[k] + options.min_cut_depth;
+        standing = standing_top(stock_top, standing_voxels, fine);
+        fine_zones = toolpath_detail::zones_floor(step_zones, fine, tools.finishing, step.machine_to_step);
+        finishing_maps = toolpath_detail::finishing_maps(step.target, target_top, removed, fine, tools.finishing, options);
+      });
+
+  // What the roughing's passes leave of the material, on the finishing grid (their stadiums
+  // replayed there: the coarse map knows the material at its nodes only).
   std::vector<double> left = standing;
   toolpath_detail::lower_under_level_moves(left, fine, roughing.path, tools.roughing.radius());
-  const std::vector<double> fine_zones = toolpath_detail::zones_floor(step_zones, fine, tools.finishing, step.machine_to_step);
   toolpath_detail::FinishingResult finishing = toolpath_detail::plan_finishing(
-      step.target, left, removed, fine, tools.finishing, fine_zones, out.safe_z, options);
+      finishing_maps, left, removed, fine, tools.finishing, fine_zones, out.safe_z, options);
   out.unreached = finishing.unreached;
   out.roughing_left_max = std::max(0.0, finishing.thickest_cut - options.stock_allowance);
 

@@ -26,9 +26,10 @@ struct StepGrid {
 
 // Lowest tip height over each node at which `cutter` (its cutting section with the straight side
 // going up) does not cut into `mesh`, raised by `offset` after a drop with the radius grown by
-// `offset` (the mesh offset by `offset`, conservatively). HeightMap::empty where nothing is near.
+// `offset` (the mesh offset by `offset`, conservatively). HeightMap::empty where nothing is near
+// (and off `nodes`, when given).
 [[nodiscard]] std::vector<double> cutter_floor(const Mesh& mesh, const ToolAssembly& cutter, double offset,
-                                               const StepGrid& grid);
+                                               const StepGrid& grid, const std::vector<char>* nodes = nullptr);
 
 // Disc maximum of `field` over `radius` (mm): by default conservative, each row of the lattice
 // disc rounded up by up to a node (discs of 16 nodes or more on blocks of nodes, reaching up to
@@ -127,9 +128,20 @@ struct FinishingResult {
   std::vector<double> tip;    // the finisher's tip height per node
   std::vector<char> visited;  // the nodes the passes go through
 };
-// `material` is the top of the material the finishing starts from, `removed` flags the nodes
-// where the step exposes the target (both on `grid`).
-[[nodiscard]] FinishingResult plan_finishing(const Mesh& target, const std::vector<double>& material,
+// What the finishing needs of the target alone (so it can be made while the roughing runs):
+// the cutter's drop-cutter floor over the nodes the passes may visit, the target's top grown by
+// the allowance, and the raster's region (the exposed nodes grown by the cutter and the margin).
+struct FinishingMaps {
+  std::vector<double> drop;         // ball's tip on the target; HeightMap::empty off `near_region`
+  std::vector<double> target_near;  // target's top, disc maximum over the allowance and a node
+  std::vector<char> in_reach;       // the exposed nodes grown by the cutter's radius and the margin
+};
+// `target_top` is top_of(target, grid), `removed` flags the nodes where the step exposes it.
+[[nodiscard]] FinishingMaps finishing_maps(const Mesh& target, const std::vector<double>& target_top,
+                                           const std::vector<char>& removed, const StepGrid& grid,
+                                           const ToolAssembly& tool, const ToolpathOptions& options);
+// `material` is the top of the material the finishing starts from (on `grid`).
+[[nodiscard]] FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<double>& material,
                                              const std::vector<char>& removed, const StepGrid& grid,
                                              const ToolAssembly& tool, const std::vector<double>& zone_floor,
                                              double safe_z, const ToolpathOptions& options);

@@ -122,6 +122,38 @@ TEST(ToolpathMaps, DiscMaximaAreTheBruteForceOnes) {
   }
 }
 
+TEST(ToolpathMaps, LoweringUnderASegmentTakesTheNodesWithinItsStadium) {
+  std::vector<double> field;
+  const toolpath_detail::StepGrid grid = random_grid(field, 17);
+  std::mt19937 random(5);
+  std::uniform_real_distribution<double> x(-7.0, 7.0), y(-4.0, 4.0);
+  std::vector<std::pair<Vec3, Vec3>> segments = {
+      {Vec3(-2.0, -1.0, 3.0), Vec3(2.0, -1.0, 3.0)},  // along X, on the nodes
+      {Vec3(0.5, -3.0, 2.0), Vec3(0.5, 3.0, 2.0)},    // along Y
+      {Vec3(1.0, 1.0, 1.0), Vec3(1.0, 1.0, 1.0)},     // a point
+      {Vec3(-6.0, -3.0, 4.0), Vec3(6.0, 2.5, 4.0)}};  // across, beyond the grid at one end
+  for (int k = 0; k < 40; ++k) segments.push_back({Vec3(x(random), y(random), 5.0), Vec3(x(random), y(random), 5.0)});
+  for (const double radius : {0.3, 1.5, 2.05}) {
+    for (const auto& [a, b] : segments) {
+      std::vector<double> lowered = field;
+      toolpath_detail::lower_under_segment(lowered, grid, a, b, radius);
+      int mismatches = 0;
+      for (int j = 0; j < grid.shape.ny; ++j)
+        for (int i = 0; i < grid.shape.nx; ++i) {
+          const Vec3 p(grid.x(i), grid.y(j), 0.0);
+          const Vec3 d = b - a;
+          const double len2 = d.x() * d.x() + d.y() * d.y();
+          const double t = len2 > 0.0 ? std::clamp(((p.x() - a.x()) * d.x() + (p.y() - a.y()) * d.y()) / len2, 0.0, 1.0) : 0.0;
+          const double ex = p.x() - a.x() - t * d.x(), ey = p.y() - a.y() - t * d.y();
+          const double field_value = field[grid.id(i, j)];
+          const double expected = ex * ex + ey * ey <= radius * radius + 1e-9 ? std::min(field_value, a.z()) : field_value;
+          mismatches += lowered[grid.id(i, j)] != expected;
+        }
+      EXPECT_EQ(mismatches, 0) << "radius " << radius << " from " << a.transpose() << " to " << b.transpose();
+    }
+  }
+}
+
 TEST(ToolpathMaps, MasksAreTheThresholdedDiscMaxima) {
   std::vector<double> field;
   const toolpath_detail::StepGrid grid = random_grid(field, 7);

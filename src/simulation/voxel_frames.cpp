@@ -70,19 +70,19 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
     return a >= 0 && b >= 0 && c >= 0 && a < bx && b < by && c < bz && near[near_id(a, b, c)];
   };
   const int steps = static_cast<int>(std::floor((hi.z() - lo.z() + 2.0 * res) / res + 1e-9)) + 1;
-  // Where a column's march may start: every sample in a near brick lies in the box of a solid
-  // brick grown by a brick; the highest such box over a coarse cell bounds the samples of every
-  // column through the cell, so the march skips the air above it (the result is the same).
+  // Where a column's march may start: a sample meets a voxel only inside the voxel's cube, so
+  // inside its brick's box; the highest box of a solid brick over a coarse cell bounds what
+  // every column through the cell can meet, and the march skips the air above it (the result is
+  // the same).
   const double cell = 8.0 * res;
   const int cx = static_cast<int>(std::floor((hi.x() - lo.x()) / cell)) + 3;
   const int cy = static_cast<int>(std::floor((hi.y() - lo.y()) / cell)) + 3;
   const double cx0 = lo.x() - cell, cy0 = lo.y() - cell;
   std::vector<double> start_z(static_cast<std::size_t>(cx) * cy, -std::numeric_limits<double>::infinity());
-  const Vec3 brick_half = rot.cwiseAbs() * Vec3::Constant(12.0 * res);  // half a brick plus a brick, each way
+  const Vec3 brick_half = rot.cwiseAbs() * Vec3::Constant(4.0 * res + 1e-9);  // half a brick, each way
   for (int c = 0; c < voxels.bricks[2]; ++c)
     for (int b = 0; b < voxels.bricks[1]; ++b)
       for (int a = 0; a < voxels.bricks[0]; ++a) {
-        if (!near[near_id(a + 1, b + 1, c + 1)]) continue;
         const std::uint64_t* words = &voxels.words[(static_cast<std::size_t>(a) + static_cast<std::size_t>(voxels.bricks[0]) *
                                                     (static_cast<std::size_t>(b) + static_cast<std::size_t>(voxels.bricks[1]) * c)) * 8];
         std::uint64_t any = 0;

@@ -356,24 +356,63 @@ double max_along(const std::vector<double>& field, const StepGrid& grid, const V
 
 namespace {
 
-// lower_under_segment on the rows [row_begin, row_end) only.
+// lower_under_segment on the rows [row_begin, row_end) only. The stadium meets each row in an
+// interval (it is convex): the union of its two end discs' and its band's intervals, found
+// analytically, then its two ends settled by the node test itself (so that a node exactly at the
+// radius counts as it does in the test), and every node between lowered.
 void lower_rows(std::vector<double>& material, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius,
                 int row_begin, int row_end) {
-  const double h = grid.shape.spacing, r2 = radius * radius + 1e-9;
-  const double dx = b.x() - a.x(), dy = b.y() - a.y(), len2 = dx * dx + dy * dy;
-  const int i0 = std::max(0, static_cast<int>(std::ceil((std::min(a.x(), b.x()) - radius - grid.shape.x0) / h - 1e-6)));
-  const int i1 = std::min(grid.shape.nx - 1, static_cast<int>(std::floor((std::max(a.x(), b.x()) + radius - grid.shape.x0) / h + 1e-6)));
+  const double h = grid.shape.spacing, r2 = radius * radius + 1e-9, rr = std::sqrt(r2);
+  const double dx = b.x() - a.x(), dy = b.y() - a.y(), len2 = dx * dx + dy * dy, len = std::sqrt(len2);
   const int j0 = std::max(row_begin, static_cast<int>(std::ceil((std::min(a.y(), b.y()) - radius - grid.shape.y0) / h - 1e-6)));
   const int j1 = std::min(row_end - 1, static_cast<int>(std::floor((std::max(a.y(), b.y()) + radius - grid.shape.y0) / h + 1e-6)));
-  for (int j = j0; j <= j1; ++j)
-    for (int i = i0; i <= i1; ++i) {
-      const double px = grid.x(i) - a.x(), py = grid.y(j) - a.y();
-      const double t = len2 > 0.0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
-      const double ex = px - t * dx, ey = py - t * dy;
-      if (ex * ex + ey * ey > r2) continue;
-      double& z = material[grid.id(i, j)];
-      z = std::min(z, a.z());
+  const auto inside = [&](int i, int j) {
+    const double px = grid.x(i) - a.x(), py = grid.y(j) - a.y();
+    const double t = len2 > 0.0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
+    const double ex = px - t * dx, ey = py - t * dy;
+    return ex * ex + ey * ey <= r2;
+  };
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  for (int j = j0; j <= j1; ++j) {
+    const double py = grid.y(j) - a.y();  // the row, relative to a
+    double lo = kInf, hi = -kInf;
+    const auto disc = [&](double cx, double cy) {
+      const double s = r2 - (py - cy) * (py - cy);
+      if (s < 0.0) return;
+      lo = std::min(lo, cx - std::sqrt(s));
+      hi = std::max(hi, cx + std::sqrt(s));
+    };
+    disc(0.0, 0.0);
+    disc(dx, dy);
+    if (len2 > 0.0) {
+      // the band: 0 <= px dx + py dy <= len2 and |px dy - py dx| <= r len, each an interval of px
+      double blo = -kInf, bhi = kInf;
+      const auto clip = [&](double coefficient, double min_value, double max_value) {
+        if (std::abs(coefficient) < 1e-300) {
+          if (min_value > 0.0 || max_value < 0.0) blo = kInf;  // 0 must lie in [min, max]
+          return;
+        }
+        double u = min_value / coefficient, v = max_value / coefficient;
+        if (u > v) std::swap(u, v);
+        blo = std::max(blo, u);
+        bhi = std::min(bhi, v);
+      };
+      clip(dx, -py * dy, len2 - py * dy);
+      clip(dy, py * dx - rr * len, py * dx + rr * len);
+      if (blo <= bhi) {
+        lo = std::min(lo, blo);
+        hi = std::max(hi, bhi);
+      }
     }
+    if (!(lo <= hi)) continue;
+    int i0 = std::max(0, static_cast<int>(std::floor((lo + a.x() - grid.shape.x0) / h)) - 1);
+    int i1 = std::min(grid.shape.nx - 1, static_cast<int>(std::ceil((hi + a.x() - grid.shape.x0) / h)) + 1);
+    while (i0 <= i1 && !inside(i0, j)) ++i0;
+    while (i1 >= i0 && !inside(i1, j)) --i1;
+    double* row = &material[grid.id(0, j)];
+    const double z = a.z();
+    for (int i = i0; i <= i1; ++i) row[i] = std::min(row[i], z);
+  }
 }
 
 }  // namespace

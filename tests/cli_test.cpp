@@ -11,6 +11,7 @@
 
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -281,4 +282,76 @@ TEST(Cli, UserSaliencyFileIsCheckedAndUsed) {
   EXPECT_FALSE(plan["saliency"]["automatic"].get<bool>());
   EXPECT_DOUBLE_EQ(plan["saliency"]["max"].get<double>(), 1.0);
   EXPECT_DOUBLE_EQ(plan["saliency"]["min"].get<double>(), 0.0);
+}
+
+// verify --gcode simulates the programs as written: the plan's own programs meet nothing; the
+// same programs with the holder brought down near the flutes, or with a rapid driven into the
+// part, are caught, at the line that does it.
+TEST(Cli, VerifyGcodeFindsTheAssemblyWhereTheProgramsPutIt) {
+  using nlohmann::json;
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-verify-gcode");
+  ASSERT_EQ(run_cli("plan " + rotomill::test::bundled_kitten().string() + quick_with_programs() + " --no-report -o " +
+                        (dir / "plan").string(),
+                    dir)
+                .exit_code,
+            0);
+  const auto verify = [&](const fs::path& plan_dir) {
+    const RunResult r = run_cli("verify " + plan_dir.string() + " --gcode --resolution 0.2 -q", dir);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(rotomill::test::read_text(plan_dir / "verify_gcode.json"));
+  };
+  const auto collisions = [](const json& report) {
+    long n = 0;
+    for (const json& p : report["programs"]) n += p["collisions"].get<long>();
+    return n;
+  };
+  const json clean = verify(dir / "plan");
+  long positions = 0;
+  for (const json& p : clean["programs"]) {
+    positions += p["positions"].get<long>();
+    EXPECT_EQ(p["zone_entries"].get<long>(), 0) << p["name"];
+  }
+  EXPECT_EQ(collisions(clean), 0);
+  EXPECT_GT(positions, 10000);
+
+  // The holder 2 mm above the flutes of both tools: it meets the material wherever a step goes
+  // deeper than that.
+  fs::copy(dir / "plan", dir / "short", fs::copy_options::recursive);
+  {
+    json plan = json::parse(rotomill::test::read_text(dir / "short" / "plan.json"));
+    for (const char* role : {"roughing", "finishing"}) {
+      json& tool = plan["tools"][role];
+      const double flutes = tool["flute_length_mm"].get<double>();
+      tool["stick_out_mm"] = flutes + 2.0;
+      tool["neck_length_mm"] = std::min(tool["neck_length_mm"].get<double>(), flutes + 2.0);
+      tool["taper_length_mm"] = 0.0;
+    }
+    write_text(dir / "short" / "plan.json", plan.dump(1));
+  }
+  const json short_tools = verify(dir / "short");
+  EXPECT_GT(collisions(short_tools), 0);
+  bool holder = false;
+  for (const json& p : short_tools["programs"])
+    holder = holder || p["collision_part"].get<std::string>().find("holder") != std::string::npos;
+  EXPECT_TRUE(holder) << short_tools["programs"].dump();
+
+  // A rapid down to the rotary axis at the end of the side program: through the part's core.
+  fs::copy(dir / "plan", dir / "rapid", fs::copy_options::recursive);
+  const json plan = json::parse(rotomill::test::read_text(dir / "plan" / "plan.json"));
+  std::string sides_file;
+  for (const json& p : plan["programs"])
+    if (p["name"] == "sides") sides_file = p["files"]["linuxcnc"].get<std::string>();
+  ASSERT_FALSE(sides_file.empty());
+  std::string program = rotomill::test::read_text(dir / "rapid" / sides_file);
+  const std::size_t end = program.rfind("M5\n");
+  ASSERT_NE(end, std::string::npos);
+  program.insert(end, "G0 Z0\n");
+  const long line = static_cast<long>(std::count(program.begin(), program.begin() + static_cast<long>(end), '\n')) + 1;
+  write_text(dir / "rapid" / sides_file, program);
+  const json rapid = verify(dir / "rapid");
+  for (const json& p : rapid["programs"]) {
+    if (p["name"] != "sides") continue;
+    EXPECT_GT(p["collisions"].get<long>(), 0);
+    EXPECT_EQ(p["first_collision_line"].get<long>(), line);
+  }
 }

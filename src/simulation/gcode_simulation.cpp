@@ -185,6 +185,43 @@ struct MaterialMap {
       }
     return best;
   }
+  // True when no material within `radius` of the segment a-b (in xy) rises above `limit`: the
+  // groups and tiles whose maxima lie below it, or that lie farther than the radius from the
+  // segment, are skipped whole.
+  [[nodiscard]] bool clear_along(double ax, double ay, double bx, double by, double radius, double limit) const {
+    const double h = top.spacing;
+    const int i0 = std::max(0, static_cast<int>(std::floor((std::min(ax, bx) - radius - top.x0) / h)));
+    const int i1 = std::min(top.nx - 1, static_cast<int>(std::ceil((std::max(ax, bx) + radius - top.x0) / h)));
+    const int j0 = std::max(0, static_cast<int>(std::floor((std::min(ay, by) - radius - top.y0) / h)));
+    const int j1 = std::min(top.ny - 1, static_cast<int>(std::ceil((std::max(ay, by) + radius - top.y0) / h)));
+    if (i0 > i1 || j0 > j1) return true;
+    const double dx = bx - ax, dy = by - ay, len2 = dx * dx + dy * dy;
+    const auto distance2 = [&](double x, double y) {
+      const double px = x - ax, py = y - ay;
+      const double t = len2 > 0.0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
+      const double ex = px - t * dx, ey = py - t * dy;
+      return ex * ex + ey * ey;
+    };
+    const double r2 = radius * radius + 1e-9;
+    const double tile_half = 0.5 * std::sqrt(2.0) * kTile * h, group_half = tile_half * kGroup;
+    for (int gb = j0 / kTile / kGroup; gb <= j1 / kTile / kGroup; ++gb)
+      for (int ga = i0 / kTile / kGroup; ga <= i1 / kTile / kGroup; ++ga) {
+        if (group_max[static_cast<std::size_t>(ga) + static_cast<std::size_t>(gx) * gb] <= limit) continue;
+        const double gcx = top.x0 + (ga * kGroup * kTile + 0.5 * kGroup * kTile - 0.5) * h;
+        const double gcy = top.y0 + (gb * kGroup * kTile + 0.5 * kGroup * kTile - 0.5) * h;
+        if (std::sqrt(distance2(gcx, gcy)) > radius + group_half + h) continue;
+        for (int b = std::max(j0 / kTile, gb * kGroup); b <= std::min(j1 / kTile, gb * kGroup + kGroup - 1); ++b)
+          for (int a = std::max(i0 / kTile, ga * kGroup); a <= std::min(i1 / kTile, ga * kGroup + kGroup - 1); ++a) {
+            if (tile_max[static_cast<std::size_t>(a) + static_cast<std::size_t>(tx) * b] <= limit) continue;
+            const double cx = top.x0 + (a * kTile + 0.5 * kTile - 0.5) * h, cy = top.y0 + (b * kTile + 0.5 * kTile - 0.5) * h;
+            if (std::sqrt(distance2(cx, cy)) > radius + tile_half + h) continue;
+            for (int j = std::max(j0, b * kTile); j <= std::min(j1, b * kTile + kTile - 1); ++j)
+              for (int i = std::max(i0, a * kTile); i <= std::min(i1, a * kTile + kTile - 1); ++i)
+                if (top.z[id(i, j)] > limit && distance2(top.x(i), top.y(j)) <= r2) return false;
+          }
+      }
+    return true;
+  }
   // Recomputes the maxima of the tiles (and their groups) over nodes [i0, i1] x [j0, j1].
   void refresh(int i0, int i1, int j0, int j1) {
     i0 = std::max(i0, 0), j0 = std::max(j0, 0), i1 = std::min(i1, top.nx - 1), j1 = std::min(j1, top.ny - 1);
@@ -324,10 +361,22 @@ void run_moves(const GcodeProgramRead& read, std::size_t first, std::size_t last
     // The checks every two nodes (every node where the flutes cut point by point).
     const double spacing = level_flat ? 2.0 * step : step;
     const int samples = std::max(1, static_cast<int>(std::ceil(length / spacing)));
+    // The whole move at once first: the material only falls during it (the flutes cut), so
+    // where nothing stands within a section's radius of the move above the section's lowest
+    // bottom along it, no position of the move can meet it. Else position by position.
+    bool move_clear = true;
+    for (const Section& s : sections[t]) {
+      if (s.cutting && !move.rapid) continue;
+      // (the flutes on a rapid: their lowest point is the tip)
+      const double lowest = std::min(from.z(), to.z()) + s.z0 + tolerance;
+      move_clear = map.clear_along(from.x(), from.y(), to.x(), to.y(), s.r, lowest);
+      if (!move_clear) break;
+    }
     for (int k = (m == first ? 0 : 1); k <= samples; ++k) {
       const Vec3 p = from + (to - from) * (static_cast<double>(k) / samples);
       ++report.positions;
       for (const Section& s : sections[t]) {
+        if (move_clear) break;
         if (s.cutting && !move.rapid) continue;
         const double bottom = p.z() + s.z0;
         // The flutes on a rapid meet material when it rises above their own profile (a ball

@@ -263,6 +263,40 @@ struct MaterialMap {
       }
     refresh(i0, i1, j0, j1);
   }
+  // A flat end moving straight from a to b (z changing along it) lowers each node of its swept
+  // stadium to the lowest tip height at which the node lies within the cutter's disc: the disc
+  // covers the node over one interval of the move, and the height is linear along it, so the
+  // lowest is at one of its ends (exact, as cutting at every point of the move).
+  void cut_flat_move(const Vec3& a, const Vec3& b, double r) {
+    const double h = top.spacing;
+    const double dx = b.x() - a.x(), dy = b.y() - a.y(), len2 = dx * dx + dy * dy, r2 = r * r + 1e-9;
+    const int i0 = std::max(0, static_cast<int>(std::ceil((std::min(a.x(), b.x()) - r - top.x0) / h - 1e-6)));
+    const int i1 = std::min(top.nx - 1, static_cast<int>(std::floor((std::max(a.x(), b.x()) + r - top.x0) / h + 1e-6)));
+    const int j0 = std::max(0, static_cast<int>(std::ceil((std::min(a.y(), b.y()) - r - top.y0) / h - 1e-6)));
+    const int j1 = std::min(top.ny - 1, static_cast<int>(std::floor((std::max(a.y(), b.y()) + r - top.y0) / h + 1e-6)));
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        const double wx = top.x(i) - a.x(), wy = top.y(j) - a.y();
+        const double w2 = wx * wx + wy * wy;
+        double lowest = 0.0;
+        if (len2 < 1e-18) {
+          if (w2 > r2) continue;
+          lowest = std::min(a.z(), b.z());
+        } else {
+          // |w - t d|^2 <= r^2: len2 t^2 - 2 (w.d) t + w2 - r^2 <= 0
+          const double wd = wx * dx + wy * dy, disc = wd * wd - len2 * (w2 - r2);
+          if (disc < 0.0) continue;
+          const double root = std::sqrt(disc);
+          const double t0 = std::max(0.0, (wd - root) / len2), t1 = std::min(1.0, (wd + root) / len2);
+          if (t0 > t1) continue;
+          lowest = std::min(a.z() + t0 * (b.z() - a.z()), a.z() + t1 * (b.z() - a.z()));
+        }
+        const std::size_t k = id(i, j);
+        swept.z[k] = std::min(swept.z[k], lowest);
+        top.z[k] = std::min(top.z[k], lowest);
+      }
+    refresh(i0, i1, j0, j1);
+  }
   // How far the material rises above the cutter's lower surface at tip (x, y, z), at most.
   [[nodiscard]] double above_cutter(double x, double y, double z, const ToolAssembly& tool) const {
     const double h = top.spacing, r = tool.radius();
@@ -372,7 +406,25 @@ void run_moves(const GcodeProgramRead& read, std::size_t first, std::size_t last
       move_clear = map.clear_along(from.x(), from.y(), to.x(), to.y(), s.r, lowest);
       if (!move_clear) break;
     }
-    for (int k = (m == first ? 0 : 1); k <= samples; ++k) {
+    // A held zone can only be entered by a move that reaches its stretch of the axis.
+    bool near_zone = false;
+    if (program.rotary)
+      for (const HeldZone& zone : zones)
+        for (const Section& s : sections[t])
+          near_zone = near_zone || (std::max(from.x(), to.x()) + s.r > zone.x_min + tolerance &&
+                                    std::min(from.x(), to.x()) - s.r < zone.x_max - tolerance);
+    const int first_sample = m == first ? 0 : 1;
+    const bool flat_feed = !move.rapid && tools[t].kind == CutterKind::flat;
+    if (move_clear && !near_zone && (move.rapid || flat_feed)) {
+      // nothing to check position by position, and a flat end's cut is exact for the whole move
+      report.positions += samples + 1 - first_sample;
+      if (level_flat)
+        map.cut_level(from.x(), from.y(), to.x(), to.y(), from.z(), tools[t].radius());
+      else if (flat_feed)
+        map.cut_flat_move(from, to, tools[t].radius());
+      continue;
+    }
+    for (int k = first_sample; k <= samples; ++k) {
       const Vec3 p = from + (to - from) * (static_cast<double>(k) / samples);
       ++report.positions;
       for (const Section& s : sections[t]) {
@@ -393,7 +445,7 @@ void run_moves(const GcodeProgramRead& read, std::size_t first, std::size_t last
           break;
         }
       }
-      if (program.rotary)
+      if (near_zone)
         for (const HeldZone& zone : zones)
           for (const Section& s : sections[t]) {
             if (p.x() + s.r <= zone.x_min + tolerance || p.x() - s.r >= zone.x_max - tolerance) continue;

@@ -23,6 +23,7 @@
 #include "rotomill/simulation.h"
 #include "rotomill/types.h"
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -93,6 +94,17 @@ struct StepToolpaths {
                                                 const Machine& machine, const std::vector<HeldZone>& zones,
                                                 double stock_radius, const ToolpathOptions& options,
                                                 const VoxelGrid* material = nullptr);
+
+// The tool paths of every step, in milling order, each from the material the steps before it
+// leave: `material` (voxels, machine frame) starts as the stock and is cut by each step's
+// removal surface in turn (mold steps are cut from their own `stocks[s]` and leave it alone).
+// `stocks[s]` is the step's stock mesh (step frame). `step_done` is called after each step.
+// The same result as plan_step_toolpaths step by step; deterministic.
+[[nodiscard]] std::vector<StepToolpaths> plan_toolpaths(const std::vector<FabricationStep>& steps,
+                                                        const std::vector<const Mesh*>& stocks, const ToolSet& tools,
+                                                        const Machine& machine, const std::vector<HeldZone>& zones,
+                                                        double stock_radius, const ToolpathOptions& options,
+                                                        VoxelGrid& material, const std::function<void()>& step_done = {});
 
 // Finishing step-over of a ball (or the corner of a flat) of `radius` for a cusp of `scallop`, mm.
 [[nodiscard]] double scallop_step_over(double radius, double scallop);

@@ -61,16 +61,11 @@ std::vector<SetupProgram> plan_programs(const FabricationPlan& plan, const Stock
   cylinder.length = stock.length;
   cylinder.margin = stock.margin;
   VoxelGrid material = stock_voxels(cylinder, options.toolpath.material_resolution);
-  std::vector<StepToolpaths> paths(steps.size());
+  std::vector<const Mesh*> stocks(steps.size());
+  for (std::size_t s = 0; s < steps.size(); ++s) stocks[s] = steps[s].kind == StepKind::mold ? &blocks[s] : &steps[s].stock;
   progress.start_bar(static_cast<long>(steps.size()));
-  for (std::size_t s = 0; s < steps.size(); ++s) {
-    const bool mold = steps[s].kind == StepKind::mold;
-    paths[s] = plan_step_toolpaths(steps[s], mold ? blocks[s] : steps[s].stock, options.tools, options.machine, zones,
-                                   0.5 * stock.diameter, options.toolpath, mold ? nullptr : &material);
-    if (!mold) (void)remove_above(material, steps[s].machine_to_step, paths[s].removal);
-    paths[s].removal = HeightMap{};
-    progress.advance(1);
-  }
+  std::vector<StepToolpaths> paths = plan_toolpaths(steps, stocks, options.tools, options.machine, zones, 0.5 * stock.diameter,
+                                                    options.toolpath, material, [&] { progress.advance(1); });
 
   std::vector<SetupProgram> programs;
   for (std::size_t s = 0; s < steps.size(); ++s) {

@@ -198,8 +198,14 @@ void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip, const std
   for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
   std::vector<int> items(static_cast<std::size_t>(start.back()));
   {
+    // Filled highest first (ties by index), so that every tile's list comes sorted.
+    std::vector<int> order(tris.size());
+    for (int id = 0; id < static_cast<int>(tris.size()); ++id) order[id] = id;
+    std::sort(order.begin(), order.end(), [&](int p, int q) {
+      return tris[p].zmax != tris[q].zmax ? tris[p].zmax > tris[q].zmax : p < q;
+    });
     std::vector<long> fill(start.begin(), start.end() - 1);
-    for (int id = 0; id < static_cast<int>(tris.size()); ++id) {
+    for (const int id : order) {
       int i0, i1, j0, j1;
       tile_range(tris[id], i0, i1, j0, j1);
       for (int j = j0; j <= j1; ++j)
@@ -218,11 +224,8 @@ void drop_cutter(const Mesh& target, const Tool& tool, HeightMap& tip, const std
       for (int j = tj * kTile; j < j_end && !any; ++j)
         for (int i = ti * kTile; i < i_end && !any; ++i) any = wanted(i, j);
       if (!any) continue;
-      local.assign(items.begin() + start[tile], items.begin() + start[tile + 1]);
       // Highest first: a triangle cannot lift the tip above its highest vertex, so stop early.
-      std::sort(local.begin(), local.end(), [&](int p, int q) {
-        return tris[p].zmax != tris[q].zmax ? tris[p].zmax > tris[q].zmax : p < q;
-      });
+      local.assign(items.begin() + start[tile], items.begin() + start[tile + 1]);
       for (int j = tj * kTile; j < j_end; ++j) {
         const double py = tip.y(j);
         for (int i = ti * kTile; i < i_end; ++i) {

@@ -116,7 +116,7 @@ std::vector<double> flat_levels(const std::vector<double>& floor, const std::vec
 
 }  // namespace
 
-RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stock_top, const StepGrid& grid,
+RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floor, const std::vector<double>& stock_top, const StepGrid& grid,
                              const ToolAssembly& tool, const std::vector<double>& zone_floor, double safe_z,
                              const ToolpathOptions& options) {
   RoughingResult result;
@@ -133,7 +133,6 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
   const double r_cleared = r - 0.5 * std::sqrt(2.0) * h;
   std::vector<double> standing = material;
   const CuttingData& cut = tool.cutting;
-  const std::vector<double> floor = cutter_floor(target, tool, options.stock_allowance, grid);
 
   // From the stock's top down to the lowest floor under material worth removing.
   double lowest_target = std::numeric_limits<double>::infinity();
@@ -204,32 +203,27 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
     for (int j = 0; j < grid.shape.ny; ++j)
       for (int i = 0; i < grid.shape.nx; ++i) cuts[grid.id(i, j)] = to_cut.test(i, j);
     // Between the passes of the level, through what it has cleared: a feed at the level where the
-    // cutter's disc (grown to cover the way between the nodes sampled) is free all the way and the
-    // shank and holder are allowed, instead of a link up over the material and down again.
+    // cutter's disc is free all the way (every node within its radius of the way) and the shank
+    // and holder are allowed, instead of a link up over the material and down again.
     // The way is straight, or else along the line just cut and then across (an L).
     // Off the nodes, the sections no wider than the cutter are not in the cutter's cut of the
     // levels above (those passes ran on the lattice's lines): at such a point they must clear the
-    // material itself, half a cell diagonal wider (the holder is wide enough to be safe at the
-    // nearest allowed node).
-    const auto shank_clear = [&](const Vec3& p) {
-      return clear_at(standing, grid, tool, p.x(), p.y(), tool.flute_length, r + 1e-9) <= z;
+    // material itself, half a cell diagonal wider, all along the way (the holder is wide enough to
+    // be safe at the nearest allowed node).
+    const auto shank_clear = [&](const Vec3& from, const Vec3& to) {
+      return clear_along(standing, grid, tool, from, to, tool.flute_length, r + 1e-9) <= z;
     };
     const auto free_way = [&](const Vec3& from, const Vec3& to) {
+      // the nearest node of every point of the way (sampled every half node) allowed
       const double length = std::hypot(to.x() - from.x(), to.y() - from.y());
       const int samples = std::max(1, static_cast<int>(std::ceil(length / (0.5 * h))));
       for (int t = 0; t <= samples; ++t) {
         const Vec3 p = from + (to - from) * (static_cast<double>(t) / samples);
-        const double u = (p.x() - grid.shape.x0) / h, v = (p.y() - grid.shape.y0) / h, rn = r / h;
-        const int i = static_cast<int>(std::lround(u)), j = static_cast<int>(std::lround(v));
+        const int i = static_cast<int>(std::lround((p.x() - grid.shape.x0) / h)), j = static_cast<int>(std::lround((p.y() - grid.shape.y0) / h));
         if (i < 0 || j < 0 || i >= grid.shape.nx || j >= grid.shape.ny || !allowed[grid.id(i, j)]) return false;
-        if (!shank_clear(p)) return false;
-        // every node within the cutter's radius of the point
-        for (int b = std::max(0, static_cast<int>(std::ceil(v - rn))); b <= std::min(grid.shape.ny - 1, static_cast<int>(std::floor(v + rn))); ++b)
-          for (int a = std::max(0, static_cast<int>(std::ceil(u - rn))); a <= std::min(grid.shape.nx - 1, static_cast<int>(std::floor(u + rn))); ++a)
-            if ((a - u) * (a - u) + (b - v) * (b - v) <= rn * rn + 1e-9 && standing[grid.id(a, b)] > z + options.min_cut_depth)
-              return false;
       }
-      return true;
+      // every node within the cutter's radius of the way cleared, and the shank clear
+      return max_in_stadium(standing, grid, from, to, r) <= z + options.min_cut_depth && shank_clear(from, to);
     };
     const auto stay_down = [&](const Vec3& to) {
       if (!writer.started() || std::abs(writer.position().z() - z) > 1e-9) return false;
@@ -306,16 +300,17 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stoc
                   if (!allowed[k] || footprint_now(standing, grid, raster.i(line - d, first + e), raster.j(line - d, first + e), r) >
                                          z + options.min_cut_depth)
                     continue;
-                  // the way across, sampled every half node, each sample's nearest node allowed and the
-                  // shank clear of the material itself there (it is off the lines cut before)
+                  // the way across, sampled every half node, each sample's nearest node allowed, and the
+                  // shank clear of the material itself all along it (it is off the lines cut before)
                   const int steps = 2 * std::max(d, e);
                   const Vec3 from_point = raster.point(line - d, first + e, z), to_point = raster.point(line, first, z);
                   bool clear_way = true;
                   for (int t = 0; t <= steps && clear_way; ++t) {
                     const double f = static_cast<double>(t) / steps;
                     const int l = static_cast<int>(std::lround(line - d * (1.0 - f))), q = static_cast<int>(std::lround(first + e * (1.0 - f)));
-                    clear_way = allowed[raster.id(l, q)] && shank_clear(from_point + (to_point - from_point) * f);
+                    clear_way = allowed[raster.id(l, q)];
                   }
+                  clear_way = clear_way && shank_clear(from_point, to_point);
                   if (clear_way) {
                     side = d;
                     ahead = e;

@@ -356,12 +356,13 @@ double max_along(const std::vector<double>& field, const StepGrid& grid, const V
 
 namespace {
 
-// lower_under_segment on the rows [row_begin, row_end) only. The stadium meets each row in an
-// interval (it is convex): the union of its two end discs' and its band's intervals, found
-// analytically, then its two ends settled by the node test itself (so that a node exactly at the
-// radius counts as it does in the test), and every node between lowered.
-void lower_rows(std::vector<double>& material, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius,
-                int row_begin, int row_end) {
+// Calls row(j, i0, i1) for every row in [row_begin, row_end) that the stadium of `radius` about
+// the segment a-b (in xy) meets, with the nodes i0..i1 inside it. The stadium is convex, so it
+// meets each row in an interval: the union of its two end discs' and its band's intervals,
+// found analytically, then its two ends settled by the node test itself (so that a node exactly
+// at the radius counts as it does in that test).
+template <typename Row>
+void stadium_rows(const StepGrid& grid, const Vec3& a, const Vec3& b, double radius, int row_begin, int row_end, Row&& row) {
   const double h = grid.shape.spacing, r2 = radius * radius + 1e-9, rr = std::sqrt(r2);
   const double dx = b.x() - a.x(), dy = b.y() - a.y(), len2 = dx * dx + dy * dy, len = std::sqrt(len2);
   const int j0 = std::max(row_begin, static_cast<int>(std::ceil((std::min(a.y(), b.y()) - radius - grid.shape.y0) / h - 1e-6)));
@@ -409,16 +410,43 @@ void lower_rows(std::vector<double>& material, const StepGrid& grid, const Vec3&
     int i1 = std::min(grid.shape.nx - 1, static_cast<int>(std::ceil((hi + a.x() - grid.shape.x0) / h)) + 1);
     while (i0 <= i1 && !inside(i0, j)) ++i0;
     while (i1 >= i0 && !inside(i1, j)) --i1;
-    double* row = &material[grid.id(0, j)];
-    const double z = a.z();
-    for (int i = i0; i <= i1; ++i) row[i] = std::min(row[i], z);
+    if (i0 <= i1) row(j, i0, i1);
   }
+}
+
+// lower_under_segment on the rows [row_begin, row_end) only.
+void lower_rows(std::vector<double>& material, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius,
+                int row_begin, int row_end) {
+  const double z = a.z();
+  stadium_rows(grid, a, b, radius, row_begin, row_end, [&](int j, int i0, int i1) {
+    double* row = &material[grid.id(0, j)];
+    for (int i = i0; i <= i1; ++i) row[i] = std::min(row[i], z);
+  });
 }
 
 }  // namespace
 
 void lower_under_segment(std::vector<double>& material, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius) {
   lower_rows(material, grid, a, b, radius, 0, grid.shape.ny);
+}
+
+double max_in_stadium(const std::vector<double>& field, const StepGrid& grid, const Vec3& a, const Vec3& b, double radius) {
+  double best = HeightMap::empty;
+  stadium_rows(grid, a, b, radius, 0, grid.shape.ny, [&](int j, int i0, int i1) {
+    const double* row = &field[grid.id(0, j)];
+    for (int i = i0; i <= i1; ++i) best = std::max(best, row[i]);
+  });
+  return best;
+}
+
+double clear_along(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool, const Vec3& a,
+                   const Vec3& b, double from_height, double max_radius) {
+  double lowest = HeightMap::empty;
+  for (const SectionBand& band : section_bands(tool, from_height, -1.0, max_radius, false, grid.shape.spacing)) {
+    const double best = max_in_stadium(top, grid, a, b, band.reach);
+    if (best > HeightMap::empty) lowest = std::max(lowest, best - band.lo);
+  }
+  return lowest;
 }
 
 void lower_under_level_moves(std::vector<double>& material, const StepGrid& grid, const Toolpath& path, double radius) {

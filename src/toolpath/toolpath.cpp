@@ -11,6 +11,10 @@
 #include <sstream>
 
 #include <tbb/parallel_invoke.h>
+#include <tbb/task_group.h>
+
+#include <exception>
+#include <stdexcept>
 
 namespace rotomill {
 
@@ -105,12 +109,29 @@ HeightMap removal_surface(const std::vector<double>& roughed, const std::vector<
 
 }  // namespace
 
-StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock, const ToolSet& tools,
-                                  const Machine& machine, const std::vector<HeldZone>& zones, double stock_radius,
-                                  const ToolpathOptions& options, const VoxelGrid* material) {
+namespace {
+
+// What a step's tool paths need of its stock, target, tools and zones alone: everything but
+// the material as the steps before it leave it, so that it can be made ahead, while the step
+// before is planned.
+struct PreparedStep {
+  StepToolpaths out;  // identity and safe height filled
+  BoundingBox box;
+  StepGrid rough, fine;
+  double finest = 0.0;
+  std::vector<double> rough_zones, rough_floor, rough_stock_top;
+  std::vector<double> fine_zones, fine_stock_top;
+  std::vector<char> removed;  // fine nodes where the step exposes the target
+  toolpath_detail::FinishingMaps finishing;
+};
+
+PreparedStep prepare_step(const FabricationStep& step, const Mesh& stock, const ToolSet& tools, const Machine& machine,
+                          const std::vector<HeldZone>& zones, double stock_radius, const ToolpathOptions& options,
+                          const VoxelGrid* material) {
   if (step.target.empty() || stock.empty())
     throw InputError("tool paths: step " + step.name + " has no stock or no target");
-  StepToolpaths out;
+  PreparedStep prep;
+  StepToolpaths& out = prep.out;
   out.step_index = step.index;
   out.name = step.name;
   out.kind = step.kind;
@@ -123,7 +144,7 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   box.max = box.max.cwiseMax(target_box.max);
   // The material as it stands may reach beyond the step's stock mesh (a held ring of the stock
   // that the plan's stock for an end step leaves out): the maps cover all of it, or a wide
-  // section near it would not see it.
+  // section near it would not see it. (Only the voxels' extent is read: it never changes.)
   if (material && !material->words.empty()) {
     const Mat3 rot = step.machine_to_step.topLeftCorner<3, 3>();
     const Vec3 shift = step.machine_to_step.topRightCorner<3, 1>();
@@ -145,47 +166,62 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   const double grow = std::max(tools.roughing.radius(), tools.finishing.radius()) + 1.0;
   box.min -= Vec3(grow, grow, 0.0);
   box.max += Vec3(grow, grow, 0.0);
+  prep.box = box;
   const std::vector<HeldZone> no_zones;
   const std::vector<HeldZone>& step_zones = step.kind == StepKind::side ? zones : no_zones;
 
-  // Roughing with T1 on its grid.
-  const StepGrid rough = make_grid(box, options.roughing_grid);
-  const std::vector<double> rough_zones = toolpath_detail::zones_floor(step_zones, rough, tools.roughing, step.machine_to_step);
+  // Roughing with T1 on its grid; finishing with T2 on a grid of half its step-over (or finer).
+  prep.rough = make_grid(box, options.roughing_grid);
   const double step_over = scallop_step_over(tools.finishing.radius(), options.scallop);
-  const double finest = std::min(options.finishing_grid, 0.5 * step_over);
-  HeightMap voxels;
-  if (material) voxels = voxel_map(*material, step.machine_to_step, box, finest);
-  const HeightMap* standing_voxels = material ? &voxels : nullptr;
-  // The roughing, and meanwhile what the finishing needs of the target and the stock alone.
-  const StepGrid fine = make_grid(box, finest);
-  toolpath_detail::RoughingResult roughing;
-  std::vector<char> removed(fine.size());
-  std::vector<double> standing, fine_zones;
-  toolpath_detail::FinishingMaps finishing_maps;
+  prep.finest = std::min(options.finishing_grid, 0.5 * step_over);
+  prep.fine = make_grid(box, prep.finest);
+  const StepGrid& fine = prep.fine;
   tbb::parallel_invoke(
       [&] {
-        const std::vector<double> rough_top = standing_top(toolpath_detail::top_of(stock, rough), standing_voxels, rough);
-        roughing = toolpath_detail::plan_roughing(step.target, rough_top, rough, tools.roughing, rough_zones, out.safe_z,
-                                                  options);
+        prep.rough_zones = toolpath_detail::zones_floor(step_zones, prep.rough, tools.roughing, step.machine_to_step);
+        prep.rough_floor = toolpath_detail::cutter_floor(step.target, tools.roughing, options.stock_allowance, prep.rough);
+        prep.rough_stock_top = toolpath_detail::top_of(stock, prep.rough);
       },
       [&] {
         // The surface the step exposes is the plan's (stock above target); the material the
         // finisher meets is what the roughing leaves of whatever stands.
-        const std::vector<double> stock_top = toolpath_detail::top_of(stock, fine);
+        prep.fine_stock_top = toolpath_detail::top_of(stock, fine);
         const std::vector<double> target_top = toolpath_detail::top_of(step.target, fine);
+        prep.removed.resize(fine.size());
         for (std::size_t k = 0; k < fine.size(); ++k)
-          removed[k] = stock_top[k] > HeightMap::empty && stock_top[k] > target_top[k] + options.min_cut_depth;
-        standing = standing_top(stock_top, standing_voxels, fine);
-        fine_zones = toolpath_detail::zones_floor(step_zones, fine, tools.finishing, step.machine_to_step);
-        finishing_maps = toolpath_detail::finishing_maps(step.target, target_top, removed, fine, tools.finishing, options);
+          prep.removed[k] = prep.fine_stock_top[k] > HeightMap::empty &&
+                            prep.fine_stock_top[k] > target_top[k] + options.min_cut_depth;
+        prep.fine_zones = toolpath_detail::zones_floor(step_zones, fine, tools.finishing, step.machine_to_step);
+        prep.finishing = toolpath_detail::finishing_maps(step.target, target_top, prep.removed, fine, tools.finishing, options);
       });
+  return prep;
+}
+
+// The step's tool paths from its preparation and the material as it stands.
+StepToolpaths finish_step(PreparedStep&& prep, const FabricationStep& step, const ToolSet& tools,
+                          const ToolpathOptions& options, const VoxelGrid* material) {
+  StepToolpaths out = std::move(prep.out);
+  const StepGrid& rough = prep.rough;
+  const StepGrid& fine = prep.fine;
+  HeightMap voxels;
+  if (material) voxels = voxel_map(*material, step.machine_to_step, prep.box, prep.finest);
+  const HeightMap* standing_voxels = material ? &voxels : nullptr;
+  std::vector<double> standing;
+  toolpath_detail::RoughingResult roughing;
+  tbb::parallel_invoke(
+      [&] {
+        const std::vector<double> rough_top = standing_top(std::move(prep.rough_stock_top), standing_voxels, rough);
+        roughing = toolpath_detail::plan_roughing(step.target, prep.rough_floor, rough_top, rough, tools.roughing,
+                                                  prep.rough_zones, out.safe_z, options);
+      },
+      [&] { standing = standing_top(std::move(prep.fine_stock_top), standing_voxels, fine); });
 
   // What the roughing's passes leave of the material, on the finishing grid (their stadiums
   // replayed there: the coarse map knows the material at its nodes only).
   std::vector<double> left = standing;
   toolpath_detail::lower_under_level_moves(left, fine, roughing.path, tools.roughing.radius());
   toolpath_detail::FinishingResult finishing = toolpath_detail::plan_finishing(
-      finishing_maps, left, removed, fine, tools.finishing, fine_zones, out.safe_z, options);
+      prep.finishing, left, prep.removed, fine, tools.finishing, prep.fine_zones, out.safe_z, options);
   out.unreached = finishing.unreached;
   out.roughing_left_max = std::max(0.0, finishing.thickest_cut - options.stock_allowance);
 
@@ -208,6 +244,57 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
   if (!roughing.path.moves.empty()) out.paths.push_back(std::move(roughing.path));
   if (!finishing.path.moves.empty()) out.paths.push_back(std::move(finishing.path));
   return out;
+}
+
+}  // namespace
+
+StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock, const ToolSet& tools,
+                                  const Machine& machine, const std::vector<HeldZone>& zones, double stock_radius,
+                                  const ToolpathOptions& options, const VoxelGrid* material) {
+  return finish_step(prepare_step(step, stock, tools, machine, zones, stock_radius, options, material), step, tools,
+                     options, material);
+}
+
+std::vector<StepToolpaths> plan_toolpaths(const std::vector<FabricationStep>& steps, const std::vector<const Mesh*>& stocks,
+                                          const ToolSet& tools, const Machine& machine, const std::vector<HeldZone>& zones,
+                                          double stock_radius, const ToolpathOptions& options, VoxelGrid& material,
+                                          const std::function<void()>& step_done) {
+  if (stocks.size() != steps.size()) throw std::invalid_argument("plan_toolpaths: one stock per step");
+  std::vector<StepToolpaths> paths(steps.size());
+  if (steps.empty()) return paths;
+  const auto material_of = [&](std::size_t s) -> VoxelGrid* { return steps[s].kind == StepKind::mold ? nullptr : &material; };
+  const auto prepare = [&](std::size_t s) {
+    return prepare_step(steps[s], *stocks[s], tools, machine, zones, stock_radius, options, material_of(s));
+  };
+  // Step after step, each from the material the ones before it leave; meanwhile the next step's
+  // preparation (which reads the voxels' extent only) fills the cores the planning leaves idle.
+  PreparedStep current = prepare(0);
+  for (std::size_t s = 0; s < steps.size(); ++s) {
+    PreparedStep next;
+    std::exception_ptr failure;
+    tbb::task_group ahead;
+    if (s + 1 < steps.size())
+      ahead.run([&] {
+        try {
+          next = prepare(s + 1);
+        } catch (...) {
+          failure = std::current_exception();
+        }
+      });
+    try {
+      paths[s] = finish_step(std::move(current), steps[s], tools, options, material_of(s));
+      if (VoxelGrid* voxels = material_of(s)) (void)remove_above(*voxels, steps[s].machine_to_step, paths[s].removal);
+    } catch (...) {
+      ahead.wait();
+      throw;
+    }
+    ahead.wait();
+    if (failure) std::rethrow_exception(failure);
+    paths[s].removal = HeightMap{};
+    current = std::move(next);
+    if (step_done) step_done();
+  }
+  return paths;
 }
 
 }  // namespace rotomill

@@ -75,6 +75,16 @@ struct NodeMask {
 [[nodiscard]] double clear_at(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool, double x,
                               double y, double from_height = 0.0, double max_radius = 1e9);
 
+// The same for every position of the tip along the segment a-b (in xy): the lowest height at
+// which the tip may move level along it.
+[[nodiscard]] double clear_along(const std::vector<double>& top, const StepGrid& grid, const ToolAssembly& tool,
+                                 const Vec3& a, const Vec3& b, double from_height = 0.0, double max_radius = 1e9);
+
+// The highest value of `field` at the nodes within `radius` of the segment a-b (in xy), or
+// HeightMap::empty where there is none.
+[[nodiscard]] double max_in_stadium(const std::vector<double>& field, const StepGrid& grid, const Vec3& a, const Vec3& b,
+                                    double radius);
+
 // Lowest tip height at each node at which no section of `tool` enters a held zone (cylinders
 // about X; `to_step` maps the machine frame to the step frame, a rotation about X for the sides).
 [[nodiscard]] std::vector<double> zones_floor(const std::vector<HeldZone>& zones, const StepGrid& grid,
@@ -117,7 +127,9 @@ struct RoughingResult {
   Toolpath path;
   std::vector<double> material;  // the material's top after the roughing, on the roughing grid
 };
-[[nodiscard]] RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& stock_top, const StepGrid& grid,
+// `floor` is cutter_floor(target, tool, options.stock_allowance, grid).
+[[nodiscard]] RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floor,
+                                           const std::vector<double>& stock_top, const StepGrid& grid,
                                            const ToolAssembly& tool, const std::vector<double>& zone_floor, double safe_z,
                                            const ToolpathOptions& options);
 

@@ -185,6 +185,10 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floo
     const std::vector<double> sections = sections_floor(standing, grid, tool, 0.0, -1.0, 1e9, false, 4.0 * h);
     std::vector<double> clear(grid.size());
     std::vector<char> allowed(grid.size()), cuts(grid.size());
+    // The nodes a pass of this level went through: the cutter's disc there was swept at the
+    // level (its flutes, shank and holder allowed), so the tool may come down onto them from
+    // above whatever the conservative map says of the slivers beside the pass.
+    std::vector<char> on_pass(grid.size(), 0);
     for (int j = 0; j < grid.shape.ny; ++j)
       for (int i = 0; i < grid.shape.nx; ++i) {
         const std::size_t k = grid.id(i, j);
@@ -222,8 +226,11 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floo
         const int i = static_cast<int>(std::lround((p.x() - grid.shape.x0) / h)), j = static_cast<int>(std::lround((p.y() - grid.shape.y0) / h));
         if (i < 0 || j < 0 || i >= grid.shape.nx || j >= grid.shape.ny || !allowed[grid.id(i, j)]) return false;
       }
-      // every node within the cutter's radius of the way cleared, and the shank clear
-      return max_in_stadium(standing, grid, from, to, r) <= z + options.min_cut_depth && shank_clear(from, to);
+      // every node within the cutter's radius of the way cleared (a sliver between a pass's edge
+      // and the node beyond, which only the conservative map keeps, the flutes cut on the way:
+      // it is thinner than a node and no taller than the flutes, or the shank would meet it), and
+      // the shank clear
+      return max_in_stadium(material, grid, from, to, r) <= z + options.min_cut_depth && shank_clear(from, to);
     };
     const auto stay_down = [&](const Vec3& to) {
       if (!writer.started() || std::abs(writer.position().z() - z) > 1e-9) return false;
@@ -283,7 +290,8 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floo
             int entry = first;
             bool free_entry = false;
             for (int q = first - 1; q >= run_begin && first - q <= lead_nodes; --q)
-              if (footprint_now(standing, grid, raster.i(line, q), raster.j(line, q), r) <= z + options.min_cut_depth) {
+              if (on_pass[raster.id(line, q)] ||
+                  footprint_now(standing, grid, raster.i(line, q), raster.j(line, q), r) <= z + options.min_cut_depth) {
                 entry = q;
                 free_entry = true;
                 break;
@@ -297,8 +305,9 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floo
                 for (int e = 0; e <= lead_nodes && !side; ++e) {
                   std::size_t k = 0;
                   if (!raster.beside(line, first + e < positions ? first + e : first, -d, k) || first + e >= positions) break;
-                  if (!allowed[k] || footprint_now(standing, grid, raster.i(line - d, first + e), raster.j(line - d, first + e), r) >
-                                         z + options.min_cut_depth)
+                  if (!allowed[k] ||
+                      (!on_pass[k] && footprint_now(standing, grid, raster.i(line - d, first + e), raster.j(line - d, first + e), r) >
+                                          z + options.min_cut_depth))
                     continue;
                   // the way across, sampled every half node, each sample's nearest node allowed, and the
                   // shank clear of the material itself all along it (it is off the lines cut before)
@@ -319,15 +328,18 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floo
             const Vec3 start = raster.point(line, entry, z), end = raster.point(line, last, z);
             const Vec3 along = (end - start).normalized();
             const double length = (end - start).norm();
+            // how low a link may come down fast over a node: the level on a pass's node
+            const auto free_over = [&](int l, int q) {
+              return on_pass[raster.id(l, q)] ? z : footprint_now(standing, grid, raster.i(l, q), raster.j(l, q), r);
+            };
             if (free_entry) {
               if (!stay_down(start))
-                writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
-                            footprint_now(standing, grid, raster.i(line, entry), raster.j(line, entry), r));
+                writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed, free_over(line, entry));
             } else if (side) {
               const Vec3 aside = raster.point(line - side, first + ahead, z);
               if (!stay_down(aside))
                 writer.link(aside, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
-                            footprint_now(standing, grid, raster.i(line - side, first + ahead), raster.j(line - side, first + ahead), r));
+                            free_over(line - side, first + ahead));
               writer.feed(start, cut.feed);
               lower_under_segment(material, grid, aside, start, r);
               lower_under_segment(standing, grid, aside, start, r_cleared);
@@ -359,6 +371,7 @@ RoughingResult plan_roughing(const Mesh& target, const std::vector<double>& floo
                 result.path.slot_length += h;
             }
             writer.feed(end, cut.feed);
+            for (int q = std::min(entry, last); q <= std::max(entry, last); ++q) on_pass[raster.id(line, q)] = 1;
             lower_under_segment(material, grid, start, end, r);
             lower_under_segment(standing, grid, start, end, r_cleared);
             ++result.path.passes;

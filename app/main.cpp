@@ -200,6 +200,11 @@ int run_verify(VerifyCommand& v) {
                    d.material_left.mean_mm, d.material_left.p95_mm, d.material_left.max_mm, d.gouge.mean_mm, d.gouge.p95_mm,
                    d.gouge.max_mm, v.options.deviation.tolerance, 100.0 * d.within_tolerance_mm2 / std::max(d.area_mm2, 1e-300),
                    s.collisions(), s.zone_entries());
+      if (const MeshAgreement& m = s.mesh_agreement; m.compared)
+        std::fprintf(stderr, "[rotomill] against `rotomill verify`: the same within %.3f mm on %.1f%% of the area; the programs leave "
+                     "more on %.1f mm2 (up to %.3f mm more), cut deeper on %.1f mm2 (up to %.3f mm)\n",
+                     m.bound_mm, 100.0 * m.agree_fraction, m.programs_leave_more_mm2, m.max_more_left_mm, m.programs_gouge_more_mm2,
+                     m.max_more_gouge_mm);
       std::fprintf(stderr, "[rotomill] wrote %s\n", (std::filesystem::path(v.dir) / "verify_gcode.json").string().c_str());
     }
     return 0;

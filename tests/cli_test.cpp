@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -305,7 +306,19 @@ TEST(Cli, VerifyGcodeFindsTheAssemblyWhereTheProgramsPutIt) {
     for (const json& p : report["programs"]) n += p["collisions"].get<long>();
     return n;
   };
+  // The mesh-based verification first: the programs' deviation is compared with its own.
+  const RunResult mesh_verify = run_cli("verify " + (dir / "plan").string() + " --resolution 0.2 -q", dir);
+  ASSERT_EQ(mesh_verify.exit_code, 0) << mesh_verify.err;
   const json clean = verify(dir / "plan");
+  ASSERT_TRUE(clean.contains("mesh_verify_agreement")) << clean.dump();
+  const json& agreement = clean["mesh_verify_agreement"];
+  EXPECT_NEAR(agreement["bound_mm"].get<double>(), std::sqrt(3.0) * 0.2, 1e-9);
+  EXPECT_GT(agreement["agree_area_fraction"].get<double>(), 0.5);
+  const double model_area = clean["deviation"]["within_tolerance"]["area_mm2"].get<double>() /
+                            clean["deviation"]["within_tolerance"]["area_fraction"].get<double>();
+  EXPECT_NEAR(agreement["agree_area_fraction"].get<double>() * model_area + agreement["programs_leave_more_mm2"].get<double>() +
+                  agreement["programs_gouge_more_mm2"].get<double>(),
+              model_area, 1e-6 * model_area);
   long positions = 0;
   for (const json& p : clean["programs"]) {
     positions += p["positions"].get<long>();

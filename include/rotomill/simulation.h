@@ -186,6 +186,7 @@ struct DeviationStats {
 
 struct DeviationReport {
   std::vector<double> vertex_deviation;  // one per model vertex, mm: + material left, - gouge
+  std::vector<double> vertex_area;       // one per model vertex, mm2: a third of each face around it
   DeviationStats material_left;          // deviation > 0
   DeviationStats gouge;                  // deviation < 0 (magnitudes)
   double area_mm2 = 0.0;                 // model surface area
@@ -244,6 +245,10 @@ VerifySummary verify_plan(const std::filesystem::path& dir, const VerifyOptions&
 void write_deviation_ply(const std::filesystem::path& path, const Mesh& mesh, const std::vector<double>& deviation,
                          double tolerance);
 
+// The per-vertex `deviation` of a PLY written by write_deviation_ply, checked against the
+// layout it writes and against `vertices` (the model's count). Throws InputError naming the file.
+[[nodiscard]] std::vector<double> read_deviation_ply(const std::filesystem::path& path, int vertices);
+
 // ---------------------------------------------------------------------------------------------
 // Verifying the programs themselves (`rotomill verify DIR --gcode`, docs/simulation.md).
 // Every LinuxCNC program of DIR/plan.json "programs" (the mold's, milled from its own block,
@@ -273,9 +278,22 @@ struct ProgramReport {
   double seconds = 0.0;
 };
 
+// The programs' deviation against that of the mesh-based verification of the same plan
+// (`rotomill verify DIR`: the step meshes milled with its ideal tool), vertex by vertex.
+struct MeshAgreement {
+  bool compared = false;              // DIR had a verify.json and verify_deviation.ply newer than plan.json
+  double bound_mm = 0.0;              // the two simulations' error bounds added
+  double agree_fraction = 0.0;        // of the model's area, where the two deviations differ by at most the bound
+  double programs_leave_more_mm2 = 0.0;  // area where the programs leave more material than the steps do
+  double programs_gouge_more_mm2 = 0.0;  // area where the programs cut deeper
+  double max_more_left_mm = 0.0;         // the largest of each, beyond the bound
+  double max_more_gouge_mm = 0.0;
+};
+
 struct GcodeVerifySummary {
   SimulationResult simulation;          // the part after all programs
   DeviationReport deviation;
+  MeshAgreement mesh_agreement;
   std::vector<ProgramReport> programs;
   std::vector<std::string> problems;    // one line each
   [[nodiscard]] long collisions() const;

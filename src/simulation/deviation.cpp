@@ -201,6 +201,7 @@ DeviationReport measure_deviation(const SimulationResult& simulation, const Mesh
     if (d > 0.0) left.emplace_back(d, areas[v]);
     else if (d < 0.0) gouge.emplace_back(-d, areas[v]);
   }
+  report.vertex_area = std::move(areas);
   report.material_left = stats_of(std::move(left));
   report.gouge = stats_of(std::move(gouge));
   const VolumeTally volumes = count_volumes(g, model, 0.5 * stock.length - stock.margin);

@@ -462,6 +462,43 @@ void run_moves(const GcodeProgramRead& read, std::size_t first, std::size_t last
   }
 }
 
+// The programs' deviation against the mesh-based verification's, where that ran on this plan.
+MeshAgreement compare_with_mesh_verify(const fs::path& dir, const DeviationReport& programs, double error_bound) {
+  MeshAgreement agreement;
+  const fs::path report = dir / "verify.json", field = dir / "verify_deviation.ply";
+  std::error_code ec;
+  if (!fs::exists(report, ec) || !fs::exists(field, ec)) return agreement;
+  // a verification of an earlier plan in the same directory says nothing of this one
+  const auto plan_time = fs::last_write_time(dir / "plan.json", ec);
+  if (ec || fs::last_write_time(field, ec) < plan_time || ec) return agreement;
+  double mesh_bound = 0.0;
+  try {
+    std::ifstream in(report, std::ios::binary);
+    mesh_bound = 0.5 * std::sqrt(3.0) * json::parse(in).at("resolution_mm").get<double>();
+  } catch (const std::exception& e) {
+    throw InputError(report.string() + ": missing or malformed field (" + e.what() + ")");
+  }
+  const std::vector<double> mesh = read_deviation_ply(field, static_cast<int>(programs.vertex_deviation.size()));
+  agreement.compared = true;
+  agreement.bound_mm = error_bound + mesh_bound;
+  double area = 0.0, agree = 0.0;
+  for (std::size_t v = 0; v < mesh.size(); ++v) {
+    const double a = programs.vertex_area[v], delta = programs.vertex_deviation[v] - mesh[v];
+    area += a;
+    if (std::abs(delta) <= agreement.bound_mm) {
+      agree += a;
+    } else if (delta > 0.0) {
+      agreement.programs_leave_more_mm2 += a;
+      agreement.max_more_left_mm = std::max(agreement.max_more_left_mm, delta - agreement.bound_mm);
+    } else {
+      agreement.programs_gouge_more_mm2 += a;
+      agreement.max_more_gouge_mm = std::max(agreement.max_more_gouge_mm, -delta - agreement.bound_mm);
+    }
+  }
+  agreement.agree_fraction = area > 0.0 ? agree / area : 1.0;
+  return agreement;
+}
+
 }  // namespace
 
 GcodeVerifySummary verify_gcode(const fs::path& dir, const GcodeVerifyOptions& options, Progress& progress) {
@@ -521,6 +558,7 @@ GcodeVerifySummary verify_gcode(const fs::path& dir, const GcodeVerifyOptions& o
 
   progress.stage("deviation");
   summary.deviation = measure_deviation(summary.simulation, model, plan.stock, options.deviation);
+  summary.mesh_agreement = compare_with_mesh_verify(dir, summary.deviation, 0.5 * std::sqrt(3.0) * res);
   const Mesh surface = extract_surface(summary.simulation.part);
   progress.finish_stage();
 
@@ -555,6 +593,13 @@ GcodeVerifySummary verify_gcode(const fs::path& dir, const GcodeVerifyOptions& o
   j["deviation"] = {{"material_left", stats(dev.material_left)}, {"gouge", stats(dev.gouge)},
                     {"within_tolerance", {{"area_mm2", dev.within_tolerance_mm2}, {"area_fraction", dev.within_tolerance_mm2 / area}}},
                     {"unresolved_vertices", dev.unresolved_vertices}};
+  if (const MeshAgreement& m = summary.mesh_agreement; m.compared)
+    j["mesh_verify_agreement"] = {{"bound_mm", m.bound_mm},
+                                  {"agree_area_fraction", m.agree_fraction},
+                                  {"programs_leave_more_mm2", m.programs_leave_more_mm2},
+                                  {"programs_gouge_more_mm2", m.programs_gouge_more_mm2},
+                                  {"max_more_left_mm", m.max_more_left_mm},
+                                  {"max_more_gouge_mm", m.max_more_gouge_mm}};
   j["volume"] = {{"stock_mm3", summary.simulation.stock_mm3}, {"model_mm3", dev.model_mm3},
                  {"simulated_mm3", summary.simulation.part.volume()}, {"left_beyond_model_mm3", dev.left_beyond_model_mm3},
                  {"gouged_mm3", dev.gouged_mm3}};

@@ -26,9 +26,11 @@ namespace {
 using namespace rotomill;
 
 // Options of the fabrication sequence (paper 3.5, docs/fabrication.md).
-void add_fabrication_options(CLI::App& plan, FabricationOptions& f) {
-  plan.add_option("--wall-angle", f.wall_angle_deg, "Walls around each chart lean this far from the milling direction [deg]")
-      ->capture_default_str()->check(CLI::Range(1.0, 80.0));
+void add_fabrication_options(CLI::App& plan, PlanOptions& o) {
+  FabricationOptions& f = o.fabrication;
+  plan.add_option("--wall-angle", f.wall_angle_deg,
+                  "Walls around each chart lean this far from the milling direction [deg] (default: this, or 1 deg more than the tools' holders need)")
+      ->capture_default_str()->check(CLI::Range(1.0, 80.0))->each([&o](const std::string&) { o.wall_angle_from_tools = false; });
   plan.add_option("--fabrication-grid", f.grid_spacing, "Spacing of the height grid of each step's removal region [mm]")
       ->capture_default_str()->check(CLI::Range(0.02, 5.0));
   plan.add_option("--clearance", f.clearance, "A step keeps this far from surfaces it does not mill [mm]")
@@ -149,7 +151,7 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
                   "Restored faces must lean at least this far from parallel to their milling direction [deg]")
       ->capture_default_str()->check(CLI::Range(0.0, 89.0));
   plan.add_flag("--segment-only", o.segment_only, "Stop before the fabrication sequence");
-  add_fabrication_options(plan, o.fabrication);
+  add_fabrication_options(plan, o);
 }
 
 // `rotomill verify DIR`: simulates the plan in DIR with real cutters (simulation.h).

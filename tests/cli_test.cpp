@@ -368,3 +368,36 @@ TEST(Cli, VerifyGcodeFindsTheAssemblyWhereTheProgramsPutIt) {
     EXPECT_EQ(p["first_collision_line"].get<long>(), line);
   }
 }
+
+// The walls leave room for the tools: a finisher sticking out 15 mm under a 20 mm holder needs
+// walls leaning atan(9.5 / 15) = 32.3 deg, so the plan leans them 33.3 deg; a --wall-angle
+// below that is kept and warned about.
+TEST(Cli, WallsLeanAsFarAsTheToolsNeed) {
+  using nlohmann::json;
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-wall-angle");
+  write_text(dir / "short.json", R"({"tools": {"finishing": {"stick_out": 15.0}}})");
+  const std::string base = "plan " + rotomill::test::bundled_kitten().string() + quick() + " --no-report --tools " +
+                           (dir / "short.json").string();
+  const double needed = std::atan2(9.5, 15.0) * 180.0 / M_PI;
+  ASSERT_EQ(run_cli(base + " -o " + (dir / "auto").string(), dir).exit_code, 0);
+  const json automatic = json::parse(rotomill::test::read_text(dir / "auto" / "plan.json"));
+  EXPECT_NEAR(automatic["fabrication"]["wall_angle_needed_deg"].get<double>(), needed, 1e-9);
+  EXPECT_NEAR(automatic["fabrication"]["wall_angle_deg"].get<double>(), needed + 1.0, 1e-9);
+  EXPECT_TRUE(automatic["fabrication"]["wall_angle_from_tools"].get<bool>());
+
+  const RunResult low = run_cli(base + " --wall-angle 20 -o " + (dir / "low").string(), dir);
+  ASSERT_EQ(low.exit_code, 0) << low.err;
+  const json kept = json::parse(rotomill::test::read_text(dir / "low" / "plan.json"));
+  EXPECT_EQ(kept["fabrication"]["wall_angle_deg"].get<double>(), 20.0);
+  EXPECT_FALSE(kept["fabrication"]["wall_angle_from_tools"].get<bool>());
+  bool warned = false;
+  for (const json& w : kept["warnings"]) warned = warned || w.get<std::string>().find("--wall-angle 20.0") != std::string::npos;
+  EXPECT_TRUE(warned) << kept["warnings"].dump();
+
+  // The default tools need less than the paper's 25 deg: the plan keeps it.
+  ASSERT_EQ(run_cli("plan " + rotomill::test::bundled_kitten().string() + quick() + " --no-report -o " + (dir / "default").string(), dir)
+                .exit_code,
+            0);
+  const json paper = json::parse(rotomill::test::read_text(dir / "default" / "plan.json"));
+  EXPECT_EQ(paper["fabrication"]["wall_angle_deg"].get<double>(), 25.0);
+}

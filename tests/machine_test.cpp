@@ -165,6 +165,25 @@ TEST(ToolProfile, FinishingRadii) {
   EXPECT_EQ(s[2].max_radius(), 1.5);
 }
 
+TEST(ToolProfile, WallAngleNeededIsTheSteepestSectionBeyondTheCutter) {
+  // The default finisher: its holder (radius 10 at 40 mm) over the ball's 0.5; the taper's top
+  // (1.5 at 14 mm) needs less; the neck is thinner than the ball and needs nothing.
+  EXPECT_NEAR(wall_angle_needed_deg(default_tools().finishing), std::atan2(9.5, 40.0) * 180.0 / M_PI, 1e-9);
+  EXPECT_NEAR(wall_angle_needed_deg(default_tools().roughing), std::atan2(8.5, 40.0) * 180.0 / M_PI, 1e-9);
+  // A short stick-out and a fat shank: the shank's foot decides.
+  ToolAssembly tool;
+  tool.diameter = 2.0;
+  tool.flute_length = 4.0;
+  tool.shank_diameter = 6.0;
+  tool.stick_out = 30.0;
+  tool.holder_diameter = 12.0;
+  EXPECT_NEAR(wall_angle_needed_deg(tool), std::atan2(2.0, 4.0) * 180.0 / M_PI, 1e-9);
+  // No section wider than the cutter: any wall will do.
+  tool.shank_diameter = 2.0;
+  tool.holder_diameter = 2.0;
+  EXPECT_EQ(wall_angle_needed_deg(tool), 0.0);
+}
+
 TEST(ToolProfile, TaperBeyondTheStickOutIsClippedAndRefused) {
   ToolAssembly tool = default_tools().finishing;
   tool.stick_out = 11.0;  // neck to 8, taper to 14: the taper is cut off at 11, half way

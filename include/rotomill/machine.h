@@ -57,6 +57,11 @@ struct ProfileSection {
 // The sections from the tip up, covering [0, tool.length()] without gaps. Requires a valid tool.
 [[nodiscard]] std::vector<ProfileSection> tool_profile(const ToolAssembly& tool);
 
+// The least lean (degrees from the milling direction) of a wall that the whole assembly clears
+// with its tip at the wall's foot: every section wider than the cutter must stay inside the cone
+// the wall leaves, (r - cutter radius) <= height x tan(lean) along it. 0 when no section is wider.
+[[nodiscard]] double wall_angle_needed_deg(const ToolAssembly& tool);
+
 // A zone no part of a tool may enter: a cylinder about the rotary axis (machine frame, X).
 struct HeldZone {
   std::string name;            // "chuck" or "tailstock"

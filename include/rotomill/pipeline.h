@@ -47,6 +47,7 @@ struct PlanOptions {
   DetailOptions details;                // detail recovery (paper 3.4), --min-draft-angle
   bool segment_only = false;     // stop before the fabrication sequence (--segment-only)
   FabricationOptions fabrication;  // fabrication sequence (paper 3.5): --wall-angle, --first-end, ...
+  bool wall_angle_from_tools = true;  // --wall-angle not given: the walls lean at least 1 deg more than the tools need (wall_angle_needed_deg), never less than fabrication.wall_angle_deg
   bool programs = true;            // tool paths and G-code for every set-up (--no-gcode turns them off)
   Machine machine = default_machine();  // --machine FILE
   ToolSet tools = default_tools();      // --tools FILE, --material
@@ -61,6 +62,8 @@ enum class RegionKind : int { top = 0, bottom = 1, side = 2 };
 // Everything the pipeline computed, in the machine frame unless said otherwise.
 struct PlanResult {
   std::filesystem::path input_path;
+  FabricationOptions fabrication_options;  // as the fabrication used them (the wall angle the tools need)
+  double wall_angle_needed_deg = 0.0;      // the larger of the two tools' wall_angle_needed_deg
   int input_vertices = 0;
   int input_faces = 0;
   std::vector<std::string> warnings;

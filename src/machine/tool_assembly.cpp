@@ -144,14 +144,30 @@ ToolSet default_tools(const std::string& material) {
 }
 
 std::string describe(const ToolAssembly& tool) {
-  std::string line = "T" + std::to_string(tool.number) + " " + number(tool.diameter) + " mm " +
-                     (tool.kind == CutterKind::ball ? "ball" : "flat") + " end mill, flute " +
-                     number(tool.flute_length);
+  std::string line = "T";
+  line += std::to_string(tool.number);
+  line += " " + number(tool.diameter) + " mm ";
+  line += tool.kind == CutterKind::ball ? "ball" : "flat";
+  line += " end mill, flute " + number(tool.flute_length);
   if (tool.neck_diameter > 0.0) line += ", neck " + number(tool.neck_diameter) + " to " + number(tool.neck_length);
   if (tool.taper_length > 0.0) line += ", taper " + number(tool.taper_length);
   line += ", shank " + number(tool.shank_diameter) + ", stick-out " + number(tool.stick_out) + ", holder " +
           number(tool.holder_diameter) + " x " + number(tool.holder_length);
   return line;
+}
+
+double wall_angle_needed_deg(const ToolAssembly& tool) {
+  const double cutter = tool.radius();
+  double lean = 0.0;
+  for (const ProfileSection& s : tool_profile(tool)) {
+    if (s.cutting) continue;
+    // (r(z) - cutter) / z is monotone along a straight section: its ends bound it
+    for (const auto& [z, r] : {std::pair{s.z0, s.r0}, std::pair{s.z1, s.r1}}) {
+      if (r <= cutter + 1e-12) continue;
+      lean = std::max(lean, z > 0.0 ? std::atan2(r - cutter, z) * 180.0 / M_PI : 90.0);
+    }
+  }
+  return lean;
 }
 
 }  // namespace rotomill

@@ -273,13 +273,34 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     result.restored_distance = surface_distance(result.restored, result.model);
   });
   if (!options.segment_only) {
+    // The walls leave room for the tools: they lean at least as far as the assemblies need to
+    // reach a chart's border with the holder clear of the wall (the paper's 25 deg is one case).
+    result.fabrication_options = options.fabrication;
+    result.wall_angle_needed_deg =
+        std::max(wall_angle_needed_deg(options.tools.roughing), wall_angle_needed_deg(options.tools.finishing));
+    double& lean = result.fabrication_options.wall_angle_deg;
+    std::ostringstream note;
+    note.precision(1);
+    note << std::fixed;
+    if (options.wall_angle_from_tools && lean < result.wall_angle_needed_deg + 1.0) {
+      lean = std::min(80.0, result.wall_angle_needed_deg + 1.0);
+      note << "walls lean " << lean << " deg (the tools' holders and shanks need " << result.wall_angle_needed_deg << " deg)";
+      progress.message(note.str());
+    }
+    if (lean < result.wall_angle_needed_deg) {
+      note.str("");
+      note << "--wall-angle " << lean << " deg is less than the " << result.wall_angle_needed_deg
+           << " deg the tools need: a holder or shank keeps the cutter off the foot of deep walls (reported per step as unreached)";
+      result.warnings.push_back(note.str());
+      progress.message("warning: " + note.str());
+    }
     timed("fabrication", [&] {
       // The margin was checked on the model; the restored part may stray from it by its distance.
       StockOptions stock = options.stock;
       stock.margin = std::max(0.0, stock.margin - result.restored_distance.hausdorff);
       try {
         result.fabrication = plan_fabrication(result.restored, result.face_label, result.charts,
-                                              options.segmentation.side_directions, stock, options.fabrication,
+                                              options.segmentation.side_directions, stock, result.fabrication_options,
                                               &progress, options.stock_file.empty() ? nullptr : &stock_mesh);
       } catch (const InfeasibleError& e) {
         throw InfeasibleError(input.string() + ": " + e.what());

@@ -213,7 +213,9 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                     {"iterations", r.details.iterations},
                     {"untangled_vertices", r.details.untangled_vertices}};
   if (r.fabricated) {
-    doc["fabrication"] = pipeline_internal::fabrication_json(r.fabrication, o.fabrication);
+    doc["fabrication"] = pipeline_internal::fabrication_json(r.fabrication, r.fabrication_options);
+    doc["fabrication"]["wall_angle_needed_deg"] = r.wall_angle_needed_deg;
+    doc["fabrication"]["wall_angle_from_tools"] = o.wall_angle_from_tools;
     doc["steps"] = pipeline_internal::steps_json(r.fabrication);
     if (!r.programs.empty()) {
       const ordered_json programs = pipeline_internal::programs_json(r.programs, o);

@@ -272,3 +272,34 @@ TEST(MeshRealModels, SharedModelsAreValidSolids) {
     EXPECT_GT(r.signed_volume, 0.0) << name;
   }
 }
+
+// One solid: a body with a loose chip beside it and a cavity inside keeps the body alone, and
+// says what it took away.
+TEST(MeshCleanup, KeepMainShellDropsLoosePiecesAndFillsVoids) {
+  const Mesh body = rotomill::test::make_box(Vec3(0, 0, 0), Vec3(10, 10, 10));
+  const Mesh chip = rotomill::test::make_box(Vec3(12, 0, 0), Vec3(13, 2, 0.5));  // 1 mm3
+  Mesh cavity = rotomill::test::make_box(Vec3(4, 4, 4), Vec3(6, 6, 6));      // 8 mm3, turned inwards
+  flip_orientation(cavity);
+  Mesh all = concatenated(concatenated(body, chip), cavity);
+  ASSERT_EQ(connected_components(all).count, 3);
+  Mesh kept = all;
+  const ShellCleanup cleanup = keep_main_shell(kept);
+  EXPECT_EQ(connected_components(kept).count, 1);
+  EXPECT_EQ(kept.num_faces(), body.num_faces());
+  EXPECT_NEAR(signed_volume(kept), 1000.0, 1e-9);
+  EXPECT_EQ(cleanup.loose, 1);
+  EXPECT_NEAR(cleanup.loose_volume, 1.0, 1e-9);
+  EXPECT_EQ(cleanup.voids, 1);
+  EXPECT_NEAR(cleanup.void_volume, 8.0, 1e-9);
+  // A piece the caller keeps (one that meets the part) stays and is not counted.
+  Mesh with_chip = all;
+  const ShellCleanup kept_chip = keep_main_shell(with_chip, [](const Mesh& shell) { return signed_volume(shell) > 0.0; });
+  EXPECT_EQ(connected_components(with_chip).count, 2);
+  EXPECT_EQ(kept_chip.loose, 0);
+  EXPECT_EQ(kept_chip.voids, 1);
+  // One shell: nothing to do.
+  Mesh single = body;
+  const ShellCleanup none = keep_main_shell(single);
+  EXPECT_EQ(none.loose + none.voids, 0);
+  EXPECT_EQ(single.num_faces(), body.num_faces());
+}

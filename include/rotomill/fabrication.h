@@ -171,6 +171,9 @@ struct FabricationStep {
   double clearance = 0.0;         // mm this step keeps from surfaces it does not mill (grows along the order; 0 for the mold)
   double clearing_x_min = 0.0, clearing_x_max = 0.0;  // side steps: the machine-frame x range, mm, along which the step clears the stock around the part (stops a little earlier at each end, step by step); 0 for the others
   double volume_removed = 0.0;    // mm3
+  double chips_volume = 0.0;      // mm3 of the removed volume that the step cuts free in loose pieces (they fall away)
+  int chips = 0;                  // how many such pieces
+  double voids_filled = 0.0;      // mm3 of cavities closed inside the target, filled (the material stays, as on the machine)
   double own_area = 0.0;          // mm2 of its charts' surface that this step mills
   double wrong_direction_area = 0.0;  // mm2 of other charts' surface this step mills first (paper 3.5.3)
 };

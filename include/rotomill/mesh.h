@@ -102,6 +102,18 @@ int weld_vertices(Mesh& mesh, double tolerance = 0.0);
 // Keeps only the component with the largest surface area.
 void keep_largest_component(Mesh& mesh);
 
+// What keep_main_shell took away.
+struct ShellCleanup {
+  int loose = 0;               // closed shells of positive volume apart from the main one (pieces cut free)
+  double loose_volume = 0.0;   // mm3
+  int voids = 0;               // shells of negative volume (cavities inside, filled by dropping them)
+  double void_volume = 0.0;    // mm3, as a positive number
+};
+// Keeps only the shell (component over shared edges) of largest positive signed volume of a
+// closed, outward mesh: loose pieces fall away, voids are filled. A shell for which `also_keep`
+// (when given) returns true stays as well, and is not counted.
+ShellCleanup keep_main_shell(Mesh& mesh, const std::function<bool(const Mesh& shell)>& also_keep = {});
+
 // Reverses the orientation of every face.
 void flip_orientation(Mesh& mesh);
 

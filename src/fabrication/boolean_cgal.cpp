@@ -13,6 +13,9 @@
 #include "rotomill/fabrication.h"
 #include "rotomill/mesh.h"
 
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
@@ -218,6 +221,46 @@ Mesh mesh_intersection(const Mesh& a, const Mesh& b, const std::string& what) {
 Mesh mesh_difference(const Mesh& a, const Mesh& b, const std::string& what) {
   return ExactSolid::subtract(ExactSolid(a, what + " (first operand)"), ExactSolid(b, what + " (second operand)"), what).to_mesh();
 }
+
+namespace fabrication_internal {
+
+struct PartContact::Impl {
+  using Triangle = cgal::Kernel::Triangle_3;
+  using Iterator = std::vector<Triangle>::const_iterator;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<cgal::Kernel, CGAL::AABB_triangle_primitive<cgal::Kernel, Iterator>>>;
+  std::vector<Triangle> triangles;
+  Tree tree;
+  cgal::SurfaceMesh surface;
+  std::unique_ptr<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>> side;
+};
+
+PartContact::PartContact(const Mesh& part) : impl_(std::make_unique<Impl>()) {
+  const auto point = [](const Vec3& p) { return cgal::Kernel::Point_3(p.x(), p.y(), p.z()); };
+  for (const Face& f : part.faces) {
+    const Impl::Triangle t(point(part.vertices[f[0]]), point(part.vertices[f[1]]), point(part.vertices[f[2]]));
+    if (!t.is_degenerate()) impl_->triangles.push_back(t);
+  }
+  impl_->tree.insert(impl_->triangles.cbegin(), impl_->triangles.cend());
+  impl_->tree.build();
+  if (!cgal::to_surface_mesh(part, impl_->surface) || !CGAL::is_closed(impl_->surface))
+    throw Error("fabrication: the part is not a closed surface");
+  impl_->side = std::make_unique<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>>(impl_->surface);
+}
+
+PartContact::~PartContact() = default;
+
+bool PartContact::meets(const Mesh& piece) const {
+  const auto point = [](const Vec3& p) { return cgal::Kernel::Point_3(p.x(), p.y(), p.z()); };
+  for (const Vec3& v : piece.vertices)
+    if ((*impl_->side)(point(v)) != CGAL::ON_UNBOUNDED_SIDE) return true;
+  for (const Face& f : piece.faces) {
+    const Impl::Triangle t(point(piece.vertices[f[0]]), point(piece.vertices[f[1]]), point(piece.vertices[f[2]]));
+    if (!t.is_degenerate() && impl_->tree.do_intersect(t)) return true;
+  }
+  return false;
+}
+
+}  // namespace fabrication_internal
 
 std::vector<char> points_inside(const Mesh& solid, const std::vector<Vec3>& points) {
   cgal::SurfaceMesh sm;

@@ -7,6 +7,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include "rotomill/mesh.h"
 #include "rotomill/types.h"
 
 #include <memory>
@@ -51,6 +52,19 @@ class ExactSolid {
 [[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what,
                                         std::vector<Vec3>* mended = nullptr);
 [[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended = nullptr);
+
+// Whether a closed piece meets the part: one of its faces meets the part's surface, or one of
+// its vertices lies inside the part (an AABB tree of the part's faces, built once).
+class PartContact {
+ public:
+  explicit PartContact(const Mesh& part);
+  ~PartContact();
+  [[nodiscard]] bool meets(const Mesh& piece) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // Lexicographic order of points: the order of the `mended` lists.
 inline bool position_before(const Vec3& p, const Vec3& q) {

@@ -499,6 +499,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   std::vector<char> milled(part.num_faces(), 0);
   Mesh previous = stock.mesh;
   double previous_volume = signed_volume(previous);
+  double carried_loose = 0.0;
+  int carried_pieces = 0;
   int index = 0;
   for (std::size_t i = 0; i < sequence.size(); ++i) {
     const int k = sequence[i];
@@ -523,6 +525,19 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
       (face_label[f] == g.label ? step.own_area : step.wrong_direction_area) += areas[f];
     }
     plan.wrong_direction_area += step.wrong_direction_area;
+    // One solid per step: the target keeps the shell around the part (a cavity the union with
+    // the part closes is filled: no tool could open it).
+    const ShellCleanup closed = keep_main_shell(results[i]);
+    step.chips = chain.cut_free[i].loose + closed.loose;
+    step.chips_volume = chain.cut_free[i].loose_volume + closed.loose_volume;
+    if (chain.exact) {
+      // the exact chain carries the pieces on: those of the steps before come back, cut further
+      step.chips_volume = std::max(0.0, closed.loose_volume - carried_loose);
+      step.chips = std::max(0, closed.loose - carried_pieces);
+      carried_loose = closed.loose_volume;
+      carried_pieces = closed.loose;
+    }
+    step.voids_filled = closed.void_volume + chain.cut_free[i].void_volume;
     const double result_volume = signed_volume(results[i]);
     step.clearance = options.clearance + g.domain.clearance_extra;
     if (g.kind == StepKind::side) {  // side frames keep machine x

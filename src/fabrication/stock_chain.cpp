@@ -34,9 +34,11 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
   const auto start = Clock::now();
   StockChain out;
   out.results.resize(n);
+  out.cut_free.resize(n);
   std::vector<Mesh> envelope(n);
   std::vector<std::vector<Vec3>> mended(n);
   std::atomic<bool> broke{false};
+  const PartContact contact(part);
   // Each union task takes the oldest E_i not yet taken, whichever thread runs it: the thread that
   // finishes the chain would otherwise take the newest first (its own tasks come last in, first
   // out) and leave an older, larger union for last, on the other core.
@@ -46,6 +48,9 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
     Mesh current = stock;
     for (std::size_t i = 0; i < n && !broke; ++i) {
       current = rounded_intersection(current, solid(i), what(i, "stock with the removal region"), &mended[i]);
+      // a piece of it apart from the main body that meets the part stays on it (the union joins
+      // them); the others are cut free
+      out.cut_free[i] = keep_main_shell(current, [&](const Mesh& piece) { return contact.meets(piece); });
       envelope[i] = current;
       if (progress) progress->advance();
       unions.run([&] {
@@ -80,6 +85,7 @@ StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& so
   StockChain out;
   out.exact = true;
   out.results.resize(n);
+  out.cut_free.resize(n);
   std::vector<ExactSolid> envelope(n);
   const ExactSolid exact_part(part, "fabrication: the part");
   std::atomic<std::size_t> next_union{0};  // oldest first, as in the rounded chain

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "rotomill/progress.h"
+#include "rotomill/mesh.h"
 #include "rotomill/types.h"
 
 #include <functional>
@@ -13,6 +14,11 @@ namespace rotomill::fabrication_internal {
 
 struct StockChain {
   std::vector<Mesh> results;   // results[i] = part ∪ (stock ∩ K_0 ∩ ... ∩ K_i), machine frame
+  // What fell away from each stock ∩ K_0 ∩ ... ∩ K_i (rounded chain): it keeps its shell of
+  // largest volume and the pieces that meet the part; the others the step cut free (chips, never
+  // carried into later steps). Empty counts in the exact chain, which keeps them: the results'
+  // own loose shells tell (fabrication.cpp).
+  std::vector<ShellCleanup> cut_free;
   bool exact = false;          // true when the exact kernel computed them (asked for, or the rounded chain broke)
   double chain_seconds = 0.0;  // until the last intersection was done
   double union_tail_seconds = 0.0;  // from then until the last union was done

@@ -85,6 +85,55 @@ void keep_largest_component(Mesh& mesh) {
   remove_unreferenced_vertices(mesh);
 }
 
+ShellCleanup keep_main_shell(Mesh& mesh, const std::function<bool(const Mesh& shell)>& also_keep) {
+  ShellCleanup cleanup;
+  const Components components = connected_components(mesh);
+  if (components.count <= 1) return cleanup;
+  // Signed volume of each shell: the divergence theorem over its faces, about the mesh's first
+  // vertex (closer than the origin, less cancellation).
+  const Vec3 origin = mesh.vertices.empty() ? Vec3::Zero() : mesh.vertices.front();
+  std::vector<double> volume(components.count, 0.0);
+  for (int f = 0; f < mesh.num_faces(); ++f) {
+    const Face& t = mesh.faces[f];
+    const Vec3 a = mesh.vertices[t[0]] - origin, b = mesh.vertices[t[1]] - origin, c = mesh.vertices[t[2]] - origin;
+    volume[components.face_component[f]] += a.dot(b.cross(c)) / 6.0;
+  }
+  const int main = static_cast<int>(std::max_element(volume.begin(), volume.end()) - volume.begin());
+  std::vector<char> keep(components.count, 0);
+  keep[main] = 1;
+  if (also_keep) {
+    std::vector<Mesh> shells(components.count);
+    for (int f = 0; f < mesh.num_faces(); ++f) {
+      Mesh& shell = shells[components.face_component[f]];
+      Face t = mesh.faces[f];
+      for (int& v : t) {
+        shell.vertices.push_back(mesh.vertices[v]);
+        v = shell.num_vertices() - 1;
+      }
+      shell.faces.push_back(t);
+    }
+    for (int c = 0; c < components.count; ++c)
+      if (c != main && also_keep(shells[c])) keep[c] = 1;
+  }
+  for (int c = 0; c < components.count; ++c) {
+    if (keep[c]) continue;
+    if (volume[c] > 0.0) {
+      ++cleanup.loose;
+      cleanup.loose_volume += volume[c];
+    } else {
+      ++cleanup.voids;
+      cleanup.void_volume -= volume[c];
+    }
+  }
+  std::vector<Face> kept;
+  kept.reserve(mesh.faces.size());
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    if (keep[components.face_component[f]]) kept.push_back(mesh.faces[f]);
+  mesh.faces = std::move(kept);
+  remove_unreferenced_vertices(mesh);
+  return cleanup;
+}
+
 void flip_orientation(Mesh& mesh) {
   for (Face& t : mesh.faces) std::swap(t[1], t[2]);
 }

@@ -31,6 +31,9 @@ std::string setup_sheet(const FabricationPlan& plan) {
       out << " (removes " << fixed(step.volume_removed, 0) << " mm3, keeps " << fixed(step.clearance, 2)
           << " mm off the surfaces of other steps"
           << (step.wrong_direction_area > 0.0 ? "; mills " + fixed(step.wrong_direction_area, 1) + " mm2 of other charts" : "")
+          << (step.chips > 0 ? "; cuts " + std::to_string(step.chips) + " loose piece(s) free, " + fixed(step.chips_volume, 1) +
+                                   " mm3 in all: they fall away"
+                             : "")
           << ")";
     out << "\n";
   }
@@ -79,6 +82,9 @@ nlohmann::ordered_json steps_json(const FabricationPlan& plan) {
                                    {"target", step_target_file(s)},
                                    {"clearance_mm", s.clearance},
                                    {"volume_removed_mm3", s.volume_removed},
+                                   {"chips", s.chips},
+                                   {"chips_mm3", s.chips_volume},
+                                   {"voids_filled_mm3", s.voids_filled},
                                    {"own_area_mm2", s.own_area},
                                    {"wrong_direction_area_mm2", s.wrong_direction_area},
                                    {"setup", setup_line(s, plan.first_end)}};

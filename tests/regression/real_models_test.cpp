@@ -114,9 +114,15 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
     const Mesh written = read_mesh(target);
     EXPECT_EQ(written.num_faces(), step.target.num_faces()) << target;
     EXPECT_TRUE(is_valid_solid(written, &problem)) << target << ": " << problem;
+    // one solid: a single shell (no loose piece, no void)
+    EXPECT_EQ(connected_components(written).count, 1) << target;
     if (step.kind == StepKind::mold) continue;
     const auto stock = dir / "steps" / (step.name + "_stock.stl");
-    EXPECT_TRUE(is_valid_solid(read_mesh(stock), &problem)) << stock << ": " << problem;
+    const Mesh written_stock = read_mesh(stock);
+    EXPECT_TRUE(is_valid_solid(written_stock, &problem)) << stock << ": " << problem;
+    EXPECT_EQ(connected_components(written_stock).count, 1) << stock;
+    EXPECT_GE(step.chips_volume, 0.0);
+    EXPECT_LE(step.chips_volume, step.volume_removed + 1e-6) << step.name;
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "setup.md"));
   // Every program: one per set-up, read by LinuxCNC's own interpreter with no error, and moving

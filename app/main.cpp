@@ -16,10 +16,15 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
 #include <new>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
 
 namespace {
 
@@ -152,6 +157,30 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
       ->capture_default_str()->check(CLI::Range(0.0, 89.0));
   plan.add_flag("--segment-only", o.segment_only, "Stop before the fabrication sequence");
   add_fabrication_options(plan, o);
+}
+
+// Makes `dir` (and its missing parents) and checks that a file can be made in it. Returns the
+// directories it made, outermost first. IoError naming the directory otherwise.
+std::vector<std::filesystem::path> prepare_output_directory(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> made;
+  std::error_code ec;
+  for (fs::path p = fs::absolute(dir, ec); !p.empty() && !fs::exists(p, ec); p = p.parent_path()) {
+    made.insert(made.begin(), p);
+    if (p == p.parent_path()) break;
+  }
+  fs::create_directories(dir, ec);
+  if (ec) throw IoError(dir.string() + ": cannot make the output directory (" + ec.message() + ")");
+  const fs::path probe = dir / (".rotomill-write-test-" + std::to_string(::getpid()));
+  {
+    std::ofstream out(probe, std::ios::binary);
+    if (!out || !(out << "x") || !out.flush()) {
+      for (auto p = made.rbegin(); p != made.rend(); ++p) fs::remove(*p, ec);
+      throw IoError(dir.string() + ": cannot write in the output directory");
+    }
+  }
+  fs::remove(probe, ec);
+  return made;
 }
 
 // `rotomill verify DIR`: simulates the plan in DIR with real cutters (simulation.h).
@@ -301,11 +330,20 @@ int run(int argc, char** argv) {
   if (threads > 0)
     thread_limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
 
+  // The output directory must take files: found now, not after the planning. Directories made
+  // for it are taken away again if the plan fails.
+  const std::vector<std::filesystem::path> made = prepare_output_directory(output_dir);
   Progress progress(quiet);
-  const PlanResult result = run_plan(input_path, options, progress);
-  progress.stage("write");
-  write_plan(result, options, output_dir);
-  progress.finish_stage();
+  PlanResult result;
+  try {
+    result = run_plan(input_path, options, progress);
+    progress.stage("write");
+    write_plan(result, options, output_dir);
+    progress.finish_stage();
+  } catch (...) {
+    for (auto dir = made.rbegin(); dir != made.rend(); ++dir) std::filesystem::remove(*dir, ec);  // only if still empty
+    throw;
+  }
   if (!quiet) {
     const Vec3& a = result.axis_input;
     std::fprintf(stderr, "[rotomill] axis (input frame) %.4f %.4f %.4f, scale %.4f, top %zu faces, bottom %zu faces\n",

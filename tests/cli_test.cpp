@@ -401,3 +401,29 @@ TEST(Cli, WallsLeanAsFarAsTheToolsNeed) {
   const json paper = json::parse(rotomill::test::read_text(dir / "default" / "plan.json"));
   EXPECT_EQ(paper["fabrication"]["wall_angle_deg"].get<double>(), 25.0);
 }
+
+// The format comes from the bytes: an OBJ named .stl, or with no extension, is read as OBJ (with a
+// note); an output directory that cannot take files is refused before any planning.
+TEST(Cli, FormatByContentAndAnOutputThatCannotBeWrittenFailsFirst) {
+  using nlohmann::json;
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-format");
+  const std::string obj = rotomill::test::read_text(rotomill::test::bundled_kitten());
+  write_text(dir / "kitten.stl", obj);
+  write_text(dir / "kitten", obj);
+  for (const char* name : {"kitten.stl", "kitten"}) {
+    const fs::path out = dir / (std::string("out-") + name);
+    const RunResult r = run_cli("plan " + (dir / name).string() + quick() + " --segment-only -o " + out.string(), dir);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const json plan = json::parse(rotomill::test::read_text(out / "plan.json"));
+    bool noted = false;
+    for (const json& w : plan["warnings"]) noted = noted || w.get<std::string>().find("read as OBJ") != std::string::npos;
+    EXPECT_TRUE(noted) << name << ": " << plan["warnings"].dump();
+  }
+  // A path under a file, and one where no directory can be made.
+  write_text(dir / "a-file", "x");
+  expect_error(run_cli("plan " + rotomill::test::bundled_kitten().string() + quick() + " -o " + (dir / "a-file" / "out").string(), dir),
+               3, (dir / "a-file" / "out").string(), "cannot make the output directory");
+  expect_error(run_cli("plan " + rotomill::test::bundled_kitten().string() + quick() + " -o /proc/rotomill-test/out", dir), 3,
+               "/proc/rotomill-test/out", "output directory");
+  EXPECT_FALSE(fs::exists("/proc/rotomill-test"));
+}

@@ -12,11 +12,13 @@
 namespace rotomill {
 
 // Reads OBJ, STL (ASCII or binary), PLY (ASCII or binary little/big endian) or OFF, chosen by the
-// file's contents and extension. Polygons are fan-triangulated; STL triangle soups and any
-// exactly coincident vertices are welded. No validation beyond parsing (see mesh.h).
+// file's contents (the extension only decides between what the bytes leave open, and may be
+// missing). Polygons are fan-triangulated; STL triangle soups and any exactly coincident vertices
+// are welded. No validation beyond parsing (see mesh.h). When the contents are of another format
+// than the extension says, a one-line note goes to `warnings` (when given).
 // Throws IoError when the file cannot be opened, InputError (naming the file) when it is empty,
 // truncated, unparsable, has out-of-range indices or non-finite coordinates.
-[[nodiscard]] Mesh read_mesh(const std::filesystem::path& path);
+[[nodiscard]] Mesh read_mesh(const std::filesystem::path& path, std::vector<std::string>* warnings = nullptr);
 
 // A named per-face integer property written into PLY files (one value per face).
 struct FaceIntProperty {

@@ -215,6 +215,30 @@ std::string_view strip_bom(std::string_view data) {
 
 bool has_nul(std::string_view data) { return data.substr(0, 4096).find('\0') != std::string_view::npos; }
 
+// Whether text reads as OBJ: its first statements (comments and blank lines aside) are OBJ
+// statements, with at least one vertex among them.
+bool looks_like_obj(std::string_view text) {
+  static const std::array<std::string_view, 14> keywords = {"v", "vn", "vt", "vp", "f", "l", "p", "o", "g", "s",
+                                                           "mtllib", "usemtl", "cstype", "deg"};
+  int statements = 0;
+  bool vertex = false;
+  std::size_t at = 0;
+  while (at < text.size() && statements < 64) {
+    std::size_t end = text.find('\n', at);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(at, end - at);
+    at = end + 1;
+    const std::size_t start = line.find_first_not_of(" \t\r");
+    if (start == std::string_view::npos || line[start] == '#') continue;
+    line.remove_prefix(start);
+    const std::string_view word = line.substr(0, line.find_first_of(" \t\r"));
+    if (std::find(keywords.begin(), keywords.end(), word) == keywords.end()) return false;
+    vertex = vertex || word == "v";
+    ++statements;
+  }
+  return vertex;
+}
+
 Format detect_format(std::string_view data, const fs::path& path, const std::string& name) {
   // Content first: the exact binary STL size is checked before "solid", because many binary STL
   // exporters start their 80-byte header with "solid" too.
@@ -230,6 +254,7 @@ Format detect_format(std::string_view data, const fs::path& path, const std::str
   if (iequals(first, "solid")) return has_nul(data) ? Format::binary_stl : Format::ascii_stl;
   if (text.starts_with("ply\n") || text.starts_with("ply\r\n")) return Format::ply;
   if (is_off_magic(first)) return Format::off;
+  if (!has_nul(data) && looks_like_obj(text)) return Format::obj;
   if (ext == ".stl") return Format::binary_stl;  // reports the size mismatch precisely
   if (ext == ".ply") fail(name, "not a PLY file (missing 'ply' magic)");
   if (ext == ".off") fail(name, "not an OFF file (missing 'OFF' header)");
@@ -242,12 +267,24 @@ Format detect_format(std::string_view data, const fs::path& path, const std::str
 
 }  // namespace
 
-Mesh read_mesh(const fs::path& path) {
+Mesh read_mesh(const fs::path& path, std::vector<std::string>* warnings) {
   const std::string name = path.string();
   const std::string data = read_whole_file(path);
   if (data.empty()) fail(name, "empty file");
   const std::string_view text = strip_bom(data);
-  switch (detect_format(data, path, name)) {
+  const Format format = detect_format(data, path, name);
+  if (warnings) {
+    std::string ext = path.extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    const bool stl = format == Format::binary_stl || format == Format::ascii_stl;
+    const char* what = stl ? "STL" : format == Format::ply ? "PLY" : format == Format::off ? "OFF" : "OBJ";
+    const bool agrees = (stl && ext == ".stl") || (format == Format::ply && ext == ".ply") ||
+                        (format == Format::off && ext == ".off") || (format == Format::obj && ext == ".obj");
+    if (!agrees)
+      warnings->push_back(name + ": read as " + what + " (its contents), " +
+                          (ext.empty() ? std::string("the name has no extension") : "not as its extension " + ext + " says"));
+  }
+  switch (format) {
     case Format::binary_stl: return finish(parse_binary_stl(data, name), name);
     case Format::ascii_stl: return finish(parse_ascii_stl(text, name), name);
     case Format::ply: return finish(parse_ply(text, name, {}).mesh, name);

@@ -159,9 +159,9 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
 
   Mesh mesh, stock_mesh;
   timed("read", [&] {
-    mesh = read_mesh(input);
+    mesh = read_mesh(input, &result.warnings);
     if (!options.stock_file.empty()) {  // read first, so that a bad stock file fails fast
-      stock_mesh = read_mesh(options.stock_file);
+      stock_mesh = read_mesh(options.stock_file, &result.warnings);
       validate_solid(stock_mesh, options.stock_file.string(), {}, result.warnings);
       stock_mesh = transformed(stock_mesh, options.stock_transform);
     }

@@ -2,6 +2,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
+#include "rotomill/mesh.h"
 
 #include "support/models.h"
 #include "support/shapes.h"
@@ -291,6 +292,38 @@ std::string be(T value) {
   std::memcpy(out.data(), &value, sizeof(T));
   if (std::endian::native == std::endian::little) std::reverse(out.begin(), out.end());
   return out;
+}
+
+TEST(IoReadPly, TriangleStripsBecomeTrianglesTurnedLikeTheFirst) {
+  // A tetrahedron as one strip, closed and consistently turned; then two strips in one list
+  // (-1 between) with a stitch (a repeated index) that makes no triangle.
+  const fs::path dir = fresh_temp_dir("io_strips_ply");
+  write_bytes(dir / "tetra.ply",
+              "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+              "element tristrips 1\nproperty list int int vertex_indices\nend_header\n"
+              "0 0 0\n1 0 0\n0 1 0\n0 0 1\n"
+              "6 0 1 2 3 0 1\n");
+  const Mesh tetra = read_mesh(dir / "tetra.ply");
+  EXPECT_EQ(tetra.faces, (std::vector<Face>{{0, 1, 2}, {2, 1, 3}, {2, 3, 0}, {0, 3, 1}}));
+  const MeshReport report = inspect_mesh(tetra);
+  EXPECT_TRUE(report.closed() && report.oriented());
+  write_bytes(dir / "two.ply",
+              "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\n"
+              "element tristrips 1\nproperty list int int vertex_indices\nend_header\n"
+              "0 0 0\n1 0 0\n0 1 0\n1 1 0\n2 0 0\n"
+              "9 0 1 2 2 3 -1 1 4 3\n");
+  EXPECT_EQ(read_mesh(dir / "two.ply").faces, (std::vector<Face>{{0, 1, 2}, {1, 4, 3}}));
+  write_bytes(dir / "bad.ply",
+              "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+              "element tristrips 1\nproperty list int int vertex_indices\nend_header\n"
+              "0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n");
+  try {
+    (void)read_mesh(dir / "bad.ply");
+    ADD_FAILURE() << "an index out of range was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.ply"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("out of range"), std::string::npos) << e.what();
+  }
 }
 
 TEST(IoReadPly, BinaryBigEndianWithMixedTypes) {

@@ -175,7 +175,7 @@ PlyResult parse_ply(std::string_view data, const std::string& path, const std::s
   Mesh& mesh = result.mesh;
   std::vector<int> poly;
   for (const PlyElement& e : elements) {
-    const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
+    const bool is_vertex = e.name == "vertex", is_face = e.name == "face", is_strips = e.name == "tristrips";
     // Role of each property: 0..2 = x,y,z; 3 = face indices; 4 = wanted face property; -1 = skip.
     std::vector<int> role(e.properties.size(), -1);
     bool has_indices = false;
@@ -189,7 +189,15 @@ PlyResult parse_ply(std::string_view data, const std::string& path, const std::s
       }
       if (is_face && !p.is_list && !wanted_face_property.empty() && p.name == wanted_face_property)
         role[k] = 4;
+      // triangle strips: one list of indices per element, -1 ending a strip
+      if (is_strips && p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index") && !has_indices) {
+        role[k] = 5;
+        has_indices = true;
+      }
     }
+    if (is_strips && !has_indices && e.count > 0) fail(path, "PLY tristrips element has no 'vertex_indices' list");
+    if (is_strips && !wanted_face_property.empty())
+      fail(path, "PLY faces come as triangle strips: no per-face property '" + wanted_face_property + "'");
     if (is_vertex && std::count_if(role.begin(), role.end(), [](int r) { return r >= 0; }) != 3)
       fail(path, "PLY vertex element lacks x, y and z properties");
     if (is_face && !has_indices && e.count > 0) fail(path, "PLY face element has no 'vertex_indices' list");
@@ -211,6 +219,32 @@ PlyResult parse_ply(std::string_view data, const std::string& path, const std::s
           continue;
         }
         auto n = reader.integer(p.count_type, 0, static_cast<long long>(reader.remaining()), "list length");
+        if (role[k] == 5) {
+          // v0 v1 v2 v3 ...: triangles (v0 v1 v2), (v2 v1 v3), (v2 v3 v4), ... each turned like the
+          // first; a repeated index (the strips' stitches) makes no triangle
+          poly.clear();
+          const auto strip_end = [&] {
+            for (std::size_t t = 2; t < poly.size(); ++t) {
+              const int a = poly[t - 2], b = poly[t - 1], c = poly[t];
+              if (a == b || b == c || a == c) continue;
+              mesh.faces.push_back(t % 2 == 0 ? Face{a, b, c} : Face{b, a, c});
+            }
+            poly.clear();
+          };
+          for (long long j = 0; j < n; ++j) {
+            const long long idx = reader.integer(p.type, LLONG_MIN / 2, LLONG_MAX / 2, "vertex index");
+            if (idx == -1) {
+              strip_end();
+              continue;
+            }
+            if (idx < 0 || static_cast<std::uint64_t>(idx) >= num_vertices)
+              fail(path, "PLY strip " + std::to_string(i) + " has vertex index " + std::to_string(idx) + " out of range (" +
+                             std::to_string(num_vertices) + " vertices)");
+            poly.push_back(static_cast<int>(idx));
+          }
+          strip_end();
+          continue;
+        }
         if (role[k] != 3) {
           for (long long j = 0; j < n; ++j) reader.value(p.type);
           continue;

@@ -23,6 +23,13 @@ find_package(CLI11 REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
+# OpenVDB (--repair's outer envelope): the library and its headers directly (Debian's find
+# module asks for Boost components we do not use).
+find_library(OPENVDB_LIBRARY openvdb REQUIRED)
+find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+add_library(OpenVDB::openvdb INTERFACE IMPORTED)
+target_link_libraries(OpenVDB::openvdb INTERFACE ${OPENVDB_LIBRARY} TBB::tbb)
+target_include_directories(OpenVDB::openvdb INTERFACE ${OPENVDB_INCLUDE_DIR})
 
 add_subdirectory(src)
 add_subdirectory(app)

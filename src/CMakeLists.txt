@@ -61,6 +61,7 @@ add_library(rotomill
 # CGAL-heavy translation units live in their own library so CGAL headers stay out of the rest.
 add_library(rotomill_cgal OBJECT
   mesh/fill_holes_cgal.cpp
+  mesh/self_intersections_cgal.cpp
   prefilter/remesh_cgal.cpp
   placement/convex_hull_cgal.cpp
   fabrication/boolean_cgal.cpp
@@ -72,11 +73,17 @@ target_link_libraries(rotomill_cgal PRIVATE CGAL::CGAL Eigen3::Eigen)
 set_target_properties(rotomill_cgal PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 target_sources(rotomill PRIVATE $<TARGET_OBJECTS:rotomill_cgal>)
+# OpenVDB (the outer envelope of --repair) in its own translation unit as well.
+add_library(rotomill_vdb OBJECT mesh/envelope_vdb.cpp)
+target_include_directories(rotomill_vdb PRIVATE ${PROJECT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(rotomill_vdb PRIVATE OpenVDB::openvdb Eigen3::Eigen)
+set_target_properties(rotomill_vdb PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_sources(rotomill PRIVATE $<TARGET_OBJECTS:rotomill_vdb>)
 add_library(rotomill::rotomill ALIAS rotomill)
 target_include_directories(rotomill PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(rotomill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotomill
   PUBLIC Eigen3::Eigen
-  PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW nlohmann_json::nlohmann_json)
+  PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW nlohmann_json::nlohmann_json OpenVDB::openvdb)
 target_compile_options(rotomill PRIVATE -Wall -Wextra -Wpedantic)
 include(${CMAKE_CURRENT_SOURCE_DIR}/report/report.cmake)

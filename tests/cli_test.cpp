@@ -427,3 +427,34 @@ TEST(Cli, FormatByContentAndAnOutputThatCannotBeWrittenFailsFirst) {
                "/proc/rotomill-test/out", "output directory");
   EXPECT_FALSE(fs::exists("/proc/rotomill-test"));
 }
+
+// A surface that crosses itself, and two shells that overlap: refused with the count and the
+// hint, and with --repair planned from the outer envelope of the solid.
+TEST(Cli, SelfIntersectingInputsAreNamedAndRepairedToTheirOuterEnvelope) {
+  using nlohmann::json;
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-self-intersecting");
+  // A sphere with one vertex pulled through to the far side: a spike crossing the surface.
+  Mesh spiked = rotomill::test::make_sphere(Vec3::Zero(), 10.0, 24, 12);
+  int top = 0;
+  for (int v = 0; v < spiked.num_vertices(); ++v)
+    if (spiked.vertices[v].z() > spiked.vertices[top].z()) top = v;
+  spiked.vertices[top] = Vec3(0.5, 0.3, -14.0);
+  write_obj(dir / "spiked.obj", spiked);
+  Mesh two = concatenated(rotomill::test::make_box(Vec3(-8, -5, -5), Vec3(4, 5, 5)),
+                          rotomill::test::make_box(Vec3(-2, -4, -4), Vec3(9, 4, 4)));
+  write_obj(dir / "overlapping.obj", two);
+  expect_error(run_cli("plan " + (dir / "spiked.obj").string() + quick() + " -o " + (dir / "a").string(), dir), 3, "spiked.obj",
+               "intersects itself");
+  const RunResult refused = run_cli("plan " + (dir / "spiked.obj").string() + quick() + " -o " + (dir / "a").string(), dir);
+  EXPECT_NE(refused.err.find("--repair"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(dir / "a"));
+  for (const char* name : {"spiked.obj", "overlapping.obj"}) {
+    const fs::path out = dir / (std::string("repaired-") + name);
+    const RunResult r = run_cli("plan " + (dir / name).string() + quick() + " --repair --segment-only -o " + out.string(), dir);
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    const json plan = json::parse(rotomill::test::read_text(out / "plan.json"));
+    bool envelope = false;
+    for (const json& w : plan["warnings"]) envelope = envelope || w.get<std::string>().find("outer envelope") != std::string::npos;
+    EXPECT_TRUE(envelope) << name << ": " << plan["warnings"].dump();
+  }
+}

@@ -114,6 +114,15 @@ struct ShellCleanup {
 // (when given) returns true stays as well, and is not counted.
 ShellCleanup keep_main_shell(Mesh& mesh, const std::function<bool(const Mesh& shell)>& also_keep = {});
 
+// Pairs of faces that cross (exact predicates; faces sharing a vertex or an edge cross only when
+// they overlap beyond it); -1 when the faces do not make a manifold surface.
+[[nodiscard]] long count_self_intersections(const Mesh& mesh);
+
+// The outer envelope of a closed-enough surface as one outward solid: a narrow-band level set of
+// `voxel` (mm) whose inside is what a flood from outside does not reach (self-crossings, overlapping
+// shells and closed-off pockets become solid), meshed back at its zero level (OpenVDB).
+[[nodiscard]] Mesh outer_envelope(const Mesh& mesh, double voxel);
+
 // Reverses the orientation of every face.
 void flip_orientation(Mesh& mesh);
 
@@ -128,6 +137,7 @@ int fill_holes(Mesh& mesh);
 struct ValidationOptions {
   bool repair = false;              // fill holes and fix orientation instead of rejecting (--repair)
   bool largest_component = false;   // keep the largest component instead of rejecting (--largest-component)
+  double envelope_cells = 1000.0;   // --repair's outer envelope: voxels along the bounding-box diagonal (its voxel is diagonal / this)
 };
 
 // Validates `mesh` (loaded from `source`, used in messages) and cleans it in place: removes

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 #include <unordered_map>
 
 namespace rotomill {
@@ -153,7 +154,35 @@ void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptio
     warnings.push_back(source + ": removed " + std::to_string(degenerate) + " degenerate face(s)");
   if (mesh.faces.empty()) fail("mesh has only degenerate faces");
 
+  // --repair's last resort: the outer envelope of the solid, whatever the surface does inside.
+  const auto replace_by_envelope = [&](const std::string& why) {
+    // Fine enough for the detail (a thousandth of the diagonal), coarse enough that the envelope
+    // has about as many faces as the input (twice, at least 50,000): a level-set surface has about
+    // two triangles per voxel face it crosses.
+    const double budget = std::max(2.0 * mesh.num_faces(), 50000.0);
+    const double voxel = std::max(diagonal / options.envelope_cells, std::sqrt(2.0 * surface_area(mesh) / budget));
+    Mesh envelope = outer_envelope(mesh, voxel);
+    const ShellCleanup dropped = keep_main_shell(envelope);
+    if (envelope.faces.empty()) fail(why + ", and its outer envelope is empty");
+    std::ostringstream line;
+    line.precision(3);
+    line << source << ": " << why << "; replaced by the outer envelope of its solid (--repair: level set of "
+         << voxel << " voxels, within about " << 0.5 * std::sqrt(3.0) * voxel << " of the surface it keeps; "
+         << envelope.num_faces() << " faces";
+    if (dropped.loose > 0) line << "; " << dropped.loose << " separate piece(s) dropped, " << dropped.loose_volume << " in all";
+    line << ")";
+    warnings.push_back(line.str());
+    mesh = std::move(envelope);
+  };
   MeshReport report = inspect_mesh(mesh);
+  if (report.components > 1 && options.repair && !options.largest_component) {
+    replace_by_envelope("mesh has " + std::to_string(report.components) + " separate components");
+    report = inspect_mesh(mesh);
+  }
+  if (!report.manifold() && options.repair) {
+    replace_by_envelope("mesh has " + std::to_string(report.non_manifold_edges) + " non-manifold edge(s)");
+    report = inspect_mesh(mesh);
+  }
   if (report.components > 1) {
     if (!options.largest_component)
       fail("mesh has " + std::to_string(report.components) +
@@ -189,6 +218,17 @@ void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptio
   if (report.signed_volume < 0.0) {
     flip_orientation(mesh);
     warnings.push_back(source + ": normals pointed inwards (negative volume); flipped all faces");
+  }
+  // A surface crossing itself bounds no solid a planner can use: found here (exact predicates),
+  // not by a Boolean of the fabrication after the whole segmentation.
+  const long crossings = count_self_intersections(mesh);
+  if (crossings > 0) {
+    const std::string why = "mesh intersects itself: " + std::to_string(crossings) + " pair(s) of faces cross";
+    if (!options.repair) fail(why + " (use --repair to replace it with the outer envelope of its solid)");
+    replace_by_envelope(why);
+    report = inspect_mesh(mesh);
+    if (!report.closed() || !report.manifold() || count_self_intersections(mesh) != 0)
+      fail(why + ", and its outer envelope is not a clean solid");
   }
 }
 

@@ -466,12 +466,33 @@ TEST(IoReadErrors, CorruptedValidFilesNeverCrash) {
   write_stl(dir / "a.stl", box);
   write_ply(dir / "a.ply", box, {{"chart", std::vector<int>(12, 3)}});
   write_obj(dir / "a.obj", box);
+  // the text formats too: OFF, ASCII STL, a PLY of triangle strips
+  std::string off = "OFF\n8 12 0\n", ascii = "solid box\n";
+  for (const Vec3& v : box.vertices) off += std::to_string(v.x()) + " " + std::to_string(v.y()) + " " + std::to_string(v.z()) + "\n";
+  for (const Face& f : box.faces) {
+    off += "3 " + std::to_string(f[0]) + " " + std::to_string(f[1]) + " " + std::to_string(f[2]) + "\n";
+    ascii += "facet normal 0 0 1\nouter loop\n";
+    for (int v : f)
+      ascii += "vertex " + std::to_string(box.vertices[v].x()) + " " + std::to_string(box.vertices[v].y()) + " " +
+               std::to_string(box.vertices[v].z()) + "\n";
+    ascii += "endloop\nendfacet\n";
+  }
+  ascii += "endsolid box\n";
+  write_bytes(dir / "a.off", off);
+  write_bytes(dir / "b.stl", ascii);
+  write_bytes(dir / "s.ply",
+              "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"
+              "element tristrips 1\nproperty list int int vertex_indices\nend_header\n"
+              "0 0 0\n1 0 0\n0 1 0\n0 0 1\n6 0 1 2 3 0 1\n");
+  // Tokens a broken exporter or a hostile file puts where numbers go.
+  const std::vector<std::string> tokens = {"-1", "4294967295", "1e308", "nan", "-inf", "999999999999", " ", "\n", "#", "-"};
   std::mt19937 rng(777);
-  for (const char* name : {"a.stl", "a.ply", "a.obj"}) {
+  for (const char* name : {"a.stl", "a.ply", "a.obj", "a.off", "b.stl", "s.ply"}) {
     const std::string original = read_bytes(dir / name);
     for (int trial = 0; trial < 200; ++trial) {
       std::string bytes = original;
       for (int k = 0; k < 1 + trial % 4; ++k) bytes[rng() % bytes.size()] = static_cast<char>(rng());
+      if (trial % 3 == 0) bytes.insert(rng() % bytes.size(), tokens[rng() % tokens.size()]);
       if (trial % 7 == 0) bytes.resize(rng() % bytes.size());
       // A new name each time: truncating one file over and over is slow on some file systems.
       const fs::path path = dir / (std::to_string(trial) + "_" + name);
@@ -480,6 +501,7 @@ TEST(IoReadErrors, CorruptedValidFilesNeverCrash) {
         Mesh mesh = read_mesh(path);
         for (const Face& f : mesh.faces)
           for (int idx : f) ASSERT_TRUE(idx >= 0 && idx < mesh.num_vertices());
+        for (const Vec3& v : mesh.vertices) ASSERT_TRUE(v.allFinite()) << path;
       } catch (const InputError& e) {
         EXPECT_EQ(std::string(e.what()).rfind(path.string(), 0), 0u) << e.what();
       }

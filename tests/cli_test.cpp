@@ -454,7 +454,16 @@ TEST(Cli, SelfIntersectingInputsAreNamedAndRepairedToTheirOuterEnvelope) {
     ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
     const json plan = json::parse(rotomill::test::read_text(out / "plan.json"));
     bool envelope = false;
-    for (const json& w : plan["warnings"]) envelope = envelope || w.get<std::string>().find("outer envelope") != std::string::npos;
+    double within = -1.0;
+    for (const json& w : plan["warnings"]) {
+      const std::string text = w.get<std::string>();
+      envelope = envelope || text.find("replaced by the outer envelope") != std::string::npos;
+      const std::size_t at = text.find("lies within ");
+      if (at != std::string::npos) within = std::stod(text.substr(at + 12));
+    }
     EXPECT_TRUE(envelope) << name << ": " << plan["warnings"].dump();
+    // measured: its vertices within a voxel or so of the input's surface (voxels of about 0.2)
+    EXPECT_GE(within, 0.0) << plan["warnings"].dump();
+    EXPECT_LT(within, 0.5) << plan["warnings"].dump();
   }
 }

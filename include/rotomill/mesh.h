@@ -141,12 +141,13 @@ struct ValidationOptions {
 };
 
 // Validates `mesh` (loaded from `source`, used in messages) and cleans it in place: removes
-// degenerate faces, flips a negatively oriented solid, and with the options repairs holes or keeps
-// the largest component. Warnings (one line each) are appended to `warnings`.
+// degenerate faces, flips a negatively oriented solid, and with the options repairs holes, keeps
+// the largest component or replaces the mesh by its outer envelope. Warnings (one line each) are
+// appended to `warnings`. Returns true when the mesh was replaced by its outer envelope.
 // Throws InputError naming `source` for: no faces, non-finite coordinates, open boundary (unless
-// repair), non-manifold edges, inconsistent orientation (unless repair), several components
-// (unless largest_component).
-void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptions& options,
+// repair), non-manifold edges (unless repair), inconsistent orientation (unless repair), several
+// components (unless largest_component or repair), self-intersection (unless repair).
+bool validate_solid(Mesh& mesh, const std::string& source, const ValidationOptions& options,
                     std::vector<std::string>& warnings);
 
 }  // namespace rotomill

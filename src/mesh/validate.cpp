@@ -139,8 +139,9 @@ void flip_orientation(Mesh& mesh) {
   for (Face& t : mesh.faces) std::swap(t[1], t[2]);
 }
 
-void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptions& options,
+bool validate_solid(Mesh& mesh, const std::string& source, const ValidationOptions& options,
                     std::vector<std::string>& warnings) {
+  bool enveloped = false;
   auto fail = [&](const std::string& what) { throw InputError(source + ": " + what); };
   if (mesh.faces.empty()) fail("mesh has no faces");
   for (const Vec3& p : mesh.vertices)
@@ -173,6 +174,7 @@ void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptio
     line << ")";
     warnings.push_back(line.str());
     mesh = std::move(envelope);
+    enveloped = true;
   };
   MeshReport report = inspect_mesh(mesh);
   if (report.components > 1 && options.repair && !options.largest_component) {
@@ -230,6 +232,7 @@ void validate_solid(Mesh& mesh, const std::string& source, const ValidationOptio
     if (!report.closed() || !report.manifold() || count_self_intersections(mesh) != 0)
       fail(why + ", and its outer envelope is not a clean solid");
   }
+  return enveloped;
 }
 
 }  // namespace rotomill

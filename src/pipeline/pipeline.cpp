@@ -3,6 +3,7 @@
 
 #include "pipeline/programs.h"
 #include "pipeline/steps_output.h"
+#include "details/nearest_distance.h"
 
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
@@ -168,7 +169,23 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
   });
   result.input_vertices = mesh.num_vertices();
   result.input_faces = mesh.num_faces();
-  timed("validate", [&] { validate_solid(mesh, input.string(), options.validation, result.warnings); });
+  timed("validate", [&] {
+    const Mesh before = options.validation.repair ? mesh : Mesh{};
+    if (validate_solid(mesh, input.string(), options.validation, result.warnings)) {
+      // How far the repair moved the surface: the envelope's vertices from the input's surface.
+      const std::vector<double> d = details_internal::nearest_distances(before, mesh.vertices);
+      double largest = 0.0, sum = 0.0;
+      for (const double v : d) {
+        largest = std::max(largest, v);
+        sum += v;
+      }
+      std::ostringstream line;
+      line.precision(3);
+      line << input.string() << ": the outer envelope lies within " << largest << " (mean " << (d.empty() ? 0.0 : sum / d.size())
+           << ", input units) of the input's surface";
+      result.warnings.push_back(line.str());
+    }
+  });
   for (const std::string& w : result.warnings) progress.message("warning: " + w);
 
   // Decisions (axis, regions) are taken on the prefiltered copy; the fit uses the real model.

@@ -7,6 +7,7 @@
 #include "rotomill/pipeline.h"
 #include "rotomill/visibility.h"
 #include "rotomill/post.h"
+#include "rotomill/simulation.h"
 #include "support/models.h"
 #include "support/rs274.h"
 
@@ -153,6 +154,16 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
       }
       RecordProperty(program.name + "_rs274_moves", std::to_string(run.moves.size()));
     }
+  }
+  // The programs themselves, simulated with the plan's assemblies at 0.1 mm: only the flutes meet
+  // material, no section enters a held zone, and most of the surface comes out within 0.1 mm.
+  {
+    const GcodeVerifySummary programs = verify_gcode(dir, GcodeVerifyOptions{}, quiet);
+    EXPECT_EQ(programs.collisions(), 0);
+    EXPECT_EQ(programs.zone_entries(), 0);
+    EXPECT_GT(programs.deviation.within_tolerance_mm2, 0.8 * programs.deviation.area_mm2);
+    RecordProperty("gcode_within_0.1_percent",
+                   std::to_string(100.0 * programs.deviation.within_tolerance_mm2 / programs.deviation.area_mm2));
   }
   std::filesystem::remove_all(dir);
 }

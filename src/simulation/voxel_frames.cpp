@@ -49,18 +49,6 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
   const auto near_id = [&](int a, int b, int c) {
     return static_cast<std::size_t>(a) + static_cast<std::size_t>(bx) * (static_cast<std::size_t>(b) + static_cast<std::size_t>(by) * c);
   };
-  for (int c = 0; c < voxels.bricks[2]; ++c)
-    for (int b = 0; b < voxels.bricks[1]; ++b)
-      for (int a = 0; a < voxels.bricks[0]; ++a) {
-        const std::uint64_t* words = &voxels.words[(static_cast<std::size_t>(a) + static_cast<std::size_t>(voxels.bricks[0]) *
-                                                    (static_cast<std::size_t>(b) + static_cast<std::size_t>(voxels.bricks[1]) * c)) * 8];
-        std::uint64_t any = 0;
-        for (int z = 0; z < 8; ++z) any |= words[z];
-        if (!any) continue;
-        for (int dc = 0; dc <= 2; ++dc)
-          for (int db = 0; db <= 2; ++db)
-            for (int da = 0; da <= 2; ++da) near[near_id(a + da, b + db, c + dc)] = 1;
-      }
   const auto voxel_index = [&](double machine, int axis) {
     return static_cast<int>(std::floor(machine / res + 0.5)) - voxels.first[axis];
   };
@@ -88,6 +76,9 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
         std::uint64_t any = 0;
         for (int z = 0; z < 8; ++z) any |= words[z];
         if (!any) continue;
+        for (int dc = 0; dc <= 2; ++dc)
+          for (int db = 0; db <= 2; ++db)
+            for (int da = 0; da <= 2; ++da) near[near_id(a + da, b + db, c + dc)] = 1;
         const Vec3 mid = rot * (voxels.center(a * 8, b * 8, c * 8) + Vec3::Constant(3.5 * res)) + shift;
         const Vec3 top = mid + brick_half, bottom = mid - brick_half;
         const int i0 = std::max(0, static_cast<int>(std::floor((bottom.x() - cx0) / cell)));

@@ -283,6 +283,9 @@ TEST(IoReadPly, AsciiSkipsUnknownPropertiesAndElements) {
   EXPECT_EQ(mesh.faces, faces);
   EXPECT_EQ(read_ply_face_int_property(path, "label"), (std::vector<int>{42, -7}));
   EXPECT_EQ(read_ply_face_int_property(path, "flags"), (std::vector<int>{9, 8}));
+  EXPECT_EQ(read_ply_vertex_property(path, "red"), (std::vector<double>{255, 7, 7, 7}));
+  EXPECT_THROW((void)read_ply_vertex_property(path, "deviation"), InputError);
+  EXPECT_THROW((void)read_ply_vertex_property(path, "texcoord"), InputError);  // a list
 }
 
 // Big-endian encoding of one value, whatever the host.

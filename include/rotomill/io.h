@@ -43,6 +43,9 @@ void write_ply(const std::filesystem::path& path, const Mesh& mesh,
 // tools). Throws InputError when absent.
 [[nodiscard]] std::vector<int> read_ply_face_int_property(const std::filesystem::path& path,
                                                           const std::string& name);
+// Reads one named per-vertex numeric property back from a PLY (the deviation of verify's
+// verify_deviation.ply, say), one value per vertex. InputError naming the file when it is missing.
+[[nodiscard]] std::vector<double> read_ply_vertex_property(const std::filesystem::path& path, const std::string& name);
 
 // Writes a file atomically: `write` fills a stream opened on a temporary sibling of `path`,
 // which is then renamed onto `path`. Refuses to write onto any path in `protected_inputs`.

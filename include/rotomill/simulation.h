@@ -245,10 +245,6 @@ VerifySummary verify_plan(const std::filesystem::path& dir, const VerifyOptions&
 void write_deviation_ply(const std::filesystem::path& path, const Mesh& mesh, const std::vector<double>& deviation,
                          double tolerance);
 
-// The per-vertex `deviation` of a PLY written by write_deviation_ply, checked against the
-// layout it writes and against `vertices` (the model's count). Throws InputError naming the file.
-[[nodiscard]] std::vector<double> read_deviation_ply(const std::filesystem::path& path, int vertices);
-
 // ---------------------------------------------------------------------------------------------
 // Verifying the programs themselves (`rotomill verify DIR --gcode`, docs/simulation.md).
 // Every LinuxCNC program of DIR/plan.json "programs" (the mold's, milled from its own block,

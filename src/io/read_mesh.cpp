@@ -294,6 +294,14 @@ Mesh read_mesh(const fs::path& path, std::vector<std::string>* warnings) {
   fail(name, "unrecognised mesh format");
 }
 
+std::vector<double> read_ply_vertex_property(const fs::path& path, const std::string& name) {
+  const std::string file = path.string();
+  const std::string data = read_whole_file(path);
+  if (data.empty()) fail(file, "empty file");
+  if (name.empty()) fail(file, "empty PLY vertex property name requested");
+  return parse_ply(strip_bom(data), file, {}, name).vertex_property;
+}
+
 std::vector<int> read_ply_face_int_property(const fs::path& path, const std::string& name) {
   const std::string file = path.string();
   const std::string data = read_whole_file(path);

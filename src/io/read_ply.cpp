@@ -98,7 +98,8 @@ class PlyReader {
 
 }  // namespace
 
-PlyResult parse_ply(std::string_view data, const std::string& path, const std::string& wanted_face_property) {
+PlyResult parse_ply(std::string_view data, const std::string& path, const std::string& wanted_face_property,
+                    const std::string& wanted_vertex_property) {
   TextCursor c(data, path);
   if (c.token() != "ply") fail(path, "not a PLY file (missing 'ply' magic)");
   c.next_line();
@@ -169,6 +170,15 @@ PlyResult parse_ply(std::string_view data, const std::string& path, const std::s
         have_wanted = true;
       }
   if (!have_wanted) fail(path, "PLY file has no face property '" + wanted_face_property + "'");
+  bool have_vertex_wanted = wanted_vertex_property.empty();
+  for (const PlyElement& e : elements)
+    if (e.name == "vertex")
+      for (const PlyProperty& p : e.properties)
+        if (p.name == wanted_vertex_property) {
+          if (p.is_list) fail(path, "PLY vertex property '" + wanted_vertex_property + "' is a list, not a number");
+          have_vertex_wanted = true;
+        }
+  if (!have_vertex_wanted) fail(path, "PLY file has no vertex property '" + wanted_vertex_property + "'");
 
   PlyReader reader(data.substr(data.size() - body_size), c.line(), *format, path);
   PlyResult result;
@@ -183,6 +193,7 @@ PlyResult parse_ply(std::string_view data, const std::string& path, const std::s
       const PlyProperty& p = e.properties[k];
       if (is_vertex && !p.is_list && p.name.size() == 1 && p.name[0] >= 'x' && p.name[0] <= 'z')
         role[k] = p.name[0] - 'x';
+      if (is_vertex && !p.is_list && !wanted_vertex_property.empty() && p.name == wanted_vertex_property) role[k] = 6;
       if (is_face && p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index") && !has_indices) {
         role[k] = 3;
         has_indices = true;
@@ -198,7 +209,7 @@ PlyResult parse_ply(std::string_view data, const std::string& path, const std::s
     if (is_strips && !has_indices && e.count > 0) fail(path, "PLY tristrips element has no 'vertex_indices' list");
     if (is_strips && !wanted_face_property.empty())
       fail(path, "PLY faces come as triangle strips: no per-face property '" + wanted_face_property + "'");
-    if (is_vertex && std::count_if(role.begin(), role.end(), [](int r) { return r >= 0; }) != 3)
+    if (is_vertex && std::count_if(role.begin(), role.end(), [](int r) { return r >= 0 && r <= 2; }) != 3)
       fail(path, "PLY vertex element lacks x, y and z properties");
     if (is_face && !has_indices && e.count > 0) fail(path, "PLY face element has no 'vertex_indices' list");
     if (e.properties.empty()) continue;  // nothing to read, however large the count
@@ -214,7 +225,8 @@ PlyResult parse_ply(std::string_view data, const std::string& path, const std::s
                 static_cast<int>(reader.integer(p.type, INT_MIN, INT_MAX, "face property value")));
           } else {
             double v = reader.value(p.type);
-            if (role[k] >= 0) position[role[k]] = v;
+            if (role[k] == 6) result.vertex_property.push_back(v);
+            else if (role[k] >= 0) position[role[k]] = v;
           }
           continue;
         }

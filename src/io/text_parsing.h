@@ -178,10 +178,13 @@ inline void add_fan(Mesh& mesh, const std::vector<int>& poly) {
 // A parsed PLY file: the mesh and, if requested, one scalar face property (read_ply.cpp).
 struct PlyResult {
   Mesh mesh;
-  std::vector<int> face_property;  // the values of `wanted_face_property`, if requested
+  std::vector<int> face_property;      // the values of `wanted_face_property`, if requested
+  std::vector<double> vertex_property;  // the values of `wanted_vertex_property`, if requested
 };
 
-// Parses any PLY mesh. `wanted_face_property` (may be empty) names a scalar face property to return.
-PlyResult parse_ply(std::string_view data, const std::string& path, const std::string& wanted_face_property);
+// Parses any PLY mesh. `wanted_face_property` and `wanted_vertex_property` (either may be empty)
+// name a scalar face (int) or vertex (any numeric type) property to return.
+PlyResult parse_ply(std::string_view data, const std::string& path, const std::string& wanted_face_property,
+                    const std::string& wanted_vertex_property = {});
 
 }  // namespace rotomill::io_detail

@@ -249,7 +249,12 @@ MeshAgreement compare_with_mesh_verify(const fs::path& dir, const DeviationRepor
   } catch (const std::exception& e) {
     throw InputError(report.string() + ": missing or malformed field (" + e.what() + ")");
   }
-  const std::vector<double> mesh = read_deviation_ply(field, static_cast<int>(programs.vertex_deviation.size()));
+  const std::vector<double> mesh = read_ply_vertex_property(field, "deviation");
+  if (mesh.size() != programs.vertex_deviation.size())
+    throw InputError(field.string() + ": " + std::to_string(mesh.size()) + " vertices, the model has " +
+                     std::to_string(programs.vertex_deviation.size()) + " (a deviation of another model)");
+  for (const double d : mesh)
+    if (!std::isfinite(d)) throw InputError(field.string() + ": a vertex has no finite deviation");
   agreement.compared = true;
   agreement.bound_mm = error_bound + mesh_bound;
   double area = 0.0, agree = 0.0;

@@ -148,34 +148,6 @@ void write_deviation_ply(const fs::path& path, const Mesh& mesh, const std::vect
   });
 }
 
-std::vector<double> read_deviation_ply(const fs::path& path, int vertices) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path.string() + ": cannot open the deviation file");
-  // The header as write_deviation_ply writes it, up to the vertex count.
-  std::string header, line;
-  while (std::getline(in, line)) {
-    header += line + "\n";
-    if (line == "end_header") break;
-    if (header.size() > 4096) break;
-  }
-  const std::string vertex_line = "element vertex " + std::to_string(vertices) + "\n";
-  const std::string layout = "property double x\nproperty double y\nproperty double z\nproperty float deviation\n"
-                             "property uchar red\nproperty uchar green\nproperty uchar blue\n";
-  if (header.rfind("ply\nformat binary_little_endian 1.0\n", 0) != 0 || header.find(vertex_line + layout) == std::string::npos ||
-      line != "end_header")
-    throw InputError(path.string() + ": not a deviation file of this model (" + std::to_string(vertices) + " vertices)");
-  std::vector<double> deviation(static_cast<std::size_t>(vertices));
-  char record[31];
-  for (int v = 0; v < vertices; ++v) {
-    if (!in.read(record, sizeof record)) throw InputError(path.string() + ": truncated at vertex " + std::to_string(v));
-    float d;
-    std::memcpy(&d, record + 24, sizeof d);
-    if (!std::isfinite(d)) throw InputError(path.string() + ": vertex " + std::to_string(v) + " has no finite deviation");
-    deviation[static_cast<std::size_t>(v)] = d;
-  }
-  return deviation;
-}
-
 VerifySummary verify_plan(const fs::path& dir, const VerifyOptions& options, Progress& progress) {
   std::vector<std::pair<std::string, double>> timings;
   progress.stage("read plan");

@@ -348,9 +348,11 @@ TEST(Cli, VerifyGcodeFindsTheAssemblyWhereTheProgramsPutIt) {
     holder = holder || p["collision_part"].get<std::string>().find("holder") != std::string::npos;
   EXPECT_TRUE(holder) << short_tools["programs"].dump();
 
-  // A rapid down to the rotary axis at the end of the side program: through the part's core.
+  // A rapid down to the rotary axis at the end of the side program, at the safe height over the
+  // middle of the stock first (X0 is the stock's chuck-side face): through the part's core.
   fs::copy(dir / "plan", dir / "rapid", fs::copy_options::recursive);
   const json plan = json::parse(rotomill::test::read_text(dir / "plan" / "plan.json"));
+  const double middle = 0.5 * plan["stock"]["length"].get<double>();
   std::string sides_file;
   for (const json& p : plan["programs"])
     if (p["name"] == "sides") sides_file = p["files"]["linuxcnc"].get<std::string>();
@@ -358,8 +360,8 @@ TEST(Cli, VerifyGcodeFindsTheAssemblyWhereTheProgramsPutIt) {
   std::string program = rotomill::test::read_text(dir / "rapid" / sides_file);
   const std::size_t end = program.rfind("M5\n");
   ASSERT_NE(end, std::string::npos);
-  program.insert(end, "G0 Z0\n");
-  const long line = static_cast<long>(std::count(program.begin(), program.begin() + static_cast<long>(end), '\n')) + 1;
+  program.insert(end, "G0 X" + std::to_string(middle) + " Y0\nG0 Z0\n");
+  const long line = static_cast<long>(std::count(program.begin(), program.begin() + static_cast<long>(end), '\n')) + 2;
   write_text(dir / "rapid" / sides_file, program);
   const json rapid = verify(dir / "rapid");
   for (const json& p : rapid["programs"]) {

@@ -292,6 +292,67 @@ TEST(Toolpath, APocketDeeperThanTheHolderAllowsIsLeftAndMeasured) {
   EXPECT_FALSE(paths.warnings.empty());
 }
 
+// A frustum standing on the plate top: bottom radius `r0`, top radius `r1`, `height` tall.
+Mesh plate_with_frustum(double r0, double r1, double height, int segments = 96) {
+  Mesh m = make_box(Vec3(-20, -20, -10), Vec3(20, 20, 0.0));
+  const int base = m.num_vertices();
+  for (int s = 0; s < segments; ++s) {
+    const double a = 2.0 * M_PI * s / segments;
+    m.vertices.emplace_back(r0 * std::cos(a), r0 * std::sin(a), -1.0);
+    m.vertices.emplace_back(r0 * std::cos(a), r0 * std::sin(a), 0.0);
+    m.vertices.emplace_back(r1 * std::cos(a), r1 * std::sin(a), height);
+  }
+  const int bottom = m.num_vertices(), top = bottom + 1;
+  m.vertices.emplace_back(0.0, 0.0, -1.0);
+  m.vertices.emplace_back(0.0, 0.0, height);
+  for (int s = 0; s < segments; ++s) {
+    const int a = base + 3 * s, b = base + 3 * ((s + 1) % segments);
+    m.faces.push_back({a, b, b + 1});
+    m.faces.push_back({a, b + 1, a + 1});
+    m.faces.push_back({a + 1, b + 1, b + 2});
+    m.faces.push_back({a + 1, b + 2, a + 2});
+    m.faces.push_back({a + 2, b + 2, top});
+    m.faces.push_back({b, a, bottom});
+  }
+  return m;
+}
+
+TEST(Toolpath, RestRastersFinishTheWallsTheRoughingTerraced) {
+  // A boss with 80 deg walls, 15 mm tall: the roughing's 1 mm levels leave terraces on them that
+  // the finisher's neck must not meet, so the first raster stays above the wall near its foot;
+  // the flutes of that raster cut the terraces, and the rest rasters go down to the surface.
+  const double height = 15.0, r1 = 4.0, r0 = r1 + height / std::tan(80.0 * M_PI / 180.0);
+  const Mesh stock = make_box(Vec3(-20, -20, -10), Vec3(20, 20, height + 2.0));
+  const FabricationStep step = top_step(plate_with_frustum(r0, r1, height));
+  const ToolSet tools = default_tools("wood");
+  ToolpathOptions one_raster;
+  one_raster.finishing_rest_rasters = 0;
+  const StepToolpaths first = plan_step_toolpaths(step, stock, tools, default_machine(), {}, 0.0, one_raster);
+  const StepToolpaths rest = plan_step_toolpaths(step, stock, tools, default_machine(), {}, 0.0, ToolpathOptions{});
+  ASSERT_EQ(first.paths.size(), 2u);
+  ASSERT_EQ(rest.paths.size(), 2u);
+  // The shape has the problem: a ring of the wall's foot is left by one raster.
+  EXPECT_GT(first.unreached.area, 5.0);
+  EXPECT_LT(rest.unreached.area, 0.2 * first.unreached.area);
+  // The rest rasters come after the first one, which they leave as it was.
+  const std::vector<Move>& a = first.paths[1].moves;
+  const std::vector<Move>& b = rest.paths[1].moves;
+  ASSERT_GT(b.size(), a.size());
+  for (std::size_t k = 0; k + 1 < a.size(); ++k) {
+    ASSERT_EQ(a[k].kind, b[k].kind) << k;
+    ASSERT_EQ(a[k].tip, b[k].tip) << k;
+  }
+  // No finishing position is inside the boss: the ball's centre stays a radius from the wall.
+  const double rb = tools.finishing.radius(), slope = (r0 - r1) / height;
+  for (const Move& m : b) {
+    const Vec3 c = m.tip + Vec3(0, 0, rb);
+    if (c.z() < 0.0 || c.z() > height) continue;
+    const double wall = r0 - slope * c.z();  // the wall's radius at the centre's height
+    const double inward = (wall - std::hypot(c.x(), c.y())) / std::sqrt(1.0 + slope * slope);
+    EXPECT_LE(inward, -rb + 0.02) << m.tip.transpose();
+  }
+}
+
 TEST(Toolpath, SideStepsNeverEnterAHeldZone) {
   // A side step on a 30 mm cylinder stock along X, held over |x| > 20 with a chuck beyond -25.
   StockOptions stock_options;

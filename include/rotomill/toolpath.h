@@ -38,6 +38,8 @@ struct ToolpathOptions {
   double link_clearance = 1.0;      // mm links keep above the material as it stands
   double stay_down_length = 40.0;   // mm: roughing moves between passes of a level at the level, through what it cleared, up to this long (0: always link over the material)
   double simplify_tolerance = 0.003; // mm: a finishing pass is drawn as lines that stay within this above the exact tip heights
+  int finishing_rest_rasters = 8;   // rasters after the first, each over the nodes whose tip the flutes' cuts before it let come lower (terraces beside the neck)
+  double finishing_walk = 3.0;      // mm: a finishing pass goes on to the next over the surface, not up and over, when it starts this close
   double min_cut_depth = 0.02;      // mm: material thinner than this under a pass is not worth a pass
   double material_resolution = 0.1;  // mm voxels of the material as the programs before a step really leave it (as fine as verify --gcode: a thinner wall would slip between coarser voxels)
 };

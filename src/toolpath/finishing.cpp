@@ -70,71 +70,64 @@ FinishingMaps finishing_maps(const Mesh& target, const std::vector<double>& targ
   return maps;
 }
 
-FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<double>& material,
-                               const std::vector<char>& removed, const StepGrid& grid, const ToolAssembly& tool,
-                               const std::vector<double>& zone_floor, double safe_z, const ToolpathOptions& options) {
-  FinishingResult result;
-  result.path.operation = "finishing";
-  result.path.tool = tool.number;
-  const double r = tool.radius(), h = grid.shape.spacing;
-  const CuttingData& cut = tool.cutting;
-  const std::vector<double>& drop = maps.drop;
-  const std::vector<double> wide = sections_floor(material, grid, tool, tool.flute_length, r + 1e-9);
-  const std::size_t n = grid.size();
-  // Anything thicker than the allowance, such as stock the roughing could not reach, the neck
-  // must stay out of.
-  const std::vector<double>& target_near = maps.target_near;
-  std::vector<double> beyond_allowance(n);
-  for (std::size_t k = 0; k < n; ++k)
-    beyond_allowance[k] = material[k] > target_near[k] + options.stock_allowance + h ? material[k] : HeightMap::empty;
-  const std::vector<double> narrow =
-      sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
-  // The links' heights: on blocks of four nodes (links only need to pass above).
-  const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 4.0 * h);
-  // Where the neck would meet material the flutes have not cut from above: a wall's allowance
-  // higher than the flutes are long, beside or ahead of the tip (the neck is barely thinner than
-  // the cutter, so it never follows the flutes sideways or upwards into it). Such nodes are
-  // reached from above, the flutes first: up to the height at which the neck clears everything
-  // there, across, and down onto the node, the neck then following in the flutes' own column.
-  const std::vector<double> neck_clear = sections_floor(material, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
-  std::vector<double> tip(n), clear(n);
+namespace {
+
+// What one raster of passes needs besides the region it covers and the tip heights.
+struct RasterContext {
+  const StepGrid& grid;
+  const ToolAssembly& tool;
+  const std::vector<double>& material;    // the material's top as the raster finds it
+  const std::vector<double>& neck_clear;  // tip height at which the neck clears `material` (sections from the flutes' top)
+  const std::vector<double>& clear;       // links' heights
+  const std::vector<double>& zone_floor;
+  const std::vector<char>& walkable;      // nodes a link may go through at the tip heights, over the surface
+  double safe_z;
+  const ToolpathOptions& options;
+};
+
+// One raster of passes along X over `region`, zigzag, at the tip heights `tip`: appended to
+// `writer`; the nodes the passes go through are flagged in `visited` (2: the tool came down onto
+// the node from above, its flutes cutting the whole column).
+void raster_passes(const RasterContext& c, const std::vector<char>& region, const std::vector<double>& tip,
+                   PathWriter& writer, FinishingResult& result, std::vector<char>& visited) {
+  const StepGrid& grid = c.grid;
+  const ToolpathOptions& options = c.options;
+  const CuttingData& cut = c.tool.cutting;
+  const double r = c.tool.radius(), h = grid.shape.spacing;
+  const std::vector<double>& neck_clear = c.neck_clear;
   const auto from_above = [&](std::size_t k) { return neck_clear[k] > tip[k] + 1e-9; };
-  for (std::size_t k = 0; k < n; ++k) {
-    tip[k] = std::max({drop[k], wide[k], narrow[k], zone_floor[k]});
-    clear[k] = std::max(clear_sections[k], zone_floor[k]);
-  }
-  // The raster covers the exposed surface grown by the cutter's radius and the margin.
-  std::vector<char> region(n);
-  // Nodes where a held zone keeps the tool above the safe height are out of the raster: the
-  // links at the safe height could not reach them.
-  for (std::size_t k = 0; k < n; ++k)
-    region[k] = maps.in_reach[k] && drop[k] > HeightMap::empty && zone_floor[k] <= safe_z - options.link_clearance;
-
-  // What the assembly cannot reach: where it stays above the cutter's envelope.
-  for (std::size_t k = 0; k < n; ++k) {
-    if (!removed[k] || drop[k] <= HeightMap::empty) continue;
-    const double excess = tip[k] - drop[k];
-    if (excess > options.scallop) {
-      result.unreached.area += h * h;
-      result.unreached.volume += excess * h * h;
-      result.unreached.max_depth = std::max(result.unreached.max_depth, excess);
-    } else if (material[k] > HeightMap::empty) {
-      result.thickest_cut = std::max(result.thickest_cut, material[k] - tip[k]);
-    }
-  }
-
-  // The stick-out that would let the holder reach everything (the other sections permitting).
-  const std::vector<ProfileSection> profile = tool_profile(tool);
-  const std::vector<double> holder_reach = disc_max(material, grid, profile.back().max_radius());
-  for (std::size_t k = 0; k < n; ++k)
-    if (removed[k] && drop[k] > HeightMap::empty && holder_reach[k] > HeightMap::empty)
-      result.unreached.stick_out_needed = std::max(result.unreached.stick_out_needed, holder_reach[k] - drop[k]);
-
-  result.visited.assign(n, 0);
-  PathWriter writer(result.path);
   const int row_nodes = std::max(1, static_cast<int>(std::floor(scallop_step_over(r, options.scallop) / h + 1e-9)));
   const int nx = grid.shape.nx, ny = grid.shape.ny;
   int previous_row = -1, previous_i = -1;
+  // From the end of the last run to the start of the next over the surface, when that is short:
+  // along the last run's row, then across the rows, node by node at the tip heights (a steep
+  // step as a staircase, as on a pass), over nodes of `walkable` only (every node there has a
+  // safe tip) that the neck may come to sideways.
+  const int max_walk = static_cast<int>(std::ceil(options.finishing_walk / h));
+  const auto walk_to = [&](int to_i, int to_j, int from_i, int from_j) {
+    if (from_j < 0 || to_j < from_j || to_j - from_j > row_nodes || std::abs(to_i - from_i) + to_j - from_j > max_walk)
+      return false;
+    std::vector<std::pair<int, int>> path;
+    for (int i = from_i; i != to_i;) path.emplace_back(i += to_i > from_i ? 1 : -1, from_j);
+    for (int jj = from_j + 1; jj <= to_j; ++jj) path.emplace_back(to_i, jj);
+    for (const auto& [i, jj] : path) {
+      const std::size_t k = grid.id(i, jj);
+      if (!c.walkable[k] || from_above(k)) return false;
+    }
+    int pi = from_i, pj = from_j;
+    for (const auto& [i, jj] : path) {
+      const double za = tip[grid.id(pi, pj)], zb = tip[grid.id(i, jj)];
+      if (std::abs(zb - za) > h) {
+        const bool down = zb < za;
+        writer.feed(Vec3(grid.x(down ? i : pi), grid.y(down ? jj : pj), std::max(za, zb)), cut.feed);
+      }
+      writer.feed(Vec3(grid.x(i), grid.y(jj), zb), cut.feed);
+      visited[grid.id(i, jj)] = 1;
+      pi = i;
+      pj = jj;
+    }
+    return true;
+  };
   bool forward = true;
   for (int j = 0; j < ny; j += row_nodes) {
     // Runs of the region along the row, walked in the row's direction.
@@ -158,23 +151,27 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
       std::vector<int> nodes;
       for (int i = from; i != to + step; i += step) {
         nodes.push_back(i);
-        result.visited[grid.id(i, j)] = 1;
+        visited[grid.id(i, j)] = 1;
       }
       std::vector<double> z(nodes.size());
       for (std::size_t q = 0; q < nodes.size(); ++q) z[q] = tip[grid.id(nodes[q], j)];
       const Vec3 start(grid.x(nodes.front()), grid.y(j), z.front());
       // Step over along the surface to the next row when it starts where the last one ended.
       bool adjacent = previous_row >= 0 && j - previous_row == row_nodes && std::abs(nodes.front() - previous_i) <= 1;
-      // (only over nodes the neck may come to sideways; else the link comes down from above)
-      for (int jj = previous_row + 1; adjacent && jj < j; ++jj) adjacent = !from_above(grid.id(previous_i, jj));
+      // (only over nodes of the region the neck may come to sideways; else the link comes down from above)
+      for (int jj = previous_row + 1; adjacent && jj < j; ++jj)
+        adjacent = region[grid.id(previous_i, jj)] && !from_above(grid.id(previous_i, jj));
       adjacent = adjacent && !from_above(grid.id(nodes.front(), j));
       if (adjacent) {
-        for (int jj = previous_row + 1; jj < j; ++jj)
+        for (int jj = previous_row + 1; jj < j; ++jj) {
           writer.feed(Vec3(grid.x(previous_i), grid.y(jj), tip[grid.id(previous_i, jj)]), cut.feed);
+          visited[grid.id(previous_i, jj)] = 1;
+        }
         writer.feed(start, cut.feed);
-      } else {
-        writer.link(start, clear, grid, options.link_clearance, safe_z, cut.plunge_feed,
-                    std::max(clear_at(material, grid, tool, start.x(), start.y()), zone_floor[grid.id(nodes.front(), j)]));
+      } else if (!walk_to(nodes.front(), j, previous_i, previous_row)) {
+        writer.link(start, c.clear, grid, options.link_clearance, c.safe_z, cut.plunge_feed,
+                    std::max(clear_at(c.material, grid, c.tool, start.x(), start.y()),
+                             c.zone_floor[grid.id(nodes.front(), j)]));
       }
       // A steep step between two nodes is taken as a staircase, at the higher node's height over
       // the lower one: a straight line across it would cut the corner of the envelope between
@@ -188,7 +185,7 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
           // From above: up where the tool stands (in its own column, then above it, where the
           // neck clears everything), across at a height no node between is above, and down.
           double over = neck_clear[grid.id(nodes[q], j)];
-          for (int c = last; c <= q; ++c) over = std::max(over, z[c]);
+          for (int b = last; b <= q; ++b) over = std::max(over, z[b]);
           const double x_last = grid.x(nodes[last]), x_q = grid.x(nodes[q]);
           writer.rapid(Vec3(x_last, grid.y(j), std::min(over, std::max(column_top, z[last]))));
           writer.feed(Vec3(x_last, grid.y(j), over), cut.feed);
@@ -197,6 +194,7 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
           const double bottom_band = z[q] + options.stock_allowance + r;
           if (over > bottom_band) writer.feed(Vec3(x_q, grid.y(j), bottom_band), cut.feed);
           writer.feed(Vec3(x_q, grid.y(j), z[q]), cut.plunge_feed);
+          visited[grid.id(nodes[q], j)] = 2;
           ++result.path.plunges;
           column_top = over;
           last = q;
@@ -217,7 +215,145 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
     }
     forward = !forward;
   }
+}
+
+// Lowers `material` under the flutes of a raster that went through the nodes `visited` at the
+// tip heights `tip` (at most `lift` above them: the passes' lines): at a node within the
+// cutter's radius of a visited one, down to the ball's surface there, where the material's top
+// lies within the flutes' length above the tip (the whole column is then in the cut; above the
+// flutes the height map cannot say what is left), or anywhere where the tool came down onto the
+// node from above.
+void lower_under_flutes(std::vector<double>& material, const std::vector<char>& visited, const std::vector<double>& tip,
+                        const StepGrid& grid, const ToolAssembly& tool, double lift) {
+  const double r = tool.radius(), h = grid.shape.spacing;
+  const bool ball = tool.kind == CutterKind::ball;
+  const int w = static_cast<int>(std::floor(r / h + 1e-9));
+  std::vector<double> below(static_cast<std::size_t>((2 * w + 1) * (2 * w + 1)), -1.0);  // the cutter's bottom above the tip, per offset (-1: outside)
+  // A node stands for the material within half a cell diagonal of it (the sections' checks take
+  // it so): it is lowered only where the cutter covers all of that, to the cutter's highest
+  // bottom over it.
+  const double half_diagonal = 0.5 * std::sqrt(2.0) * h;
+  for (int dj = -w; dj <= w; ++dj)
+    for (int di = -w; di <= w; ++di) {
+      const double d = std::sqrt(static_cast<double>(di * di + dj * dj)) * h + half_diagonal;
+      if (d > r) continue;
+      below[static_cast<std::size_t>((dj + w) * (2 * w + 1) + di + w)] = ball ? r - std::sqrt(std::max(0.0, r * r - d * d)) : 0.0;
+    }
+  const int nx = grid.shape.nx, ny = grid.shape.ny;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      const std::size_t p = grid.id(i, j);
+      if (!visited[p]) continue;
+      const double t = tip[p] + lift;
+      for (int dj = -w; dj <= w; ++dj) {
+        const int jj = j + dj;
+        if (jj < 0 || jj >= ny) continue;
+        for (int di = -w; di <= w; ++di) {
+          const int ii = i + di;
+          const double b = below[static_cast<std::size_t>((dj + w) * (2 * w + 1) + di + w)];
+          if (ii < 0 || ii >= nx || b < 0.0) continue;
+          double& m = material[grid.id(ii, jj)];
+          if (m > t + b && (m <= t + tool.flute_length || visited[p] == 2)) m = t + b;
+        }
+      }
+    }
+}
+
+}  // namespace
+
+FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<double>& material,
+                               const std::vector<char>& removed, const StepGrid& grid, const ToolAssembly& tool,
+                               const std::vector<double>& zone_floor, double safe_z, const ToolpathOptions& options) {
+  FinishingResult result;
+  result.path.operation = "finishing";
+  result.path.tool = tool.number;
+  const double r = tool.radius(), h = grid.shape.spacing;
+  const std::vector<double>& drop = maps.drop;
+  const std::vector<double> wide = sections_floor(material, grid, tool, tool.flute_length, r + 1e-9);
+  const std::size_t n = grid.size();
+  // The links' heights: on blocks of four nodes (links only need to pass above).
+  const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 4.0 * h);
+  std::vector<double> clear(n);
+  for (std::size_t k = 0; k < n; ++k) clear[k] = std::max(clear_sections[k], zone_floor[k]);
+  // Anything thicker than the allowance, such as stock the roughing could not reach or the
+  // terraces its levels leave on a steep wall, the neck must stay out of. Where the neck would
+  // meet material the flutes have not cut from above (a wall's allowance higher than the flutes
+  // are long, beside or ahead of the tip: the neck is barely thinner than the cutter, so it never
+  // follows the flutes sideways or upwards into it), the node is reached from above, the flutes
+  // first: up to the height at which the neck clears everything there, across, and down onto the
+  // node, the neck then following in the flutes' own column.
+  const std::vector<double>& target_near = maps.target_near;
+  const auto neck_maps = [&](const std::vector<double>& top, std::vector<double>& narrow, std::vector<double>& neck_clear) {
+    std::vector<double> beyond_allowance(n);
+    for (std::size_t k = 0; k < n; ++k)
+      beyond_allowance[k] = top[k] > target_near[k] + options.stock_allowance + h ? top[k] : HeightMap::empty;
+    narrow = sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
+    neck_clear = sections_floor(top, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
+  };
+  std::vector<double> narrow, neck_clear;
+  neck_maps(material, narrow, neck_clear);
+  std::vector<double> tip(n);
+  for (std::size_t k = 0; k < n; ++k) tip[k] = std::max({drop[k], wide[k], narrow[k], zone_floor[k]});
+  // The raster covers the exposed surface grown by the cutter's radius and the margin. Nodes
+  // where a held zone keeps the tool above the safe height are out of it: the links at the safe
+  // height could not reach them.
+  std::vector<char> region(n);
+  for (std::size_t k = 0; k < n; ++k)
+    region[k] = maps.in_reach[k] && drop[k] > HeightMap::empty && zone_floor[k] <= safe_z - options.link_clearance;
+
+  result.visited.assign(n, 0);
+  PathWriter writer(result.path);
+  std::vector<double> cut_material = material;
+  std::vector<char> visited(n);
+  raster_passes({grid, tool, material, neck_clear, clear, zone_floor, region, safe_z, options}, region, tip, writer, result,
+                visited);
+  // Rest rasters: the flutes of each raster cut the terraces and corners that kept the neck of
+  // the next nodes above the surface; another raster then goes over the nodes whose tip may now
+  // come lower (by more than the scallop), until none may.
+  for (int pass = 0; pass < options.finishing_rest_rasters; ++pass) {
+    lower_under_flutes(cut_material, visited, tip, grid, tool, options.simplify_tolerance);
+    for (std::size_t k = 0; k < n; ++k) result.visited[k] |= visited[k] ? 1 : 0;
+    neck_maps(cut_material, narrow, neck_clear);
+    std::vector<char> rest(n, 0);
+    std::size_t count = 0;
+    std::vector<double> lower = tip;
+    for (std::size_t k = 0; k < n; ++k) {
+      if (!region[k]) continue;
+      const double z = std::max({drop[k], wide[k], narrow[k], zone_floor[k]});
+      if (z < tip[k] - options.scallop) {
+        lower[k] = z;
+        rest[k] = 1;
+        ++count;
+      }
+    }
+    if (count == 0) break;
+    std::fill(visited.begin(), visited.end(), 0);
+    raster_passes({grid, tool, cut_material, neck_clear, clear, zone_floor, region, safe_z, options}, rest, lower, writer,
+                  result, visited);
+    tip = std::move(lower);
+  }
+  for (std::size_t k = 0; k < n; ++k) result.visited[k] |= visited[k] ? 1 : 0;
   writer.retract(safe_z);
+
+  // What the assembly cannot reach: where it stays above the cutter's envelope.
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!removed[k] || drop[k] <= HeightMap::empty) continue;
+    const double excess = tip[k] - drop[k];
+    if (excess > options.scallop) {
+      result.unreached.area += h * h;
+      result.unreached.volume += excess * h * h;
+      result.unreached.max_depth = std::max(result.unreached.max_depth, excess);
+    } else if (material[k] > HeightMap::empty) {
+      result.thickest_cut = std::max(result.thickest_cut, material[k] - tip[k]);
+    }
+  }
+  // The stick-out that would let the holder reach everything (the other sections permitting).
+  const std::vector<ProfileSection> profile = tool_profile(tool);
+  const std::vector<double> holder_reach = disc_max(material, grid, profile.back().max_radius());
+  for (std::size_t k = 0; k < n; ++k)
+    if (removed[k] && drop[k] > HeightMap::empty && holder_reach[k] > HeightMap::empty)
+      result.unreached.stick_out_needed = std::max(result.unreached.stick_out_needed, holder_reach[k] - drop[k]);
+
   result.tip = std::move(tip);
   return result;
 }

@@ -5,14 +5,15 @@
 #include "rotomill/errors.h"
 #include "rotomill/post.h"
 
+#include <algorithm>
 #include <array>
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
 #include <optional>
 #include <sstream>
+#include <string_view>
 
 namespace rotomill {
 namespace {
@@ -32,39 +33,47 @@ struct LineError {
   std::string what;
 };
 
-// The line without its comments: "( ... )" anywhere, and everything after ';'.
-std::string strip_comments(const std::string& line) {
-  std::string code;
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+bool is_digit(char c) { return c >= '0' && c <= '9'; }
+char upper(char c) { return c >= 'a' && c <= 'z' ? static_cast<char>(c - 'a' + 'A') : c; }
+bool is_letter(char c) { return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z'); }
+
+// The line without its comments: "( ... )" anywhere, and everything after ';'. A line with
+// neither is its own code (no copy); else the code is put together in `buffer`.
+std::string_view strip_comments(std::string_view line, std::string& buffer) {
+  if (line.find_first_of("(;") == std::string_view::npos) return line;
+  buffer.clear();
   for (std::size_t i = 0; i < line.size(); ++i) {
     if (line[i] == ';') break;
     if (line[i] == '(') {
       const auto close = line.find(')', i);
-      if (close == std::string::npos) throw LineError{"comment not closed"};
+      if (close == std::string_view::npos) throw LineError{"comment not closed"};
       i = close;
-      code += ' ';  // a comment separates words
+      buffer += ' ';  // a comment separates words
       continue;
     }
-    code += line[i];
+    buffer += line[i];
   }
-  return code;
+  return buffer;
 }
 
-double parse_number(const std::string& code, std::size_t& i, char letter) {
-  while (i < code.size() && std::isspace(static_cast<unsigned char>(code[i]))) ++i;
-  const std::size_t start = i;
+double parse_number(std::string_view code, std::size_t& i, char letter) {
+  while (i < code.size() && is_space(code[i])) ++i;
+  std::size_t start = i;
   if (i < code.size() && (code[i] == '+' || code[i] == '-')) ++i;
   bool digits = false;
-  while (i < code.size() && (std::isdigit(static_cast<unsigned char>(code[i])) || code[i] == '.')) {
+  while (i < code.size() && (is_digit(code[i]) || code[i] == '.')) {
     digits = digits || code[i] != '.';
     ++i;
   }
   if (!digits) throw LineError{std::string("no number after ") + letter};
-  std::string text = code.substr(start, i - start);
-  if (text[0] == '+') text.erase(0, 1);
+  if (code[start] == '+') ++start;  // from_chars takes no plus sign
   double value = 0.0;
-  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || end != text.data() + text.size()) {
-    throw LineError{std::string("bad number '") + text + "' after " + letter};
+  const char* first = code.data() + start;
+  const char* last = code.data() + i;
+  const auto [end, ec] = std::from_chars(first, last, value);
+  if (ec != std::errc() || end != last) {
+    throw LineError{std::string("bad number '") + std::string(first, last) + "' after " + letter};
   }
   return value;
 }
@@ -74,16 +83,21 @@ void set_once(std::optional<double>& slot, double value, char letter) {
   slot = value;
 }
 
-Block parse_block(const std::string& code, char rotary) {
-  Block b;
+// Parses one line's code into `b` (reused from line to line: its lists keep their storage).
+void parse_block(std::string_view code, char rotary, Block& b) {
+  b.g.clear();
+  b.m.clear();
+  b.xyz = {};
+  b.a = b.f = b.s = b.t = b.p = b.h = std::nullopt;
+  b.unsupported.reset();
   std::size_t i = 0;
   while (i < code.size()) {
-    const char c = static_cast<char>(std::toupper(static_cast<unsigned char>(code[i])));
-    if (std::isspace(static_cast<unsigned char>(c))) {
+    const char c = upper(code[i]);
+    if (is_space(c)) {
       ++i;
       continue;
     }
-    if (!std::isalpha(static_cast<unsigned char>(c))) throw LineError{std::string("unexpected '") + code[i] + "'"};
+    if (!is_letter(c)) throw LineError{std::string("unexpected '") + code[i] + "'"};
     ++i;
     const double v = parse_number(code, i, c);
     if (c == rotary) {
@@ -106,7 +120,6 @@ Block parse_block(const std::string& code, char rotary) {
         break;
     }
   }
-  return b;
 }
 
 // A G or M number in tenths (G91.1 -> 911); -1 when it is not a whole number of tenths.
@@ -283,21 +296,30 @@ void fill_unknown(GcodeProgramRead& read) {
 }  // namespace
 
 GcodeProgramRead parse_gcode(const std::string& text, const std::string& name, char rotary_letter) {
-  const char rotary = static_cast<char>(std::toupper(static_cast<unsigned char>(rotary_letter)));
+  const char rotary = upper(rotary_letter);
   GcodeProgramRead read;
+  // nearly every line of a program is a move
+  read.moves.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')) + 1);
   ReaderState st;
-  std::istringstream in(text);
-  std::string line;
+  Block block;
+  std::string buffer;
   int number = 0;
-  while (std::getline(in, line)) {
+  const std::string_view all(text);
+  std::size_t at = 0;
+  while (at < all.size()) {
+    std::size_t end = all.find('\n', at);
+    if (end == std::string_view::npos) end = all.size();
+    std::string_view line = all.substr(at, end - at);
+    at = end + 1;
     ++number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
     try {
-      const std::string code = strip_comments(line);
+      const std::string_view code = strip_comments(line, buffer);
       const auto first = code.find_first_not_of(" \t");
-      if (first == std::string::npos) continue;
-      if (code[first] == '%' && code.find_first_not_of(" \t", first + 1) == std::string::npos) continue;
-      if (!execute(parse_block(code, rotary), number, st, read)) break;
+      if (first == std::string_view::npos) continue;
+      if (code[first] == '%' && code.find_first_not_of(" \t", first + 1) == std::string_view::npos) continue;
+      parse_block(code, rotary, block);
+      if (!execute(block, number, st, read)) break;
     } catch (const LineError& e) {
       throw InputError(name + ":" + std::to_string(number) + ": " + e.what);
     }
@@ -313,10 +335,16 @@ GcodeProgramRead parse_gcode(const std::string& text, const std::string& name, c
 GcodeProgramRead read_gcode(const std::filesystem::path& file, char rotary_letter) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw IoError("cannot read " + file.string());
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw IoError("cannot read " + file.string());
-  return parse_gcode(text.str(), file.string(), rotary_letter);
+  std::string text;
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(file, ec);
+  if (!ec) {
+    text.resize(static_cast<std::size_t>(size));
+    in.read(text.data(), static_cast<std::streamsize>(text.size()));
+    text.resize(static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad() || ec) throw IoError("cannot read " + file.string());
+  return parse_gcode(text, file.string(), rotary_letter);
 }
 
 }  // namespace rotomill

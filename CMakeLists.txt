@@ -12,6 +12,22 @@ endif()
 
 option(ROTOMILL_BUILD_TESTS "Build the unit and regression tests" ON)
 option(ROTOMILL_BUILD_BENCH "Build the benchmark programs" ON)
+# Sanitized builds (scripts/sanitize.sh): the library and a subset of the unit suite with
+# AddressSanitizer and UndefinedBehaviorSanitizer (ctest label "sanitize"); with ROTOMILL_FUZZ
+# (clang only) also the libFuzzer targets of tests/fuzz.
+option(ROTOMILL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(ROTOMILL_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; implies ROTOMILL_SANITIZE)" OFF)
+if(ROTOMILL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "ROTOMILL_FUZZ needs clang++ (libFuzzer)")
+  endif()
+  set(ROTOMILL_SANITIZE ON)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(ROTOMILL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # All dependencies are found here, in one place (Debian 12 packages, see README).
 # CGAL first: it puts its own Find modules on CMAKE_MODULE_PATH, so the others use CONFIG.
@@ -27,6 +43,13 @@ pkg_check_modules(MAXFLOW REQUIRED IMPORTED_TARGET maxflow)
 # module asks for Boost components we do not use).
 find_library(OPENVDB_LIBRARY openvdb REQUIRED)
 find_path(OPENVDB_INCLUDE_DIR openvdb/openvdb.h REQUIRED)
+# lib3mf (3MF input): its pkg-config file asks for libzip's development files as well, which the
+# shared library (linked against libzip itself) does not need.
+find_library(LIB3MF_LIBRARY 3MF REQUIRED)
+find_path(LIB3MF_INCLUDE_DIR Model/COM/NMR_DLLInterfaces.h PATH_SUFFIXES lib3mf REQUIRED)
+add_library(lib3mf::lib3mf INTERFACE IMPORTED)
+target_link_libraries(lib3mf::lib3mf INTERFACE ${LIB3MF_LIBRARY})
+target_include_directories(lib3mf::lib3mf INTERFACE ${LIB3MF_INCLUDE_DIR})
 add_library(OpenVDB::openvdb INTERFACE IMPORTED)
 target_link_libraries(OpenVDB::openvdb INTERFACE ${OPENVDB_LIBRARY} TBB::tbb)
 target_include_directories(OpenVDB::openvdb INTERFACE ${OPENVDB_INCLUDE_DIR})

@@ -82,7 +82,7 @@ void load_program_files(const ProgramFiles& files, PlanOptions& o) {
 
 void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::string& output, bool& quiet,
                       double& model_length, bool& no_scale) {
-  plan.add_option("mesh", input, "Input mesh (OBJ, STL, PLY, OFF)")->required();
+  plan.add_option("mesh", input, "Input mesh (OBJ, STL, PLY, OFF, 3MF)")->required();
   plan.add_option("-o,--output", output, "Output directory (created if missing)")->required();
   plan.add_flag("-q,--quiet", quiet, "No progress output on stderr");
   plan.add_flag("--repair", o.validation.repair, "Fill holes and fix orientation of open or inconsistent meshes");

@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libbenchmark-dev
   linuxcnc-uspace  # /usr/bin/rs274, LinuxCNC's standalone G-code interpreter: post_test reads the programs with it
   libjs-three libmeshoptimizer-dev zlib1g-dev  # the report: three.js bundled into report.html, display meshes, PNG
+  lib3mf-dev  # 3MF input
   libopenvdb-dev  # --repair: the outer envelope of self-intersecting or overlapping inputs
   chromium  # report_test opens report.html in headless Chromium
 )

@@ -3,6 +3,7 @@
 add_library(rotomill
   io/read_mesh.cpp
   io/read_ply.cpp
+  io/read_3mf.cpp
   io/write_mesh.cpp
   io/atomic_file.cpp
   mesh/geometry.cpp
@@ -84,6 +85,6 @@ target_include_directories(rotomill PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_include_directories(rotomill PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotomill
   PUBLIC Eigen3::Eigen
-  PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW nlohmann_json::nlohmann_json OpenVDB::openvdb)
+  PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW lib3mf::lib3mf nlohmann_json::nlohmann_json OpenVDB::openvdb)
 target_compile_options(rotomill PRIVATE -Wall -Wextra -Wpedantic)
 include(${CMAKE_CURRENT_SOURCE_DIR}/report/report.cmake)

@@ -25,6 +25,8 @@ function(rotomill_add_test name)
 endfunction()
 
 rotomill_add_test(io_test)
+# 3MF test packages are made with lib3mf's own writer.
+target_link_libraries(io_test PRIVATE lib3mf::lib3mf)
 rotomill_add_test(mesh_test)
 rotomill_add_test(prefilter_test)
 rotomill_add_test(visibility_test)

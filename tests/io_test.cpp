@@ -8,6 +8,7 @@
 #include "support/shapes.h"
 
 #include <gtest/gtest.h>
+#include <Model/COM/NMR_DLLInterfaces.h>
 
 #include <Eigen/Geometry>
 
@@ -372,6 +373,96 @@ TEST(IoReadOff, PlainAndColouredVariants) {
   Mesh coloured = read_mesh(dir / "coloured");
   EXPECT_EQ(coloured.faces, faces);
   EXPECT_EQ(coloured.vertices, plain.vertices);
+}
+
+// A 3MF package made with lib3mf's own writer (the library slicers and CAD programs use): a box
+// as a mesh object, a components object holding it twice (as it is, and turned a quarter about
+// Z and moved +20 along X), built once moved +5 along Z.
+void write_3mf_of_two_boxes(const fs::path& path, const Mesh& box) {
+  using namespace NMR;
+  const auto ok = [](LIB3MFRESULT r) { ASSERT_EQ(r, 0); };
+  PLib3MFModel* model = nullptr;
+  ok(lib3mf_createmodel(&model));
+  PLib3MFModelMeshObject* mesh = nullptr;
+  ok(lib3mf_model_addmeshobject(model, &mesh));
+  std::vector<MODELMESHVERTEX> vertices(box.vertices.size());
+  for (std::size_t v = 0; v < vertices.size(); ++v)
+    for (int k = 0; k < 3; ++k) vertices[v].m_fPosition[k] = static_cast<float>(box.vertices[v][k]);
+  std::vector<MODELMESHTRIANGLE> triangles(box.faces.size());
+  for (std::size_t f = 0; f < triangles.size(); ++f)
+    for (int k = 0; k < 3; ++k) triangles[f].m_nIndices[k] = static_cast<DWORD>(box.faces[f][k]);
+  ok(lib3mf_meshobject_setgeometry(mesh, vertices.data(), static_cast<DWORD>(vertices.size()), triangles.data(),
+                                   static_cast<DWORD>(triangles.size())));
+  PLib3MFModelComponentsObject* both = nullptr;
+  ok(lib3mf_model_addcomponentsobject(model, &both));
+  PLib3MFModelComponent* first = nullptr;
+  PLib3MFModelComponent* second = nullptr;
+  ok(lib3mf_componentsobject_addcomponent(both, mesh, nullptr, &first));
+  MODELTRANSFORM turn{};  // rows of (rotation | translation): x' = -y + 20, y' = x, z' = z
+  turn.m_fFields[0][1] = -1.0f;
+  turn.m_fFields[0][3] = 20.0f;
+  turn.m_fFields[1][0] = 1.0f;
+  turn.m_fFields[2][2] = 1.0f;
+  ok(lib3mf_componentsobject_addcomponent(both, mesh, &turn, &second));
+  MODELTRANSFORM up{};
+  for (int k = 0; k < 3; ++k) up.m_fFields[k][k] = 1.0f;
+  up.m_fFields[2][3] = 5.0f;
+  PLib3MFModelBuildItem* item = nullptr;
+  ok(lib3mf_model_addbuilditem(model, both, &up, &item));
+  PLib3MFModelWriter* writer = nullptr;
+  ok(lib3mf_model_querywriter(model, "3mf", &writer));
+  ok(lib3mf_writer_writetofileutf8(writer, path.string().c_str()));
+  for (PLib3MFBase* p : {writer, item, first, second, both, mesh, model}) lib3mf_release(p);
+}
+
+TEST(IoRead3mf, TheBuildThroughComponentAndItemTransforms) {
+  const fs::path dir = fresh_temp_dir("io_3mf");
+  const Mesh box = test::make_box(Vec3(0, 0, 0), Vec3(4, 2, 1));
+  write_3mf_of_two_boxes(dir / "two.3mf", box);
+  std::vector<std::string> warnings;
+  const Mesh read = read_mesh(dir / "two.3mf", &warnings);
+  EXPECT_TRUE(warnings.empty());
+  ASSERT_EQ(read.num_vertices(), 2 * box.num_vertices());
+  ASSERT_EQ(read.num_faces(), 2 * box.num_faces());
+  // The first box only moved up; the second turned (x, y) -> (20 - y, x), then moved up.
+  for (int v = 0; v < box.num_vertices(); ++v) {
+    const Vec3& p = box.vertices[v];
+    EXPECT_TRUE(read.vertices[v].isApprox(p + Vec3(0, 0, 5), 1e-12)) << v;
+    EXPECT_TRUE(read.vertices[box.num_vertices() + v].isApprox(Vec3(20 - p.y(), p.x(), p.z() + 5), 1e-12)) << v;
+  }
+  // Two closed, outward shells of the box's volume each (a turn keeps the orientation).
+  EXPECT_NEAR(signed_volume(read), 2 * 8.0, 1e-9);
+  // Named for what it is not: read by its contents, with a note.
+  fs::copy_file(dir / "two.3mf", dir / "two.stl");
+  const Mesh again = read_mesh(dir / "two.stl", &warnings);
+  EXPECT_EQ(again.num_faces(), read.num_faces());
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("read as 3MF"), std::string::npos) << warnings[0];
+}
+
+TEST(IoRead3mf, BrokenPackagesAreInputErrorsNamingTheFile) {
+  const fs::path dir = fresh_temp_dir("io_3mf_bad");
+  const auto message = [](const fs::path& path) {
+    try {
+      (void)read_mesh(path);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  write_3mf_of_two_boxes(dir / "good.3mf", test::make_box(Vec3(0, 0, 0), Vec3(1, 1, 1)));
+  const std::string good = read_bytes(dir / "good.3mf");
+  write_bytes(dir / "half.3mf", good.substr(0, good.size() / 2));
+  std::string flipped = good;
+  for (std::size_t k = 40; k < flipped.size(); k += 7) flipped[k] = static_cast<char>(flipped[k] ^ 0x5A);
+  write_bytes(dir / "flipped.3mf", flipped);
+  write_bytes(dir / "text.3mf", "solid nothing\nendsolid\n");
+  for (const char* name : {"half.3mf", "flipped.3mf"}) {
+    const std::string m = message(dir / name);
+    EXPECT_NE(m.find((dir / name).string()), std::string::npos) << m;
+    EXPECT_NE(m.find("3MF"), std::string::npos) << m;
+  }
+  EXPECT_NE(message(dir / "text.3mf").find("not a 3MF file"), std::string::npos);
 }
 
 TEST(IoReadErrors, MissingFileIsIoError) {

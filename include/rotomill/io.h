@@ -11,7 +11,8 @@
 
 namespace rotomill {
 
-// Reads OBJ, STL (ASCII or binary), PLY (ASCII or binary little/big endian) or OFF, chosen by the
+// Reads OBJ, STL (ASCII or binary), PLY (ASCII or binary little/big endian), OFF or 3MF (the
+// build: every build item's meshes through their transforms, in the file's units), chosen by the
 // file's contents (the extension only decides between what the bytes leave open, and may be
 // missing). Polygons are fan-triangulated; STL triangle soups and any exactly coincident vertices
 // are welded. No validation beyond parsing (see mesh.h). When the contents are of another format

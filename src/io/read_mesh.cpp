@@ -1,5 +1,5 @@
-// RotoMill stage "io": mesh readers (OBJ, STL, OFF here; PLY in read_ply.cpp) parsing an
-// in-memory copy of the file.
+// RotoMill stage "io": mesh readers (OBJ, STL, OFF here; PLY in read_ply.cpp, 3MF in
+// read_3mf.cpp) parsing an in-memory copy of the file.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "io/text_parsing.h"
 
@@ -205,7 +205,7 @@ Mesh parse_off(std::string_view text, const std::string& path) {
 
 // ---- Format detection ----------------------------------------------------------------------
 
-enum class Format { binary_stl, ascii_stl, ply, off, obj };
+enum class Format { binary_stl, ascii_stl, ply, off, obj, three_mf };
 
 // Some Windows tools start text files with a UTF-8 byte order mark; it is not part of the data.
 std::string_view strip_bom(std::string_view data) {
@@ -247,6 +247,9 @@ Format detect_format(std::string_view data, const fs::path& path, const std::str
     return Format::binary_stl;
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
+  // A ZIP package's local file header: 3MF (the only packaged format read).
+  if (data.starts_with(std::string_view("PK\x03\x04", 4))) return Format::three_mf;
+  if (ext == ".3mf") fail(name, "not a 3MF file (not a ZIP package)");
   const std::string_view text = strip_bom(data);
   TextCursor c(text, name);
   c.skip_space(true);
@@ -262,7 +265,7 @@ Format detect_format(std::string_view data, const fs::path& path, const std::str
     if (has_nul(data)) fail(name, "binary data in an OBJ file");
     return Format::obj;
   }
-  fail(name, "unrecognised mesh format (expected OBJ, STL, PLY or OFF)");
+  fail(name, "unrecognised mesh format (expected OBJ, STL, PLY, OFF or 3MF)");
 }
 
 }  // namespace
@@ -277,9 +280,14 @@ Mesh read_mesh(const fs::path& path, std::vector<std::string>* warnings) {
     std::string ext = path.extension().string();
     std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char ch) { return std::tolower(ch); });
     const bool stl = format == Format::binary_stl || format == Format::ascii_stl;
-    const char* what = stl ? "STL" : format == Format::ply ? "PLY" : format == Format::off ? "OFF" : "OBJ";
+    const char* what = stl                        ? "STL"
+                       : format == Format::ply      ? "PLY"
+                       : format == Format::off      ? "OFF"
+                       : format == Format::three_mf ? "3MF"
+                                                    : "OBJ";
     const bool agrees = (stl && ext == ".stl") || (format == Format::ply && ext == ".ply") ||
-                        (format == Format::off && ext == ".off") || (format == Format::obj && ext == ".obj");
+                        (format == Format::off && ext == ".off") || (format == Format::obj && ext == ".obj") ||
+                        (format == Format::three_mf && ext == ".3mf");
     if (!agrees)
       warnings->push_back(name + ": read as " + what + " (its contents), " +
                           (ext.empty() ? std::string("the name has no extension") : "not as its extension " + ext + " says"));
@@ -290,6 +298,7 @@ Mesh read_mesh(const fs::path& path, std::vector<std::string>* warnings) {
     case Format::ply: return finish(parse_ply(text, name, {}).mesh, name);
     case Format::off: return finish(parse_off(text, name), name);
     case Format::obj: return finish(parse_obj(text, name), name);
+    case Format::three_mf: return finish(parse_3mf(data, name), name);
   }
   fail(name, "unrecognised mesh format");
 }

@@ -186,5 +186,7 @@ struct PlyResult {
 // name a scalar face (int) or vertex (any numeric type) property to return.
 PlyResult parse_ply(std::string_view data, const std::string& path, const std::string& wanted_face_property,
                     const std::string& wanted_vertex_property = {});
+// The build of a 3MF package (read_3mf.cpp): every build item's meshes through their transforms.
+Mesh parse_3mf(std::string_view data, const std::string& name);
 
 }  // namespace rotomill::io_detail

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The rotomill command-line program. Maps every outcome to an exit code (errors.h) and never lets
 // an exception escape.
+#include "interrupt.h"
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
 #include "rotomill/machine.h"
@@ -333,12 +334,16 @@ int run(int argc, char** argv) {
   // The output directory must take files: found now, not after the planning. Directories made
   // for it are taken away again if the plan fails.
   const std::vector<std::filesystem::path> made = prepare_output_directory(output_dir);
+  cli::remove_on_interrupt(made);
   Progress progress(quiet);
   PlanResult result;
   try {
     result = run_plan(input_path, options, progress);
     progress.stage("write");
+    const OutputBatch batch;  // the plan's files, and no report of an older plan beside them
     write_plan(result, options, output_dir);
+    std::filesystem::remove(output_dir / "report.html", ec);
+    std::filesystem::remove_all(output_dir / "images", ec);
     progress.finish_stage();
   } catch (...) {
     for (auto dir = made.rbegin(); dir != made.rend(); ++dir) std::filesystem::remove(*dir, ec);  // only if still empty
@@ -366,20 +371,15 @@ int run(int argc, char** argv) {
     const int code = run_verify(after);
     if (code != 0) return code;
   }
-  if (!no_report) {
-    write_plan_report(output_dir, quiet);
-  } else {
-    // A report left by an earlier plan in this directory would not match the new plan.json.
-    std::error_code ec;
-    std::filesystem::remove(output_dir / "report.html", ec);
-    std::filesystem::remove_all(output_dir / "images", ec);
-  }
+  // (a report left by an earlier plan in this directory went with the writing of the new plan)
+  if (!no_report) write_plan_report(output_dir, quiet);
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+  rotomill::cli::install_interrupt_handlers();
   try {
     return run(argc, argv);
   } catch (const rotomill::Error& e) {

@@ -131,6 +131,37 @@ TEST(Cli, ModelThatCannotFitGivesExitCode4WithTheLargestLength) {
   EXPECT_FALSE(fs::exists(dir / "out" / "plan.json"));
 }
 
+// Ctrl-C or SIGTERM while planning: exit 128 + the signal, the output directories this run made
+// taken away again, an existing directory's earlier plan left as it was.
+TEST(Cli, AnInterruptLeavesNoPartialOutput) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-interrupt");
+  const std::string plan = std::string(ROTOMILL_CLI_PATH) + " plan " + rotomill::test::bundled_kitten().string() + " -q";
+  const auto interrupted = [&](const fs::path& out, const char* signal, const std::string& extra) {
+    // the plan in the background, the signal a second into its work, then its exit status
+    const std::string script = "{ " + plan + extra + " -o " + out.string() + " & pid=$!; sleep 1; kill -" + signal +
+                               " $pid; wait $pid; echo $? > " + (dir / "status").string() + "; }";
+    (void)rotomill::test::run_command(script, dir / "stderr.txt");
+    return std::stoi(rotomill::test::read_text(dir / "status"));
+  };
+  EXPECT_EQ(interrupted(dir / "new" / "deeper", "INT", ""), 130);
+  EXPECT_FALSE(fs::exists(dir / "new"));
+  EXPECT_NE(rotomill::test::read_text(dir / "stderr.txt").find("interrupted"), std::string::npos);
+
+  ASSERT_EQ(run_cli("plan " + rotomill::test::bundled_kitten().string() + quick() + " --no-report -o " + (dir / "old").string(), dir)
+                .exit_code,
+            0);
+  const std::string before = rotomill::test::read_text(dir / "old" / "plan.json");
+  std::vector<std::string> files_before;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "old")) files_before.push_back(e.path().string());
+  EXPECT_EQ(interrupted(dir / "old", "TERM", " --stock-diameter 80"), 143);
+  EXPECT_EQ(rotomill::test::read_text(dir / "old" / "plan.json"), before);
+  std::vector<std::string> files_after;
+  for (const auto& e : fs::recursive_directory_iterator(dir / "old")) files_after.push_back(e.path().string());
+  std::sort(files_before.begin(), files_before.end());
+  std::sort(files_after.begin(), files_after.end());
+  EXPECT_EQ(files_after, files_before);  // no temporary left either
+}
+
 TEST(Cli, NeverOverwritesTheInput) {
   const fs::path dir = rotomill::test::fresh_temp_dir("cli-protect");
   fs::create_directories(dir / "out");

@@ -658,6 +658,27 @@ TEST(IoReadKitten, BundledModelReads) {
     for (int idx : f) ASSERT_TRUE(idx >= 0 && idx < kitten.num_vertices());
 }
 
+int stops_called = 0;
+void count_stop() { ++stops_called; }
+
+TEST(IoOutputBatch, AnInterruptDuringOutputsWaitsForTheLastBatch) {
+  on_deferred_interrupt(count_stop);
+  EXPECT_FALSE(writing_outputs());
+  {
+    const OutputBatch outer;
+    EXPECT_TRUE(writing_outputs());
+    {
+      const OutputBatch inner;
+      defer_interrupt();  // what the CLI's handler does when a signal comes now
+    }
+    EXPECT_EQ(stops_called, 0);  // the outer batch is still being written
+    EXPECT_TRUE(writing_outputs());
+  }
+  EXPECT_EQ(stops_called, 1);
+  EXPECT_FALSE(writing_outputs());
+  on_deferred_interrupt(nullptr);
+}
+
 TEST(IoAtomicWrite, ReplacesTheTargetAndLeavesNoTemporaryFiles) {
   const fs::path dir = fresh_temp_dir("io_atomic_ok");
   write_file_atomically(dir / "out.txt", [](std::ostream& os) { os << "first"; });

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace rotomill {
@@ -20,6 +21,10 @@ namespace rotomill {
 // Throws IoError when the file cannot be opened, InputError (naming the file) when it is empty,
 // truncated, unparsable, has out-of-range indices or non-finite coordinates.
 [[nodiscard]] Mesh read_mesh(const std::filesystem::path& path, std::vector<std::string>* warnings = nullptr);
+// The same on bytes already in memory; `name` is the file they stand for (its extension plays the
+// part the path's plays above, and messages name it). Throws InputError.
+[[nodiscard]] Mesh parse_mesh(std::string_view bytes, const std::filesystem::path& name,
+                              std::vector<std::string>* warnings = nullptr);
 
 // A named per-face integer property written into PLY files (one value per face).
 struct FaceIntProperty {
@@ -59,6 +64,22 @@ void write_file_atomically(const std::filesystem::path& path,
 // partial directory nor the temporary is left.
 void write_directory_atomically(const std::filesystem::path& path,
                                 const std::function<void(const std::filesystem::path&)>& fill);
+
+// Outputs that belong together (a plan's files, verify's, a report): an OutputBatch lives while
+// they are written. A program that stops on an interrupt (the CLI on Ctrl-C or SIGTERM) asks
+// writing_outputs() from its signal handler: when a batch is being written it calls
+// defer_interrupt() instead, and the last batch to end calls the function given to
+// on_deferred_interrupt(), so that the outputs are all in place, old or new, never half.
+class OutputBatch {
+ public:
+  OutputBatch();
+  ~OutputBatch();
+  OutputBatch(const OutputBatch&) = delete;
+  OutputBatch& operator=(const OutputBatch&) = delete;
+};
+[[nodiscard]] bool writing_outputs() noexcept;  // async-signal-safe
+void defer_interrupt() noexcept;                // async-signal-safe
+void on_deferred_interrupt(void (*stop)());
 
 // Registers an input file that no writer may overwrite (the CLI registers its inputs).
 void protect_input_file(const std::filesystem::path& path);

@@ -75,6 +75,27 @@ class TempFileGuard {
 
 }  // namespace
 
+namespace {
+
+// Lock-free atomics: read and written from a signal handler as well.
+std::atomic<int> batches_open{0};
+std::atomic<bool> interrupt_deferred{false};
+std::atomic<void (*)()> deferred_stop{nullptr};
+static_assert(std::atomic<int>::is_always_lock_free && std::atomic<bool>::is_always_lock_free);
+
+}  // namespace
+
+OutputBatch::OutputBatch() { batches_open.fetch_add(1); }
+
+OutputBatch::~OutputBatch() {
+  if (batches_open.fetch_sub(1) == 1 && interrupt_deferred.load())
+    if (void (*stop)() = deferred_stop.load()) stop();
+}
+
+bool writing_outputs() noexcept { return batches_open.load() > 0; }
+void defer_interrupt() noexcept { interrupt_deferred.store(true); }
+void on_deferred_interrupt(void (*stop)()) { deferred_stop.store(stop); }
+
 void protect_input_file(const fs::path& path) {
   std::error_code ec;
   ProtectedInput input{fs::absolute(path, ec), canonical_or_absolute(path)};

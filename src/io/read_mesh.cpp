@@ -271,8 +271,11 @@ Format detect_format(std::string_view data, const fs::path& path, const std::str
 }  // namespace
 
 Mesh read_mesh(const fs::path& path, std::vector<std::string>* warnings) {
+  return parse_mesh(read_whole_file(path), path, warnings);
+}
+
+Mesh parse_mesh(std::string_view data, const fs::path& path, std::vector<std::string>* warnings) {
   const std::string name = path.string();
-  const std::string data = read_whole_file(path);
   if (data.empty()) fail(name, "empty file");
   const std::string_view text = strip_bom(data);
   const Format format = detect_format(data, path, name);

@@ -83,7 +83,8 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
 
 // Refuses every member of `object` that is not in `known`, suggesting the closest known name.
 void reject_unknown(const json& object, const Place& place, const std::vector<std::string>& known) {
-  for (const auto& [key, value] : object.items()) {
+  for (const auto& item : object.items()) {
+    const std::string& key = item.key();
     if (std::find(known.begin(), known.end(), key) != known.end()) continue;
     std::string message = place.file + ": unknown field '" + place.at(key) + "'";
     const auto closest = std::min_element(known.begin(), known.end(), [&](const std::string& a, const std::string& b) {

@@ -391,6 +391,7 @@ Rgb chart_color(const Chart& chart, int side_index) {
 }  // namespace
 
 void write_plan(const PlanResult& result, const PlanOptions& options, const std::filesystem::path& directory) {
+  const OutputBatch batch;  // an interrupt waits until every file of the plan is in place
   std::error_code ec;
   std::filesystem::create_directories(directory, ec);
   if (ec) throw IoError(directory.string() + ": cannot create output directory: " + ec.message());

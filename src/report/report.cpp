@@ -22,6 +22,7 @@ ReportSummary write_report(const std::filesystem::path& dir, const ReportOptions
                      std::to_string(options.image_height) + " or supersampling " + std::to_string(options.supersampling) +
                      " out of range");
   const report_internal::ReportPlan plan = report_internal::read_report_plan(dir, options);
+  const OutputBatch batch;  // an interrupt waits until the pictures and the page are in place
   ReportSummary summary;
   summary.notes = plan.notes;
   std::vector<std::string> names;

@@ -389,6 +389,7 @@ GcodeVerifySummary verify_gcode(const fs::path& dir, const GcodeVerifyOptions& o
   j["programs"] = programs;
   j["collisions"] = {{"positions", summary.collisions()}, {"zone_entries", summary.zone_entries()}};
   j["problems"] = summary.problems;
+  const OutputBatch batch;  // an interrupt waits until every file is in place
   write_stl(dir / "simulated_gcode.stl", surface);
   write_deviation_ply(dir / "verify_gcode_deviation.ply", model, dev.vertex_deviation, options.deviation.tolerance);
   const std::string text = j.dump(2) + "\n";

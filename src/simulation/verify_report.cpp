@@ -250,6 +250,7 @@ VerifySummary verify_plan(const fs::path& dir, const VerifyOptions& options, Pro
   }
   times["total"] = total;
   j["timings_s"] = times;
+  const OutputBatch batch;  // an interrupt waits until every file is in place
   write_stl(dir / "simulated.stl", surface);
   write_deviation_ply(dir / "verify_deviation.ply", model, dev.vertex_deviation, options.deviation.tolerance);
   const std::string text = j.dump(2) + "\n";

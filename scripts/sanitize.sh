@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Builds the library and the modules' unit tests with AddressSanitizer and
+# UndefinedBehaviorSanitizer (clang, the same tree as the fuzzers: build-san/) and runs them
+# (ctest label "sanitize"). Any report fails the run: UBSan stops at the first finding, ASan at
+# the first bad access or leak.
+# Usage: scripts/sanitize.sh [ctest arguments...]
+# SPDX-License-Identifier: GPL-3.0-or-later
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=${SAN_BUILD:-build-san}
+JOBS=${JOBS:-2}
+cmake -S . -B "$BUILD" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DROTOMILL_FUZZ=ON -DROTOMILL_BUILD_BENCH=OFF \
+  > "$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log"; exit 1; }
+cmake --build "$BUILD" -j "$JOBS"
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+cd "$BUILD" && ctest -L sanitize --output-on-failure -j "$JOBS" --timeout 1500 "$@"

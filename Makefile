@@ -6,7 +6,7 @@ BUILD ?= build
 JOBS ?= 2
 CTEST_TIMEOUT ?= 1500
 
-.PHONY: all setup build demo test test-regression clean
+.PHONY: all setup build demo test test-sanitize test-regression clean
 
 all: build
 
@@ -20,10 +20,15 @@ build: setup
 demo: build
 	$(BUILD)/app/rotomill plan data/kitten.obj -o out/demo
 
-# The default suite (label "unit"), then the long real-model regression (label "regression").
+# The default suite (label "unit"), then the long real-model regression (label "regression"),
+# then the modules' tests built with AddressSanitizer and UndefinedBehaviorSanitizer.
 test: build
 	cd $(BUILD) && ctest -L unit --output-on-failure -j $(JOBS) --timeout $(CTEST_TIMEOUT)
 	cd $(BUILD) && ctest -L regression --output-on-failure --timeout $(CTEST_TIMEOUT)
+	JOBS=$(JOBS) scripts/sanitize.sh
+
+test-sanitize: setup
+	JOBS=$(JOBS) scripts/sanitize.sh
 
 clean:
-	rm -rf $(BUILD) $(BUILD).configure.log out
+	rm -rf $(BUILD) $(BUILD).configure.log build-san build-san.configure.log out

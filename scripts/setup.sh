@@ -15,6 +15,7 @@ packages=(
   lib3mf-dev  # 3MF input
   libopenvdb-dev  # --repair: the outer envelope of self-intersecting or overlapping inputs
   chromium  # report_test opens report.html in headless Chromium
+  clang libclang-rt-14-dev  # scripts/sanitize.sh and scripts/fuzz.sh: ASan, UBSan, libFuzzer
 )
 
 missing=()

@@ -500,3 +500,30 @@ TEST(Cli, SelfIntersectingInputsAreNamedAndRepairedToTheirOuterEnvelope) {
     EXPECT_LT(within, 0.5) << plan["warnings"].dump();
   }
 }
+
+// Self-crossing solids of the kinds scans and sculpts bring, planned all the way to programs
+// with --repair: two overlapping spheres, and a torus with a stretch of its ring pushed in
+// through the opposite side. Never an internal error.
+TEST(Cli, SelfCrossingSolidsPlanToProgramsWithRepair) {
+  using nlohmann::json;
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-self-crossing");
+  write_obj(dir / "spheres.obj", concatenated(rotomill::test::make_sphere(Vec3(-4, 0, 0), 10.0, 32, 16),
+                                              rotomill::test::make_sphere(Vec3(6, 1, 2), 8.0, 32, 16)));
+  Mesh torus = rotomill::test::make_torus(15.0, 5.0, 48, 16);
+  for (Vec3& p : torus.vertices)
+    if (p.x() > 12.0 && std::abs(p.y()) < 4.0) p.x() -= 26.0;  // through the hole into the far side of the ring
+  write_obj(dir / "torus.obj", torus);
+  for (const char* name : {"spheres.obj", "torus.obj"}) {
+    const RunResult refused = run_cli("plan " + (dir / name).string() + quick() + " -o " + (dir / "refused").string(), dir);
+    EXPECT_EQ(refused.exit_code, 3) << name << ": " << refused.err;
+    const fs::path out = dir / (std::string("plan-") + name);
+    const RunResult r =
+        run_cli("plan " + (dir / name).string() + quick_with_programs() + " --repair --no-report -o " + out.string(), dir);
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    const json plan = json::parse(rotomill::test::read_text(out / "plan.json"));
+    EXPECT_GE(plan["steps"].size(), 3u) << name;
+    ASSERT_FALSE(plan["programs"].empty()) << name;
+    for (const json& p : plan["programs"])
+      EXPECT_TRUE(fs::exists(out / p["files"]["linuxcnc"].get<std::string>())) << name << " " << p.dump();
+  }
+}

@@ -99,6 +99,24 @@ Mesh make_sphere(const Vec3& center, double radius, int segments, int rings) {
   return m;
 }
 
+Mesh make_torus(double R, double r, int segments, int sides) {
+  Mesh m;
+  for (int s = 0; s < segments; ++s) {
+    const double u = 2.0 * std::numbers::pi * s / segments;
+    for (int t = 0; t < sides; ++t) {
+      const double v = 2.0 * std::numbers::pi * t / sides;
+      m.vertices.emplace_back((R + r * std::cos(v)) * std::cos(u), (R + r * std::cos(v)) * std::sin(u), r * std::sin(v));
+    }
+  }
+  const auto id = [&](int s, int t) { return (s % segments) * sides + (t % sides); };
+  for (int s = 0; s < segments; ++s)
+    for (int t = 0; t < sides; ++t) {
+      m.faces.push_back({id(s, t), id(s + 1, t), id(s + 1, t + 1)});
+      m.faces.push_back({id(s, t), id(s + 1, t + 1), id(s, t + 1)});
+    }
+  return m;
+}
+
 Mesh make_capsule(const Vec3& axis_in, double radius, double length, int segments, int rings) {
   // A sphere with an odd ring count (no equator ring) whose hemispheres are pulled apart by
   // `length` along Z: the band between the two middle rings becomes the cylindrical side.

@@ -17,6 +17,9 @@ Mesh make_cylinder(const Vec3& center, const Vec3& axis, double radius, double l
 Mesh make_capsule(const Vec3& axis, double radius, double length, int segments, int rings);
 // UV sphere, outward oriented.
 Mesh make_sphere(const Vec3& center, double radius, int segments, int rings);
+// Torus about Z through the origin: tube of radius `r` around a circle of radius `R`, `segments`
+// around Z, `sides` around the tube, outward oriented.
+Mesh make_torus(double R, double r, int segments, int sides);
 // Splits the edge from face 0's first vertex to its second at `offset` from the first vertex
 // (both faces of the edge are split): a needle edge of length `offset`.
 Mesh split_edge_near_vertex(Mesh mesh, double offset);

@@ -28,6 +28,15 @@ if(ROTOMILL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# ThreadSanitizer on the parallel stages (scripts/tsan.sh), on its own: it excludes ASan.
+option(ROTOMILL_TSAN "Build with ThreadSanitizer" OFF)
+if(ROTOMILL_TSAN)
+  if(ROTOMILL_SANITIZE)
+    message(FATAL_ERROR "ROTOMILL_TSAN cannot be combined with ROTOMILL_SANITIZE or ROTOMILL_FUZZ")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
+endif()
 
 # All dependencies are found here, in one place (Debian 12 packages, see README).
 # CGAL first: it puts its own Find modules on CMAKE_MODULE_PATH, so the others use CONFIG.

@@ -109,6 +109,9 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
                   "Taubin prefilter iterations (0 disables) [count]")->capture_default_str()->check(CLI::NonNegativeNumber);
   plan.add_option("--remesh-edge", o.prefilter.remesh_edge,
                   "Isotropic remeshing target edge length, 0 = off [mm]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--max-memory", o.max_memory_mb,
+                  "Refuse a mesh whose plan would need more memory than this, 0 = what is available [MB]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   plan.add_option("--axis-candidates", o.axis.candidates,
                   "Rotation-axis candidates on the hemisphere [count]")->capture_default_str()->check(CLI::Range(1, 1000000));
   plan.add_option("--axis-coarse-stride", o.axis.coarse_stride,

@@ -2,6 +2,7 @@
 // End-to-end tests of the rotomill program: exit codes, one-line errors, outputs.
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
+#include "rotomill/pipeline.h"
 #include "support/cli.h"
 #include "support/models.h"
 #include "support/shapes.h"
@@ -160,6 +161,22 @@ TEST(Cli, AnInterruptLeavesNoPartialOutput) {
   std::sort(files_before.begin(), files_before.end());
   std::sort(files_after.begin(), files_after.end());
   EXPECT_EQ(files_after, files_before);  // no temporary left either
+}
+
+// A mesh whose plan would need more memory than there is is refused at once, with the way out
+// (a coarser working mesh), never killed half-way; nothing is written.
+TEST(Cli, AMeshTooBigForTheMemoryIsRefusedBeforeTheWork) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-memory");
+  const RunResult r = run_cli("plan " + rotomill::test::bundled_kitten().string() + quick() + " --max-memory 100 -o " +
+                                  (dir / "out").string(),
+                              dir);
+  expect_error(r, 4, "kitten.obj", "faces would need about");
+  EXPECT_NE(r.err.find("--remesh-edge"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--max-memory"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  // The estimate grows with the faces: a million faces ask for more than 1.5 GB.
+  EXPECT_GT(rotomill::estimated_plan_memory_mb(1000000), 1500.0);
+  EXPECT_LT(rotomill::estimated_plan_memory_mb(37000), 600.0);
 }
 
 TEST(Cli, NeverOverwritesTheInput) {

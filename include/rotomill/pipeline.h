@@ -54,7 +54,13 @@ struct PlanOptions {
   ToolpathOptions toolpath;             // --stock-allowance, --scallop
   std::vector<Dialect> posts{Dialect::linuxcnc};  // --post NAME[,NAME] or all
   PostOptions post;                     // --coolant
+  double max_memory_mb = 0.0;           // refuse an input whose estimated peak memory exceeds this, MB (--max-memory; 0: what the system has available when the plan starts)
 };
+
+// The peak memory a plan of a mesh with `faces` faces is expected to need, MB (measured on the
+// shared models and subdivided copies of them: a base for the voxel stock and tool maps, and a
+// cost per face of the input).
+[[nodiscard]] double estimated_plan_memory_mb(std::size_t faces);
 
 // Face kinds of the coarse three-region partition (paper 3.2.1), as reported in plan.json.
 enum class RegionKind : int { top = 0, bottom = 1, side = 2 };

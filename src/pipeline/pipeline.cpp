@@ -13,6 +13,7 @@
 #include <cmath>
 #include <memory>
 #include <numeric>
+#include <fstream>
 #include <sstream>
 
 namespace rotomill {
@@ -149,6 +150,38 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
 
 }  // namespace
 
+double estimated_plan_memory_mb(std::size_t faces) { return 400.0 + 1.7e-3 * static_cast<double>(faces); }
+
+namespace {
+
+// MemAvailable of /proc/meminfo, MB; 0 when it cannot be read.
+double available_memory_mb() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  double kb = 0.0;
+  std::string unit;
+  while (in >> key >> kb >> unit)
+    if (key == "MemAvailable:") return kb / 1024.0;
+  return 0.0;
+}
+
+// A mesh too big for the memory the plan may use is refused before the work starts (never an
+// out-of-memory kill half-way): with the way out, a coarser working mesh.
+void check_memory(const Mesh& mesh, const std::filesystem::path& input, const PlanOptions& options) {
+  if (options.prefilter.remesh_edge > 0.0) return;  // the plan works on the remeshed copy
+  const double limit = options.max_memory_mb > 0.0 ? options.max_memory_mb : available_memory_mb();
+  const double need = estimated_plan_memory_mb(static_cast<std::size_t>(mesh.num_faces()));
+  if (limit <= 0.0 || need <= limit) return;
+  std::ostringstream what;
+  what.precision(0);
+  what << std::fixed << input.string() << ": " << mesh.num_faces() << " faces would need about " << need << " MB, more than the "
+       << limit << " MB " << (options.max_memory_mb > 0.0 ? "allowed (--max-memory)" : "available")
+       << "; plan a coarser working mesh with --remesh-edge MM (for instance 0.5) or free memory";
+  throw InfeasibleError(what.str());
+}
+
+}  // namespace
+
 PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& options, Progress& progress) {
   PlanResult result;
   result.input_path = input;
@@ -166,6 +199,7 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
       validate_solid(stock_mesh, options.stock_file.string(), {}, result.warnings);
       stock_mesh = transformed(stock_mesh, options.stock_transform);
     }
+    check_memory(mesh, input, options);
   });
   result.input_vertices = mesh.num_vertices();
   result.input_faces = mesh.num_faces();

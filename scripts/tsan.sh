@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Builds the library and the tests of the parallel stages with ThreadSanitizer (clang, build-tsan/)
+# and runs them; any data race reported fails the run. Not part of `make test` (a third build);
+# run it when the parallel code changes.
+# Usage: scripts/tsan.sh [gtest filter]
+# SPDX-License-Identifier: GPL-3.0-or-later
+set -euo pipefail
+cd "$(dirname "$0")/.."
+BUILD=${TSAN_BUILD:-build-tsan}
+JOBS=${JOBS:-2}
+tests=(toolpath_test simulation_test fabrication_test segmentation_test saliency_test visibility_test details_test)
+cmake -S . -B "$BUILD" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DROTOMILL_TSAN=ON -DROTOMILL_BUILD_BENCH=OFF \
+  > "$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log"; exit 1; }
+cmake --build "$BUILD" -j "$JOBS" --target "${tests[@]}"
+export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
+status=0
+for t in "${tests[@]}"; do
+  echo "tsan: $t" >&2
+  "$BUILD/tests/$t" --gtest_filter="${1:-*}" > "$BUILD/$t.log" 2>&1 || { echo "tsan: $t FAILED" >&2; grep -A30 "WARNING: ThreadSanitizer" "$BUILD/$t.log" | head -60 >&2; status=1; }
+done
+exit $status

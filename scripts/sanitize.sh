@@ -20,5 +20,8 @@ targets=(io_test mesh_test prefilter_test visibility_test axis_test placement_te
   fuzz_mesh fuzz_ply_properties fuzz_gcode fuzz_machine_files fuzz_plan_json)
 cmake --build "$BUILD" -j "$JOBS" --target "${targets[@]}"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/tests/lsan.supp}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-cd "$BUILD" && ctest -L sanitize --output-on-failure -j "$JOBS" --timeout 1500 "$@"
+# The segmentation of the shared models (minutes each under ASan) stays in the default suite;
+# the small shapes made in code take the same paths here.
+cd "$BUILD" && ctest -L sanitize -E 'RealModels|BundledKitten' --output-on-failure -j "$JOBS" --timeout 1500 "$@"

@@ -21,12 +21,12 @@ function(rotomill_add_test name)
   endif()
   target_link_libraries(${name} PRIVATE rotomill_test_support GTest::gtest_main)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
-  # In a sanitized build every module's unit tests are also labelled "sanitize" (the suite
+  # In a sanitized build the modules' unit tests are labelled "sanitize" instead (the suite
   # scripts/sanitize.sh runs); the CLI's, which start the program many times over, are not.
   if(ROTOMILL_SANITIZE AND label STREQUAL "unit" AND NOT name STREQUAL "cli_test")
-    set(label "unit;sanitize")
+    set(label sanitize)
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${label}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${label})
 endfunction()
 
 rotomill_add_test(io_test)
@@ -75,7 +75,7 @@ target_link_libraries(fuzz_replay_test PRIVATE rotomill_fuzz_targets GTest::gtes
 target_compile_definitions(fuzz_replay_test PRIVATE ROTOMILL_FUZZ_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz")
 target_compile_options(fuzz_replay_test PRIVATE -Wall -Wextra)
 if(ROTOMILL_SANITIZE)
-  gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "unit;sanitize")
+  gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS sanitize)
 else()
   gtest_discover_tests(fuzz_replay_test DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endif()

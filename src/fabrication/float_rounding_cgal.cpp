@@ -66,6 +66,9 @@ bool faces_cross(const Mesh& mesh, const Face& f, const Face& g) {
       if (f[a] == g[b]) ++shared, kf = a, kg = b;
   const Kernel::Triangle_3 tf(point(f[0]), point(f[1]), point(f[2]));
   const Kernel::Triangle_3 tg(point(g[0]), point(g[1]), point(g[2]));
+  // A face flattened onto a line is a defect of its own (rounding_defects flags it as
+  // degenerate); CGAL's intersection tests are undefined for it (their preconditions).
+  if (tf.is_degenerate() || tg.is_degenerate()) return false;
   switch (shared) {
     case 0: return CGAL::do_intersect(tf, tg);
     case 1: {  // only the common vertex may be common: test the opposite edges against the other face

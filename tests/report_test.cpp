@@ -404,6 +404,23 @@ TEST(ReportInChromium, PageRunsOfflineWithNoErrorAndItsBrushPlansAgain) {
   EXPECT_NE(out["steps"][0]["stats"]["hash"], out["steps"][1]["stats"]["hash"]);
   EXPECT_NE(out["steps"][0]["caption"], out["steps"][1]["caption"]);
   EXPECT_GT(out["steps"][1]["stats"]["drawn_fraction"].get<double>(), 0.03);
+  // After verify: a step with holder collisions shows them (red points over it, in its caption),
+  // one set per step that has any, and the check box takes them away.
+  std::size_t collided = 0;
+  int first_collided = -1;
+  const json verify = json::parse(read_text(plan_dir / "verify.json"));
+  for (const json& v : verify["steps"])
+    if (!v["holder_collision_points_mm"].empty()) {
+      ++collided;
+      for (std::size_t i = 0; i < plan["steps"].size() && first_collided < 0; ++i)
+        if (plan["steps"][i]["index"] == v["index"]) first_collided = static_cast<int>(i);
+    }
+  EXPECT_EQ(out["collisions"]["objects"].get<std::size_t>(), collided);
+  if (collided > 0) {
+    EXPECT_EQ(out["collisions"]["step"].get<int>(), first_collided);
+    EXPECT_NE(out["collisions"]["caption"].get<std::string>().find("holder would cut"), std::string::npos);
+    EXPECT_NE(out["collisions"]["shown"]["hash"], out["collisions"]["hidden"]["hash"]);
+  }
 
   // The brush's export plans again: one value per vertex of the input, some painted.
   ASSERT_GT(out["stamps"].get<int>(), 0);

@@ -239,8 +239,33 @@ TEST(Simulation, HolderThatHitsThePartIsACollision) {
   EXPECT_GT(short_flutes.steps[0].holder_collisions, 0);
   EXPECT_GT(short_flutes.steps[0].holder_max_depth_mm, 5.0);
   EXPECT_EQ(short_flutes.collision_count(), 1);
+  // Where, for the report: the holder's face at those positions, below the target's top within
+  // the holder's radius (the block's, or the held discs'), at most the cap; some over the block
+  // far from the discs.
+  const std::vector<Vec3>& where = short_flutes.steps[0].holder_collision_points;
+  ASSERT_FALSE(where.empty());
+  EXPECT_LE(where.size(), kMaxCollisionPoints);
+  EXPECT_LE(static_cast<long>(where.size()), short_flutes.steps[0].holder_collisions);
+  const auto top_near = [](const Vec3& p) {
+    const double reach = 10.0 + 2.0;  // the holder's radius, and the coarse cell its envelope is taken on
+    double top = -1e9;
+    if (std::hypot(std::max(0.0, std::abs(p.x()) - 5.0), std::max(0.0, std::abs(p.y()) - 5.0)) <= reach) top = 5.0;
+    const double dx = std::max(0.0, std::abs(std::abs(p.x()) - 14.5) - 0.5);  // to a disc, along X
+    if (dx <= reach) {
+      const double dy = std::max(0.0, std::abs(p.y()) - std::sqrt(reach * reach - dx * dx));
+      if (dy < 10.05) top = std::max(top, std::sqrt(10.05 * 10.05 - dy * dy));
+    }
+    return top;
+  };
+  int over_block = 0;
+  for (const Vec3& p : where) {
+    EXPECT_LT(p.z(), top_near(p) + 1e-9) << p.transpose();
+    over_block += std::abs(p.x()) < 1.5 && p.z() < 5.0;
+  }
+  EXPECT_GT(over_block, 0);
   const SimulationResult long_flutes = simulate_plan(kStock, steps, flat_tool(3.0, 30.0, true), {.resolution = 0.2});
   EXPECT_EQ(long_flutes.steps[0].holder_collisions, 0);
+  EXPECT_TRUE(long_flutes.steps[0].holder_collision_points.empty());
   // Cutting the held end zones is a collision too.
   const std::vector<SimulationStep> no_ends = {make_step(0, "side", Mat4::Identity(), make_box(Vec3(-5, -5, -8), Vec3(5, 5, 5)))};
   const SimulationResult zones = simulate_plan(kStock, no_ends, flat_tool(3.0, 30.0, false), {.resolution = 0.2});

@@ -132,6 +132,9 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
 long remove_above(VoxelGrid& voxels, const Mat4& to_frame, const HeightMap& surface, double x_limit = 1e300,
                   long* beyond_x = nullptr);
 
+// Collision points kept per step for the report's 3D view (count).
+inline constexpr std::size_t kMaxCollisionPoints = 1500;
+
 // Per-step outcome. A collision is an event the plan must not contain; it is reported, not fixed.
 struct StepReport {
   int index = 0;
@@ -141,6 +144,7 @@ struct StepReport {
   long holder_collisions = 0;            // tool positions where the holder would cut the target
   double holder_collision_area_mm2 = 0;  // those positions' area on the grid
   double holder_max_depth_mm = 0.0;      // deepest holder penetration into the target
+  std::vector<Vec3> holder_collision_points;  // where: the holder's face over those positions (step frame, mm), evenly thinned to at most kMaxCollisionPoints
   double end_zone_removed_mm3 = 0.0;     // side steps: volume cut inside the held end zones
   double end_zone_max_depth_mm = 0.0;    // how far into an end zone the tool cut (along X)
   double target_outside_stock_mm = 0.0;  // largest distance of a target vertex outside the stock

@@ -408,7 +408,7 @@ std::string build_page(const ReportPlan& r, const ReportOptions& options, const 
 <div class="panel" data-mode="steps"><h2>Steps</h2>
 <input type="range" id="step-slider" min="0" max="0" step="1" value="0" aria-label="step">
 <div id="step-caption"></div>
-<label><input type="checkbox" id="show-stock" checked> stock (translucent)</label> <label><input type="checkbox" id="show-paths" checked> tool paths</label>
+<label><input type="checkbox" id="show-stock" checked> stock (translucent)</label> <label><input type="checkbox" id="show-paths" checked> tool paths</label> <label><input type="checkbox" id="show-collisions" checked> holder collisions (verify)</label>
 <table id="step-list"><thead><tr><th>#</th><th>kind</th><th>A°</th><th>removed mm³</th><th>other dirs mm²</th></tr></thead><tbody></tbody></table>
 <p class="note">Each step in its own frame, as on the machine at its A angle: the tool (red arrow) comes from +Z. Wood: the target; grey: the stock it is cut from.</p></div>
 <div class="panel" data-mode="deviation"><h2>Deviation</h2>

@@ -228,10 +228,14 @@ VerifySummary verify_plan(const fs::path& dir, const VerifyOptions& options, Pro
   for (const StepReport& s : sim.steps) {
     holder_events += s.holder_collided();
     zone_events += s.end_zone_collided();
+    ordered_json points = ordered_json::array();
+    for (const Vec3& p : s.holder_collision_points)
+      points.push_back({std::round(p.x() * 100.0) / 100.0, std::round(p.y() * 100.0) / 100.0, std::round(p.z() * 100.0) / 100.0});
     steps.push_back({{"index", s.index}, {"kind", s.kind}, {"label", s.label}, {"removed_mm3", s.removed_mm3},
                      {"holder_collision_positions", s.holder_collisions},
                      {"holder_collision_area_mm2", s.holder_collision_area_mm2},
                      {"holder_max_depth_mm", s.holder_max_depth_mm},
+                     {"holder_collision_points_mm", std::move(points)},
                      {"end_zone_removed_mm3", s.end_zone_removed_mm3},
                      {"end_zone_max_depth_mm", s.end_zone_max_depth_mm},
                      {"target_outside_stock_mm", s.target_outside_stock_mm},

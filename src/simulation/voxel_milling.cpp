@@ -280,8 +280,17 @@ void mill_step(VoxelGrid& part, const SimulationStock& stock, const SimulationSt
           if (d > tolerance) {
             ++hits;
             depth = std::max(depth, d);
+            report.holder_collision_points.emplace_back(tip.x(i), tip.y(j), bottom);
           }
         }
+    }
+    // Evenly thinned, in the order found (tiles, then rows): the same points whatever the threads.
+    std::vector<Vec3>& points = report.holder_collision_points;
+    if (points.size() > kMaxCollisionPoints) {
+      const std::size_t stride = (points.size() + kMaxCollisionPoints - 1) / kMaxCollisionPoints;
+      std::size_t kept = 0;
+      for (std::size_t k = 0; k < points.size(); k += stride) points[kept++] = points[k];
+      points.resize(kept);
     }
     report.holder_collisions = hits;
     report.holder_collision_area_mm2 = static_cast<double>(hits) * res * res;

@@ -197,6 +197,29 @@
     if (step_objects.length > 0 || data.steps.length === 0) return;
     data.steps.forEach((s) => step_objects.push(build_step(s)));
     build_paths();
+    build_collisions();
+  }
+  // After verify: where each step's holder would cut the target (verify.json's points, the
+  // holder's face over those tool positions, in the step's frame), as red points.
+  function verify_step(i) {
+    const steps = (data.verify && data.verify.steps) || [];
+    return steps.find((v) => v.index === plan.steps[i].index);
+  }
+  let collision_objects = 0;
+  function build_collisions() {
+    step_objects.forEach((group, i) => {
+      const v = verify_step(i);
+      const pts = (v && v.holder_collision_points_mm) || [];
+      if (pts.length === 0) return;
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(pts.flat()), 3));
+      const points = new THREE.Points(g, new THREE.PointsMaterial({ color: 0xe0201a, size: 4, sizeAttenuation: false, depthTest: false }));
+      points.name = 'collisions';
+      points.renderOrder = 2;
+      group.add(points);
+      ++collision_objects;
+    });
+    $('show-collisions').disabled = collision_objects === 0;
   }
   function build_step(s) {
     const group = new THREE.Group();
@@ -263,14 +286,20 @@
     step_objects.forEach((g, k) => { g.visible = k === current_step; });
     const s = plan.steps[current_step];
     const show_stock = $('show-stock').checked, show_paths = $('show-paths').checked;
+    const show_collisions = $('show-collisions').checked;
     for (const o of step_objects[current_step].children) {
       if (o.name === 'stock') o.visible = show_stock;
       if (o.name === 'paths') o.visible = show_paths;
+      if (o.name === 'collisions') o.visible = show_collisions;
     }
+    const v = verify_step(current_step);
+    const collided = v && v.holder_collision_positions > 0 ?
+      '; verify: the holder would cut the target at ' + v.holder_collision_positions + ' positions, up to ' +
+      fmt(v.holder_max_depth_mm, 1) + ' mm deep (red).' : '';
     const where = s.kind === 'side' ? ' at A ' + fmt(s.a_deg, 1) + '°' : '';
     $('step-caption').textContent = 'Step ' + (current_step + 1) + ' of ' + plan.steps.length + ': ' + s.kind + where +
       ' — removes ' + fmt(s.volume_removed_mm3, 0) + ' mm³; mills ' + fmt(s.own_area_mm2, 0) + ' mm² of its charts and ' +
-      fmt(s.wrong_direction_area_mm2, 1) + ' mm² of others\'. ' + (s.setup || '');
+      fmt(s.wrong_direction_area_mm2, 1) + ' mm² of others\'. ' + (s.setup || '') + collided;
     for (const row of document.querySelectorAll('#step-list tr[data-step]'))
       row.classList.toggle('selected', +row.dataset.step === current_step);
     $('step-slider').value = current_step;
@@ -292,6 +321,7 @@
     $('show-stock').addEventListener('change', () => show_step(current_step));
     $('show-paths').addEventListener('change', () => show_step(current_step));
     $('show-paths').disabled = data.paths.length === 0;
+    $('show-collisions').addEventListener('change', () => show_step(current_step));
   }
 
   // ---- deviation after verify -------------------------------------------------------------
@@ -529,6 +559,20 @@
         frames.push({ step: current_step, caption: $('step-caption').textContent, stats: canvas_stats() });
       }
       out.steps = frames;
+      // After verify, the holder collisions: their points drawn over the first step with any.
+      out.collisions = { objects: collision_objects };
+      const first = step_objects.findIndex((g) => g.children.some((o) => o.name === 'collisions'));
+      if (first >= 0) {
+        slider.value = first;
+        slider.dispatchEvent(new Event('input'));
+        out.collisions.step = current_step;
+        out.collisions.caption = $('step-caption').textContent;
+        out.collisions.shown = canvas_stats();
+        $('show-collisions').checked = false;
+        show_step(current_step);
+        out.collisions.hidden = canvas_stats();
+        $('show-collisions').checked = true;
+      }
     }
     if (vertex_saliency) {
       set_mode('saliency');

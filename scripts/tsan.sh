@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Builds the library and the tests of the parallel stages with ThreadSanitizer (clang, build-tsan/)
-# and runs them; any data race reported fails the run. Not part of `make test` (a third build);
-# run it when the parallel code changes.
+# and runs them; any data race reported fails the run. Not part of `make test` (a third build).
+# Needs a oneTBB built with -fsanitize=thread to be clean: with Debian's, the scheduler's
+# synchronisation inside libtbb.so is invisible, so every hand-off of a task (a parallel_for
+# body reading what its caller wrote before it) is reported; tests/tsan.supp takes away only the
+# reports inside TBB's own code. Point CMAKE_PREFIX_PATH at an instrumented oneTBB to use it.
 # Usage: scripts/tsan.sh [gtest filter]
 # SPDX-License-Identifier: GPL-3.0-or-later
 set -euo pipefail
@@ -13,7 +16,7 @@ cmake -S . -B "$BUILD" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDe
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DROTOMILL_TSAN=ON -DROTOMILL_BUILD_BENCH=OFF \
   > "$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log"; exit 1; }
 cmake --build "$BUILD" -j "$JOBS" --target "${tests[@]}"
-export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
+export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp}
 status=0
 for t in "${tests[@]}"; do
   echo "tsan: $t" >&2

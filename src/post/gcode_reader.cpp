@@ -122,8 +122,10 @@ void parse_block(std::string_view code, char rotary, Block& b) {
   }
 }
 
-// A G or M number in tenths (G91.1 -> 911); -1 when it is not a whole number of tenths.
+// A G or M number in tenths (G91.1 -> 911); -1 when it is not a whole number of tenths (or far
+// beyond any code: no int holds it).
 int tenths(double code) {
+  if (!(std::abs(code) < 1e6)) return -1;
   const double t = std::round(code * 10.0);
   return std::abs(code * 10.0 - t) < 1e-6 ? static_cast<int>(t) : -1;
 }
@@ -200,7 +202,8 @@ bool execute(const Block& b, int line, ReaderState& st, GcodeProgramRead& read) 
   }
   if (b.s && *b.s < 0.0) throw LineError{"spindle speed S must not be negative"};
   if (b.t) {
-    if (*b.t < 0.0 || *b.t != std::floor(*b.t)) throw LineError{"tool number T must be a whole number >= 0"};
+    if (*b.t < 0.0 || *b.t != std::floor(*b.t) || *b.t > 99999.0)
+      throw LineError{"tool number T must be a whole number from 0 to 99999"};
     st.pending_tool = static_cast<int>(*b.t);
   }
   if (change) {

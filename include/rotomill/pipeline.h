@@ -57,9 +57,9 @@ struct PlanOptions {
   double max_memory_mb = 0.0;           // refuse an input whose estimated peak memory exceeds this, MB (--max-memory; 0: what the system has available when the plan starts)
 };
 
-// The peak memory a plan of a mesh with `faces` faces is expected to need, MB (measured on the
-// shared models and subdivided copies of them: a base for the voxel stock and tool maps, and a
-// cost per face of the input).
+// The peak memory a plan of a mesh with `faces` faces is expected to need, MB: a base for the
+// voxel stock and tool maps, and a cost per face of the input (measured: kitten subdivided to
+// 148K faces 559 MB, BU subdivided to 1.16M faces 2.69 GB; the estimate says 711 MB and 2.83 GB).
 [[nodiscard]] double estimated_plan_memory_mb(std::size_t faces);
 
 // Face kinds of the coarse three-region partition (paper 3.2.1), as reported in plan.json.

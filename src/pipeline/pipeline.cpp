@@ -150,7 +150,7 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
 
 }  // namespace
 
-double estimated_plan_memory_mb(std::size_t faces) { return 400.0 + 1.7e-3 * static_cast<double>(faces); }
+double estimated_plan_memory_mb(std::size_t faces) { return 400.0 + 2.1e-3 * static_cast<double>(faces); }
 
 namespace {
 

@@ -3,8 +3,8 @@
 # and runs them; any data race reported fails the run. Not part of `make test` (a third build).
 # Needs a oneTBB built with -fsanitize=thread to be clean: with Debian's, the scheduler's
 # synchronisation inside libtbb.so is invisible, so every hand-off of a task (a parallel_for
-# body reading what its caller wrote before it) is reported; tests/tsan.supp takes away only the
-# reports inside TBB's own code. TSAN_TBB=PREFIX uses a oneTBB installed there instead, e.g. one
+# body reading what its caller wrote before it) is reported (tests/tsan_debian_tbb.supp takes
+# away only the reports inside TBB's own code). TSAN_TBB=PREFIX uses a oneTBB installed there instead, e.g. one
 # built from Debian's own source package:
 #   apt-get source onetbb   (a deb-src line for bookworm)
 #   cmake -S oneTBB-2021.8.0 -B b -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
@@ -26,7 +26,9 @@ cmake -S . -B "$BUILD" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDe
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DROTOMILL_TSAN=ON -DROTOMILL_BUILD_BENCH=OFF "${extra[@]}" \
   > "$BUILD.configure.log" 2>&1 || { cat "$BUILD.configure.log"; exit 1; }
 cmake --build "$BUILD" -j "$JOBS" --target "${tests[@]}"
-export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tests/tsan.supp}
+supp=$PWD/tests/tsan_debian_tbb.supp
+[ -n "${TSAN_TBB:-}" ] && supp=$PWD/tests/tsan.supp
+export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$supp}
 status=0
 for t in "${tests[@]}"; do
   echo "tsan: $t" >&2

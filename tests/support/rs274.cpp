@@ -83,7 +83,10 @@ Rs274Run run_rs274(const fs::path& program, const std::vector<int>& tools) {
     run.errors = "rs274 not found on PATH";
     return run;
   }
-  const std::string command = "cd " + quoted(dir.string()) + " && timeout 120 " + quoted(rs274.string()) +
+  // LinuxCNC keeps the tool table it loads in $HOME/.tool.mmap: two interpreters run at once (the
+  // regression's models in parallel) would read each other's. Each run gets a home of its own.
+  const std::string command = "cd " + quoted(dir.string()) + " && HOME=" + quoted(dir.string()) + " timeout 120 " +
+                              quoted(rs274.string()) +
                               " -t tools.tbl -g " + quoted(fs::absolute(program).string()) +
                               " < /dev/null > out.txt 2> err.txt";
   const int status = std::system(command.c_str());

@@ -14,6 +14,8 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_invoke.h>
+
 namespace rotomill::toolpath_detail {
 
 namespace {
@@ -269,10 +271,12 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
   result.path.tool = tool.number;
   const double r = tool.radius(), h = grid.shape.spacing;
   const std::vector<double>& drop = maps.drop;
-  const std::vector<double> wide = sections_floor(material, grid, tool, tool.flute_length, r + 1e-9);
   const std::size_t n = grid.size();
-  // The links' heights: on blocks of four nodes (links only need to pass above).
-  const std::vector<double> clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 4.0 * h);
+  // The sections wider than the cutter, and the links' heights (on blocks of four nodes: links
+  // only need to pass above), side by side.
+  std::vector<double> wide, clear_sections;
+  tbb::parallel_invoke([&] { wide = sections_floor(material, grid, tool, tool.flute_length, r + 1e-9); },
+                       [&] { clear_sections = sections_floor(material, grid, tool, 0.0, -1.0, 1e9, false, 4.0 * h); });
   std::vector<double> clear(n);
   for (std::size_t k = 0; k < n; ++k) clear[k] = std::max(clear_sections[k], zone_floor[k]);
   // Anything thicker than the allowance, such as stock the roughing could not reach or the
@@ -287,8 +291,9 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
     std::vector<double> beyond_allowance(n);
     for (std::size_t k = 0; k < n; ++k)
       beyond_allowance[k] = top[k] > target_near[k] + options.stock_allowance + h ? top[k] : HeightMap::empty;
-    narrow = sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
-    neck_clear = sections_floor(top, grid, tool, tool.flute_length, -1.0, r + 1e-9, false);
+    tbb::parallel_invoke(
+        [&] { narrow = sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false); },
+        [&] { neck_clear = sections_floor(top, grid, tool, tool.flute_length, -1.0, r + 1e-9, false); });
   };
   std::vector<double> narrow, neck_clear;
   neck_maps(material, narrow, neck_clear);

@@ -66,6 +66,18 @@ class Reader3mf {
     fail(name_, std::string("not a readable 3MF file (") + what + (message.empty() ? "" : ": " + message) + ")");
   }
 
+  // The transform a component or build item may carry (lib3mf's has/get pair); the identity
+  // when it has none.
+  Affine optional_transform(NMR::PLib3MFBase* on, LIB3MFRESULT (*has_transform)(NMR::PLib3MFBase*, BOOL*),
+                            LIB3MFRESULT (*get_transform)(NMR::PLib3MFBase*, NMR::MODELTRANSFORM*), const char* what) const {
+    BOOL has = false;
+    check(has_transform(on, &has), on, what);
+    if (!has) return {};
+    NMR::MODELTRANSFORM t;
+    check(get_transform(on, &t), on, what);
+    return affine_of(t);
+  }
+
   void add_object(NMR::PLib3MFBase* object, const Affine& to_build, int depth, Mesh& mesh) {
     // The specification forbids cycles among components; a file may still have them.
     if (depth > 64) fail(name_, "3MF components nested deeper than 64 levels (a cycle?)");
@@ -103,14 +115,8 @@ class Reader3mf {
         Handle component, inner;
         check(NMR::lib3mf_componentsobject_getcomponent(object, c, component.out()), object, "component");
         check(NMR::lib3mf_component_getobjectresource(component.get(), inner.out()), component.get(), "component object");
-        Affine local;
-        BOOL has = false;
-        check(NMR::lib3mf_component_hastransform(component.get(), &has), component.get(), "component transform");
-        if (has) {
-          NMR::MODELTRANSFORM t;
-          check(NMR::lib3mf_component_gettransform(component.get(), &t), component.get(), "component transform");
-          local = affine_of(t);
-        }
+        const Affine local = optional_transform(component.get(), NMR::lib3mf_component_hastransform,
+                                                NMR::lib3mf_component_gettransform, "component transform");
         add_object(inner.get(), to_build.after(local), depth + 1, mesh);
       }
     }
@@ -134,14 +140,8 @@ class Reader3mf {
       Handle item, object;
       check(NMR::lib3mf_builditemiterator_getcurrent(items.get(), item.out()), items.get(), "build item");
       check(NMR::lib3mf_builditem_getobjectresource(item.get(), object.out()), item.get(), "build item object");
-      Affine placement;
-      BOOL has = false;
-      check(NMR::lib3mf_builditem_hasobjecttransform(item.get(), &has), item.get(), "build item transform");
-      if (has) {
-        NMR::MODELTRANSFORM t;
-        check(NMR::lib3mf_builditem_getobjecttransform(item.get(), &t), item.get(), "build item transform");
-        placement = affine_of(t);
-      }
+      const Affine placement = optional_transform(item.get(), NMR::lib3mf_builditem_hasobjecttransform,
+                                                  NMR::lib3mf_builditem_getobjecttransform, "build item transform");
       add_object(object.get(), placement, 0, mesh);
       ++count;
     }

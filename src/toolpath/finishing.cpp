@@ -74,6 +74,17 @@ FinishingMaps finishing_maps(const Mesh& target, const std::vector<double>& targ
 
 namespace {
 
+// From the tip at one node to the tip at a neighbouring node: a step steeper than `steep` is taken
+// as a staircase, at the higher node's height over the lower one, since a straight line across it
+// would cut the corner of the envelope between them (the drop-cutter is exact at the nodes only).
+void feed_to_neighbour(PathWriter& writer, const Vec3& from, const Vec3& to, double steep, double feed) {
+  if (std::abs(to.z() - from.z()) > steep) {
+    const Vec3& lower = to.z() < from.z() ? to : from;
+    writer.feed(Vec3(lower.x(), lower.y(), std::max(from.z(), to.z())), feed);
+  }
+  writer.feed(to, feed);
+}
+
 // What one raster of passes needs besides the region it covers and the tip heights.
 struct RasterContext {
   const StepGrid& grid;
@@ -119,11 +130,7 @@ void raster_passes(const RasterContext& c, const std::vector<char>& region, cons
     int pi = from_i, pj = from_j;
     for (const auto& [i, jj] : path) {
       const double za = tip[grid.id(pi, pj)], zb = tip[grid.id(i, jj)];
-      if (std::abs(zb - za) > h) {
-        const bool down = zb < za;
-        writer.feed(Vec3(grid.x(down ? i : pi), grid.y(down ? jj : pj), std::max(za, zb)), cut.feed);
-      }
-      writer.feed(Vec3(grid.x(i), grid.y(jj), zb), cut.feed);
+      feed_to_neighbour(writer, Vec3(grid.x(pi), grid.y(pj), za), Vec3(grid.x(i), grid.y(jj), zb), h, cut.feed);
       visited[grid.id(i, jj)] = 1;
       pi = i;
       pj = jj;
@@ -203,12 +210,11 @@ void raster_passes(const RasterContext& c, const std::vector<char>& region, cons
           continue;
         }
         column_top = -std::numeric_limits<double>::infinity();
-        if (q == last + 1 && std::abs(z[q] - z[last]) > h) {
-          const bool down = z[q] < z[last];
-          const int at = down ? q : last;
-          writer.feed(Vec3(grid.x(nodes[at]), grid.y(j), std::max(z[q], z[last])), cut.feed);
-        }
-        writer.feed(Vec3(grid.x(nodes[q]), grid.y(j), z[q]), cut.feed);
+        const Vec3 to(grid.x(nodes[q]), grid.y(j), z[q]);
+        if (q == last + 1)
+          feed_to_neighbour(writer, Vec3(grid.x(nodes[last]), grid.y(j), z[last]), to, h, cut.feed);
+        else
+          writer.feed(to, cut.feed);
         last = q;
       }
       ++result.path.passes;

@@ -196,6 +196,30 @@ TEST(Simulation, BoxFromFourSidesAndTwoEndsWithAFlatTool) {
   EXPECT_EQ(sim.collision_count(), 0);
 }
 
+TEST(Simulation, AVertexWhoseNormalPointsAwayIsMeasuredToTheNearestMaterial) {
+  // The box as voxels, and a model with a little inverted tetrahedron floating above its top
+  // (z = 5): its apex at z = 5.6 has a normal pointing down into the tetrahedron, so the march
+  // away from the normal goes up into the air and finds no surface. The nearest material is the
+  // box's top, 0.6 mm below: a gouge of 0.6 mm less half a voxel, and no vertex left unresolved.
+  const double res = 0.1;
+  const SimulationResult sim = simulate_plan(kStock, box_plan(), flat_tool(3.0, 30.0, true), {.resolution = res});
+  Mesh spike;
+  spike.vertices = {Vec3(-0.5, -0.5, 5.3), Vec3(0.5, -0.5, 5.3), Vec3(0.0, 0.5, 5.3), Vec3(0.0, 0.0, 5.6)};
+  const Vec3 centre = 0.25 * (spike.vertices[0] + spike.vertices[1] + spike.vertices[2] + spike.vertices[3]);
+  for (Face f : {Face{0, 1, 2}, Face{0, 1, 3}, Face{1, 2, 3}, Face{2, 0, 3}}) {
+    const Vec3& a = spike.vertices[f[0]];
+    const Vec3 n = (spike.vertices[f[1]] - a).cross(spike.vertices[f[2]] - a);
+    if (n.dot(centre - a) < 0.0) std::swap(f[1], f[2]);  // every face turned inward
+    spike.faces.push_back(f);
+  }
+  const Mesh model = concatenated(rotomill::test::make_subdivided_box(Vec3(-10, -5, -5), Vec3(10, 5, 5), 8), spike);
+  const DeviationReport dev = measure_deviation(sim, model, kStock, {.tolerance = 0.1});
+  EXPECT_EQ(dev.unresolved_vertices, 0);
+  const double apex = dev.vertex_deviation[model.num_vertices() - 1];
+  EXPECT_NEAR(apex, -(0.6 - 0.5 * res), 1e-9);
+  EXPECT_NEAR(dev.gouge.max_mm, 0.6 - 0.5 * res, 1e-9);
+}
+
 TEST(Simulation, SlotNarrowerThanTheBallLeavesARidge) {
   // Slot of width w = 0.8 and depth 3 in a top face at z = 4, ball of radius 0.5: the ball rests on
   // both slot edges, its tip delta = r - sqrt(r^2 - w^2/4) = 0.2 below the top: material remains

@@ -258,6 +258,34 @@ TEST(Toolpath, RoughingLeavesTheAllowanceAndFinishingReachesTheFace) {
   EXPECT_GT(paths.safe_z, 10.0);
 }
 
+TEST(Toolpath, TheModelToKeepStandsWhereTheTargetStraysInsideIt) {
+  // The plan's target is the plate up to z = 0; the model has a 10 x 10 boss up to z = 2 there
+  // (as where a restored part lies inside the model): with the model to keep, no flute goes into
+  // the boss, and the finisher runs over its top; without it, the tools cut it away.
+  const Mesh stock = make_box(Vec3(-20, -20, -10), Vec3(20, 20, 10));
+  const FabricationStep step = top_step(make_box(Vec3(-20, -20, -10), Vec3(20, 20, 0.0)));
+  const Mesh model = block_with_pedestal(-1.0, 5.0, 2.0);
+  const ToolSet tools = default_tools("wood");
+  const ToolpathOptions options;
+  const StepToolpaths kept = plan_step_toolpaths(step, stock, tools, default_machine(), {}, 0.0, options, nullptr, &model);
+  const StepToolpaths cut = plan_step_toolpaths(step, stock, tools, default_machine(), {}, 0.0, options);
+  ASSERT_EQ(kept.paths.size(), 2u);
+  ASSERT_EQ(cut.paths.size(), 2u);
+  const double a = options.stock_allowance, r1 = tools.roughing.radius();
+  const double reach = 5.0 + (r1 + a) / std::sqrt(2.0) - 1e-6;
+  EXPECT_GE(lowest_feed_over(kept.paths[0], -reach, reach, -reach, reach), 2.0 + a - 1e-6);
+  EXPECT_NEAR(lowest_feed_over(kept.paths[1], -4, 4, -4, 4), 2.0, 1e-6);
+  EXPECT_NEAR(lowest_feed_over(kept.paths[1], -15, -10, -15, 15), 0.0, 1e-6);  // the plate is still finished
+  EXPECT_NEAR(lowest_feed_over(cut.paths[1], -4, 4, -4, 4), 0.0, 1e-6);
+  // What the flutes leave over the boss (the step's removal surface) is its top, never below.
+  const HeightMap& removal = kept.removal;
+  for (int j = 0; j < removal.ny; ++j)
+    for (int i = 0; i < removal.nx; ++i)
+      if (std::abs(removal.x(i)) < 4.0 && std::abs(removal.y(j)) < 4.0) {
+        EXPECT_GE(removal.at(i, j), 2.0 - 1e-6);
+      }
+}
+
 TEST(Toolpath, APocketDeeperThanTheHolderAllowsIsLeftAndMeasured) {
   // A 40 x 40 block whose target has a 6 x 6 pocket 60 mm deep: the 20 mm holder cannot follow
   // the 1 mm ball further than its stick-out below the block's top.

@@ -363,7 +363,7 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     });
     if (options.programs) {
       timed("toolpaths", [&] {
-        result.programs = pipeline_internal::plan_programs(result.fabrication, options.stock, options, progress);
+        result.programs = pipeline_internal::plan_programs(result.fabrication, result.model, options.stock, options, progress);
       });
       for (const SetupProgram& p : result.programs)
         for (const StepToolpaths& st : p.steps)

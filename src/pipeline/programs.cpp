@@ -46,8 +46,8 @@ std::string fixed(double value, int digits) {
 
 }  // namespace
 
-std::vector<SetupProgram> plan_programs(const FabricationPlan& plan, const StockOptions& stock, const PlanOptions& options,
-                                        Progress& progress) {
+std::vector<SetupProgram> plan_programs(const FabricationPlan& plan, const Mesh& model, const StockOptions& stock,
+                                        const PlanOptions& options, Progress& progress) {
   const std::vector<HeldZone> zones = held_zones(options.machine, stock.length, stock.diameter, stock.margin);
   const std::vector<FabricationStep>& steps = plan.steps;
   std::vector<Mesh> blocks(steps.size());
@@ -65,7 +65,7 @@ std::vector<SetupProgram> plan_programs(const FabricationPlan& plan, const Stock
   for (std::size_t s = 0; s < steps.size(); ++s) stocks[s] = steps[s].kind == StepKind::mold ? &blocks[s] : &steps[s].stock;
   progress.start_bar(static_cast<long>(steps.size()));
   std::vector<StepToolpaths> paths = plan_toolpaths(steps, stocks, options.tools, options.machine, zones, 0.5 * stock.diameter,
-                                                    options.toolpath, material, [&] { progress.advance(1); });
+                                                    options.toolpath, material, [&] { progress.advance(1); }, &model);
 
   std::vector<SetupProgram> programs;
   for (std::size_t s = 0; s < steps.size(); ++s) {

@@ -16,8 +16,10 @@ namespace rotomill::pipeline_internal {
 
 // Plans every step's tool paths (in parallel; deterministic) and groups them: all side steps in
 // one program, each end its own, the mold its own, in milling order ("01_sides", "02_top", ...).
-[[nodiscard]] std::vector<SetupProgram> plan_programs(const FabricationPlan& plan, const StockOptions& stock,
-                                                      const PlanOptions& options, Progress& progress);
+// No flute cuts into `model` (machine frame), where the plan's restored part strays inside it.
+[[nodiscard]] std::vector<SetupProgram> plan_programs(const FabricationPlan& plan, const Mesh& model,
+                                                      const StockOptions& stock, const PlanOptions& options,
+                                                      Progress& progress);
 
 // Estimated run time of a program, seconds: its paths, its A indexes and its tool changes.
 [[nodiscard]] double program_seconds(const SetupProgram& program, const Machine& machine);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace rotomill {
@@ -61,6 +62,40 @@ bool march(const VoxelGrid& g, const Vec3& p, const Vec3& n, double max_distance
   }
   signed_distance = inside ? max_distance : -max_distance;
   return false;
+}
+
+// Where the march along the normal finds no surface (a vertex whose normal is torn, on a spike or
+// a crease thinner than the voxels), the distance to the nearest voxel of the other state instead,
+// less half a voxel (the 0.5 level lies between the centres), searched in cubic shells out to
+// `max_distance`. Returns false if there is none.
+bool nearest_other_state(const VoxelGrid& g, const Vec3& p, double max_distance, double& signed_distance) {
+  const bool inside = g.occupancy(p) >= 0.5;
+  const double h = g.spacing;
+  const int ci = static_cast<int>(std::lround(p.x() / h)) - g.first[0];
+  const int cj = static_cast<int>(std::lround(p.y() / h)) - g.first[1];
+  const int ck = static_cast<int>(std::lround(p.z() / h)) - g.first[2];
+  const int reach = static_cast<int>(std::ceil(max_distance / h)) + 1;
+  const auto state = [&](int i, int j, int k) {
+    if (i < 0 || j < 0 || k < 0 || i >= g.size[0] || j >= g.size[1] || k >= g.size[2]) return false;
+    return g.solid(i, j, k);
+  };
+  double best = std::numeric_limits<double>::infinity();
+  for (int m = 0; m <= reach; ++m) {
+    // every voxel of the shell lies at least (m - 1/2) h from p: none nearer than `best` remains
+    if ((m - 0.5) * h > best) break;
+    for (int k = ck - m; k <= ck + m; ++k)
+      for (int j = cj - m; j <= cj + m; ++j) {
+        const bool face = std::abs(k - ck) == m || std::abs(j - cj) == m;
+        for (int i = ci - m; i <= ci + m; i += face ? 1 : std::max(1, 2 * m)) {
+          if (state(i, j, k) == inside) continue;
+          best = std::min(best, (g.center(i, j, k) - p).norm());
+        }
+      }
+  }
+  if (!(best - 0.5 * h <= max_distance)) return false;
+  const double d = std::max(0.0, best - 0.5 * h);
+  signed_distance = inside ? d : -d;
+  return true;
 }
 
 // Number of set bits of `row` (bit i = voxel i) in [a, b].
@@ -186,12 +221,17 @@ DeviationReport measure_deviation(const SimulationResult& simulation, const Mesh
     }
   }
   const double max_distance = options.max_distance > 0.0 ? options.max_distance : stock.diameter;
+  constexpr double kNearestSearch = 5.0;  // mm the fallback searches around a vertex the march leaves
   report.vertex_deviation.assign(nv, 0.0);
   std::vector<char> resolved(nv, 1);
   tbb::parallel_for(0, nv, [&](int v) {
     const double len = normals[v].norm();
     const Vec3 n = len > 0.0 ? Vec3(normals[v] / len) : Vec3::UnitZ();
-    resolved[v] = march(g, model.vertices[v], n, max_distance, report.vertex_deviation[v]) ? 1 : 0;
+    resolved[v] = march(g, model.vertices[v], n, max_distance, report.vertex_deviation[v]) ||
+                          nearest_other_state(g, model.vertices[v], std::min(max_distance, kNearestSearch),
+                                              report.vertex_deviation[v])
+                      ? 1
+                      : 0;
   });
   std::vector<std::pair<double, double>> left, gouge;
   for (int v = 0; v < nv; ++v) {

@@ -107,6 +107,23 @@ HeightMap removal_surface(const std::vector<double>& roughed, const std::vector<
   return removal;
 }
 
+// The surface no flute may cut into, in the step frame: the target, and the faces of `keep` that
+// face the tool (n.z >= 0). A cutter coming down meets a closed solid first on its lower half, where
+// the solid's normal points up: the faces turned away can never be its first contact.
+Mesh protected_surface(const Mesh& target, const Mesh* keep, const Mat4& to_step) {
+  if (!keep) return target;
+  Mesh out = target;
+  const Mesh turned = transformed(*keep, to_step);
+  const int base = static_cast<int>(out.vertices.size());
+  out.vertices.insert(out.vertices.end(), turned.vertices.begin(), turned.vertices.end());
+  for (const Face& f : turned.faces) {
+    const Vec3& a = turned.vertices[f[0]];
+    const Vec3 n = (turned.vertices[f[1]] - a).cross(turned.vertices[f[2]] - a);
+    if (n.z() >= 0.0) out.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+  }
+  return out;
+}
+
 }  // namespace
 
 namespace {
@@ -127,7 +144,7 @@ struct PreparedStep {
 
 PreparedStep prepare_step(const FabricationStep& step, const Mesh& stock, const ToolSet& tools, const Machine& machine,
                           const std::vector<HeldZone>& zones, double stock_radius, const ToolpathOptions& options,
-                          const VoxelGrid* material) {
+                          const VoxelGrid* material, const Mesh* keep) {
   if (step.target.empty() || stock.empty())
     throw InputError("tool paths: step " + step.name + " has no stock or no target");
   PreparedStep prep;
@@ -176,23 +193,24 @@ PreparedStep prepare_step(const FabricationStep& step, const Mesh& stock, const 
   prep.finest = std::min(options.finishing_grid, 0.5 * step_over);
   prep.fine = make_grid(box, prep.finest);
   const StepGrid& fine = prep.fine;
+  const Mesh surface = protected_surface(step.target, step.kind == StepKind::mold ? nullptr : keep, step.machine_to_step);
   tbb::parallel_invoke(
       [&] {
         prep.rough_zones = toolpath_detail::zones_floor(step_zones, prep.rough, tools.roughing, step.machine_to_step);
-        prep.rough_floor = toolpath_detail::cutter_floor(step.target, tools.roughing, options.stock_allowance, prep.rough);
+        prep.rough_floor = toolpath_detail::cutter_floor(surface, tools.roughing, options.stock_allowance, prep.rough);
         prep.rough_stock_top = toolpath_detail::top_of(stock, prep.rough);
       },
       [&] {
         // The surface the step exposes is the plan's (stock above target); the material the
         // finisher meets is what the roughing leaves of whatever stands.
         prep.fine_stock_top = toolpath_detail::top_of(stock, fine);
-        const std::vector<double> target_top = toolpath_detail::top_of(step.target, fine);
+        const std::vector<double> target_top = toolpath_detail::top_of(surface, fine);
         prep.removed.resize(fine.size());
         for (std::size_t k = 0; k < fine.size(); ++k)
           prep.removed[k] = prep.fine_stock_top[k] > HeightMap::empty &&
                             prep.fine_stock_top[k] > target_top[k] + options.min_cut_depth;
         prep.fine_zones = toolpath_detail::zones_floor(step_zones, fine, tools.finishing, step.machine_to_step);
-        prep.finishing = toolpath_detail::finishing_maps(step.target, target_top, prep.removed, fine, tools.finishing, options);
+        prep.finishing = toolpath_detail::finishing_maps(surface, target_top, prep.removed, fine, tools.finishing, options);
       });
   return prep;
 }
@@ -250,21 +268,21 @@ StepToolpaths finish_step(PreparedStep&& prep, const FabricationStep& step, cons
 
 StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock, const ToolSet& tools,
                                   const Machine& machine, const std::vector<HeldZone>& zones, double stock_radius,
-                                  const ToolpathOptions& options, const VoxelGrid* material) {
-  return finish_step(prepare_step(step, stock, tools, machine, zones, stock_radius, options, material), step, tools,
+                                  const ToolpathOptions& options, const VoxelGrid* material, const Mesh* keep) {
+  return finish_step(prepare_step(step, stock, tools, machine, zones, stock_radius, options, material, keep), step, tools,
                      options, material);
 }
 
 std::vector<StepToolpaths> plan_toolpaths(const std::vector<FabricationStep>& steps, const std::vector<const Mesh*>& stocks,
                                           const ToolSet& tools, const Machine& machine, const std::vector<HeldZone>& zones,
                                           double stock_radius, const ToolpathOptions& options, VoxelGrid& material,
-                                          const std::function<void()>& step_done) {
+                                          const std::function<void()>& step_done, const Mesh* keep) {
   if (stocks.size() != steps.size()) throw std::invalid_argument("plan_toolpaths: one stock per step");
   std::vector<StepToolpaths> paths(steps.size());
   if (steps.empty()) return paths;
   const auto material_of = [&](std::size_t s) -> VoxelGrid* { return steps[s].kind == StepKind::mold ? nullptr : &material; };
   const auto prepare = [&](std::size_t s) {
-    return prepare_step(steps[s], *stocks[s], tools, machine, zones, stock_radius, options, material_of(s));
+    return prepare_step(steps[s], *stocks[s], tools, machine, zones, stock_radius, options, material_of(s), keep);
   };
   // Step after step, each from the material the ones before it leave; meanwhile the next step's
   // preparation (which reads the voxels' extent only) fills the cores the planning leaves idle.

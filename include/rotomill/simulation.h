@@ -110,7 +110,13 @@ struct VoxelGrid {
   std::array<int, 3> bricks = {0, 0, 0};  // bricks along x, y, z (size rounded up to 8)
   std::vector<std::uint64_t> words;     // 8 words per brick (one per z layer), bit x + 8 y
 
-  [[nodiscard]] bool solid(int i, int j, int k) const;
+  [[nodiscard]] bool solid(int i, int j, int k) const {
+    if (i < 0 || j < 0 || k < 0 || i >= size[0] || j >= size[1] || k >= size[2]) return false;
+    const std::size_t brick = static_cast<std::size_t>(i >> 3) +
+                              static_cast<std::size_t>(bricks[0]) *
+                                  (static_cast<std::size_t>(j >> 3) + static_cast<std::size_t>(bricks[1]) * (k >> 3));
+    return (words[brick * 8 + (k & 7)] >> ((i & 7) | ((j & 7) << 3))) & 1U;
+  }
   [[nodiscard]] Vec3 center(int i, int j, int k) const;
   [[nodiscard]] long long count() const;  // solid voxels
   [[nodiscard]] double volume() const { return static_cast<double>(count()) * spacing * spacing * spacing; }

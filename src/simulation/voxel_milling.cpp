@@ -20,14 +20,6 @@ namespace rotomill {
 // ---------------------------------------------------------------------------------------------
 // VoxelGrid
 
-bool VoxelGrid::solid(int i, int j, int k) const {
-  if (i < 0 || j < 0 || k < 0 || i >= size[0] || j >= size[1] || k >= size[2]) return false;
-  const std::size_t brick = static_cast<std::size_t>(i >> 3) +
-                            static_cast<std::size_t>(bricks[0]) * (static_cast<std::size_t>(j >> 3) +
-                                                                   static_cast<std::size_t>(bricks[1]) * (k >> 3));
-  return (words[brick * 8 + (k & 7)] >> ((i & 7) | ((j & 7) << 3))) & 1U;
-}
-
 Vec3 VoxelGrid::center(int i, int j, int k) const {
   return Vec3((first[0] + i) * spacing, (first[1] + j) * spacing, (first[2] + k) * spacing);
 }

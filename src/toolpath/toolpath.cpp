@@ -107,20 +107,25 @@ HeightMap removal_surface(const std::vector<double>& roughed, const std::vector<
   return removal;
 }
 
-// The surface no flute may cut into, in the step frame: the target, and the faces of `keep` that
-// face the tool (n.z >= 0). A cutter coming down meets a closed solid first on its lower half, where
-// the solid's normal points up: the faces turned away can never be its first contact.
+// The surface no flute may cut into, in the step frame: the faces of the target, and of `keep`,
+// that face the tool (n.z >= 0). A cutter coming down meets a closed solid first on its lower
+// half, where the solid's normal points up, and the highest point of a closed solid over a spot
+// lies on such a face too: the faces turned away change no drop, and no top but within the
+// rasteriser's half-micrometre tolerance beside a silhouette (and they are a good part of a
+// step's target: the stock's underside).
 Mesh protected_surface(const Mesh& target, const Mesh* keep, const Mat4& to_step) {
-  if (!keep) return target;
-  Mesh out = target;
-  const Mesh turned = transformed(*keep, to_step);
-  const int base = static_cast<int>(out.vertices.size());
-  out.vertices.insert(out.vertices.end(), turned.vertices.begin(), turned.vertices.end());
-  for (const Face& f : turned.faces) {
-    const Vec3& a = turned.vertices[f[0]];
-    const Vec3 n = (turned.vertices[f[1]] - a).cross(turned.vertices[f[2]] - a);
-    if (n.z() >= 0.0) out.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
-  }
+  Mesh out;
+  const auto add = [&](const Mesh& solid) {
+    const int base = static_cast<int>(out.vertices.size());
+    out.vertices.insert(out.vertices.end(), solid.vertices.begin(), solid.vertices.end());
+    for (const Face& f : solid.faces) {
+      const Vec3& a = solid.vertices[f[0]];
+      const Vec3 n = (solid.vertices[f[1]] - a).cross(solid.vertices[f[2]] - a);
+      if (n.z() >= 0.0) out.faces.push_back({f[0] + base, f[1] + base, f[2] + base});
+    }
+  };
+  add(target);
+  if (keep) add(transformed(*keep, to_step));
   return out;
 }
 

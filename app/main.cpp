@@ -259,9 +259,9 @@ int run_verify(VerifyCommand& v) {
 }
 
 // The visual report of the plan in `dir` (report.h): DIR/report.html and DIR/images/*.png.
-void write_plan_report(const std::filesystem::path& dir, bool quiet) {
+void write_plan_report(const std::filesystem::path& dir, bool quiet, const ReportSources& sources = {}) {
   const auto start = std::chrono::steady_clock::now();
-  const ReportSummary s = write_report(dir);
+  const ReportSummary s = write_report(dir, {}, sources);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (quiet) return;
   for (const std::string& note : s.notes) std::fprintf(stderr, "[rotomill] report: %s\n", note.c_str());
@@ -375,7 +375,9 @@ int run(int argc, char** argv) {
     if (code != 0) return code;
   }
   // (a report left by an earlier plan in this directory went with the writing of the new plan)
-  if (!no_report) write_plan_report(output_dir, quiet);
+  // The report takes the model, the steps and the programs from memory: they are what the files
+  // were just written from.
+  if (!no_report) write_plan_report(output_dir, quiet, {&result.model, &result.fabrication.steps, &result.programs});
   return 0;
 }
 

@@ -1,7 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Tests of the report module (report.h): the pictures, the page's contents, bad input, and the
 // page opened in a real browser (headless Chromium, skipped only when it is not installed).
+#include "report/plan_files.h"
 #include "report/png.h"
+#include "rotomill/fabrication.h"
+#include "rotomill/post.h"
 #include "rotomill/io.h"
 #include "support/cli.h"
 #include "support/models.h"
@@ -355,6 +358,80 @@ TEST(Report, ToolPathsAreDrawnOverTheStepTheyAreCutIn) {
   bool noted = false;
   for (const json& n : data["notes"]) noted = noted || n.get<std::string>().find("02_top.ngc") != std::string::npos;
   EXPECT_TRUE(noted) << data["notes"].dump();
+}
+
+TEST(Report, WhatThePlanHoldsInMemoryReplacesItsFiles) {
+  // The program of ToolPathsAreDrawnOverTheStepTheyAreCutIn, once as a LinuxCNC file and once as
+  // the tool paths it was written from: the same runs of cuts over the same steps. The steps and
+  // the model held in memory are taken instead of their files (a box for the target tells which).
+  const fs::path dir = rotomill::test::fresh_temp_dir("report-memory");
+  fs::copy(shared_plan(), dir / "plan", fs::copy_options::recursive);
+  json plan = plan_json(dir / "plan");
+  const auto stem = [](const json& step) {
+    std::string name = fs::path(step["target"].get<std::string>()).stem().string();
+    return name.substr(0, name.size() - 7);
+  };
+  const json& s0 = plan["steps"][0];
+  const json& s1 = plan["steps"][1];
+  fs::create_directories(dir / "plan" / "gcode");
+  std::ofstream(dir / "plan" / "gcode" / "01_sides.ngc")
+      << "G21 G90\nG0 A" << s0["a_deg"].get<double>() << "\nG0 X60 Y0 Z30\nG1 Z20 F500\nG1 X70\nG1 Y5\nG0 Z30\n"
+      << "G0 A" << s1["a_deg"].get<double>() << "\nG0 X55 Y1 Z30\nG1 Z25 F500\nG1 X65\nM2\n";
+  plan["machine"] = {{"rotary_letter", "A"}};
+  plan["programs"] = json::array();
+  plan["programs"].push_back({{"name", "sides"},
+                              {"files", {{"linuxcnc", "gcode/01_sides.ngc"}}},
+                              {"work_offset_mm", {50.0, 0.0, 0.0}},
+                              {"steps", {{{"name", stem(s0)}, {"a_deg", s0["a_deg"]}}, {{"name", stem(s1)}, {"a_deg", s1["a_deg"]}}}}});
+  std::ofstream(dir / "plan" / "plan.json") << plan.dump(1);
+
+  const auto toolpath = [](std::vector<std::pair<MoveKind, Vec3>> moves) {
+    Toolpath path;
+    for (const auto& [kind, tip] : moves) path.moves.push_back({kind, tip, kind == MoveKind::feed ? 500.0 : 0.0});
+    return path;
+  };
+  SetupProgram sides;
+  sides.name = "sides";
+  sides.work_offset = Vec3(50, 0, 0);
+  sides.steps.resize(2);
+  sides.steps[0].name = stem(s0);
+  sides.steps[0].paths.push_back(toolpath({{MoveKind::rapid, Vec3(10, 0, 30)}, {MoveKind::feed, Vec3(10, 0, 20)},
+                                           {MoveKind::feed, Vec3(20, 0, 20)}, {MoveKind::feed, Vec3(20, 5, 20)},
+                                           {MoveKind::rapid, Vec3(20, 5, 30)}}));
+  sides.steps[1].name = stem(s1);
+  sides.steps[1].paths.push_back(
+      toolpath({{MoveKind::rapid, Vec3(5, 1, 30)}, {MoveKind::feed, Vec3(5, 1, 25)}, {MoveKind::feed, Vec3(15, 1, 25)}}));
+  const std::vector<SetupProgram> programs{sides};
+
+  const report_internal::ReportPlan files = report_internal::read_report_plan(dir / "plan", ReportOptions{});
+  std::vector<FabricationStep> steps(plan["steps"].size());
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    steps[i].name = files.steps[i].name;
+    steps[i].target = test::make_box(Vec3(-1, -1, -1), Vec3(1, 1, 1));
+  }
+  const Mesh model = files.model;
+  ASSERT_FALSE(model.empty());
+  const report_internal::ReportPlan memory =
+      report_internal::read_report_plan(dir / "plan", ReportOptions{}, {&model, &steps, &programs});
+  ASSERT_EQ(files.paths.size(), 2u);
+  ASSERT_EQ(memory.paths.size(), files.paths.size());
+  for (std::size_t p = 0; p < files.paths.size(); ++p) {
+    EXPECT_EQ(memory.paths[p].step_index, files.paths[p].step_index);
+    EXPECT_EQ(memory.paths[p].points, files.paths[p].points);
+    ASSERT_EQ(memory.paths[p].cuts.size(), files.paths[p].cuts.size());
+    for (std::size_t c = 0; c < files.paths[p].cuts.size(); ++c) {
+      ASSERT_EQ(memory.paths[p].cuts[c].size(), files.paths[p].cuts[c].size());
+      for (std::size_t k = 0; k < files.paths[p].cuts[c].size(); ++k)
+        EXPECT_NEAR((memory.paths[p].cuts[c][k] - files.paths[p].cuts[c][k]).norm(), 0.0, 1e-9);
+    }
+  }
+  for (const report_internal::StepMeshes& s : memory.steps) EXPECT_EQ(s.target.num_faces(), 12) << s.name;
+  for (const report_internal::StepMeshes& s : files.steps) EXPECT_GT(s.target.num_faces(), 12) << s.name;
+  EXPECT_EQ(memory.model.num_faces(), model.num_faces());
+  // A model that is not the plan's (other counts) is not taken: the input is read again.
+  const Mesh other = test::make_box(Vec3(0, 0, 0), Vec3(1, 1, 1));
+  const report_internal::ReportPlan mismatched = report_internal::read_report_plan(dir / "plan", ReportOptions{}, {&other});
+  EXPECT_EQ(mismatched.model.num_faces(), model.num_faces());
 }
 
 TEST(ReportInChromium, PageRunsOfflineWithNoErrorAndItsBrushPlansAgain) {

@@ -30,12 +30,27 @@ struct ReportSummary {
   std::vector<std::string> notes;             // what the report had to leave out, one line each
 };
 
+struct Mesh;
+struct FabricationStep;
+struct SetupProgram;
+
+// What a caller that has just written the plan in `dir` still holds in memory: the report takes
+// these instead of reading them back from the files they were written to (the same data, less the
+// files' float rounding). Each may be left out; plan.json says what they are.
+struct ReportSources {
+  const Mesh* model = nullptr;                           // the validated input in the machine frame (the brush's mesh)
+  const std::vector<FabricationStep>* steps = nullptr;   // the steps as plan.json lists them (stock and target, step frame)
+  const std::vector<SetupProgram>* programs = nullptr;   // the programs as plan.json lists them (paths in their steps' frames)
+};
+
 // Writes the report of the plan in `dir` from plan.json, segmentation.ply, steps/*.stl, the
 // input mesh (for the saliency brush), verify.json / verify_deviation.ply and the programs when
-// present. The page is written atomically; images/ is replaced as a whole.
+// present (or, for those given in `sources`, from memory). The page is written atomically;
+// images/ is replaced as a whole.
 // Throws InputError or IoError (exit code 3 both) naming the file when plan.json is missing, not
 // JSON or not a plan, or segmentation.ply or a step file it lists is missing or unreadable; IoError
 // when writing fails. The optional files (verify, programs, the input) only add notes.
-ReportSummary write_report(const std::filesystem::path& dir, const ReportOptions& options = {});
+ReportSummary write_report(const std::filesystem::path& dir, const ReportOptions& options = {},
+                           const ReportSources& sources = {});
 
 }  // namespace rotomill

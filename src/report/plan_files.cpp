@@ -3,6 +3,7 @@
 #include "report/plan_files.h"
 
 #include "rotomill/errors.h"
+#include "rotomill/fabrication.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/post.h"
@@ -300,6 +301,44 @@ std::vector<StepPaths> group_paths(const json& plan, const std::vector<std::opti
   return out;
 }
 
+// The same grouping from the programs in memory: each program step's feed moves, in runs
+// broken by the rapids and by the change of path (a tool change goes up and over).
+std::vector<StepPaths> paths_from_programs(const json& plan, const std::vector<SetupProgram>& programs,
+                                           const std::vector<StepMeshes>& steps) {
+  std::vector<StepPaths> out;
+  const json& listed = plan.value("programs", json::array());
+  for (std::size_t g = 0; g < programs.size() && g < listed.size(); ++g) {
+    // (whatever the posts written: the paths are the programs' own, before any dialect)
+    for (const StepToolpaths& st : programs[g].steps) {
+      StepPaths paths;
+      paths.program = programs[g].name;
+      paths.step = st.name;
+      for (std::size_t s = 0; s < steps.size(); ++s)
+        if (steps[s].name == paths.step) paths.step_index = static_cast<int>(s);
+      for (const Toolpath& path : st.paths) {
+        std::vector<Vec3>* run = nullptr;
+        for (std::size_t k = 1; k < path.moves.size(); ++k) {
+          const Move& m = path.moves[k];
+          if (m.kind == MoveKind::rapid) {
+            run = nullptr;
+            continue;
+          }
+          if (run == nullptr) {
+            paths.cuts.emplace_back();
+            run = &paths.cuts.back();
+            run->push_back(path.moves[k - 1].tip);
+            ++paths.points;
+          }
+          run->push_back(m.tip);
+          ++paths.points;
+        }
+      }
+      out.push_back(std::move(paths));
+    }
+  }
+  return out;
+}
+
 // Runs every job, two at a time on two cores; the first failure in job order is rethrown, so
 // that the message does not depend on timing.
 void run_all(const std::vector<std::function<void()>>& jobs) {
@@ -330,7 +369,7 @@ Mesh to_machine_frame(const Mesh& mesh, const Mat4& machine_to_step) {
   return out;
 }
 
-ReportPlan read_report_plan(const fs::path& dir, const ReportOptions& options) {
+ReportPlan read_report_plan(const fs::path& dir, const ReportOptions& options, const ReportSources& sources) {
   ReportPlan r;
   r.dir = dir;
   r.plan = read_plan_json(dir);
@@ -348,7 +387,12 @@ ReportPlan read_report_plan(const fs::path& dir, const ReportOptions& options) {
     s.machine_to_step = matrix_of(step["transform"], dir / "plan.json", "steps[" + std::to_string(s.index) + "].transform");
     const std::string target = fs::path(step.value("target", std::string())).stem().string();
     s.name = target.size() > 7 && target.ends_with("_target") ? target.substr(0, target.size() - 7) : target;
-    jobs.push_back([&dir, &s, target = step.value("target", json())] { s.target = read_listed_mesh(dir, target); });
+    // From memory when the caller holds the same step (its name is the file's stem).
+    const FabricationStep* held =
+        sources.steps && sources.steps->size() == steps.size() && (*sources.steps)[i].name == s.name ? &(*sources.steps)[i] : nullptr;
+    if (held && held->target.empty()) held = nullptr;
+    if (held) s.target = held->target;
+    else jobs.push_back([&dir, &s, target = step.value("target", json())] { s.target = read_listed_mesh(dir, target); });
     const json& stock = step.value("stock", json());
     if (!stock.is_string()) continue;
     // The stock file repeats the last milled target (the mold aside) in this step's frame
@@ -361,7 +405,9 @@ ReportPlan read_report_plan(const fs::path& dir, const ReportOptions& options) {
       if (!ec && !ec2 && stock_size == target_size) s.stock_from = j;
       break;
     }
-    if (s.stock_from < 0) jobs.push_back([&dir, &s, stock] { s.stock = read_listed_mesh(dir, stock); });
+    if (s.stock_from >= 0) continue;
+    if (held && !held->stock.empty()) s.stock = held->stock;
+    else jobs.push_back([&dir, &s, stock] { s.stock = read_listed_mesh(dir, stock); });
   }
   if (fs::exists(dir / "verify.json")) r.verify = read_json(dir / "verify.json");
   if (fs::exists(dir / "verify_gcode.json")) r.verify_gcode = read_json(dir / "verify_gcode.json");
@@ -371,9 +417,15 @@ ReportPlan read_report_plan(const fs::path& dir, const ReportOptions& options) {
     jobs.push_back([&r, path = dir / name] { r.deviation = read_deviation_ply(path); });
     break;
   }
-  jobs.push_back([&] { r.model = read_model(r.plan, model_notes); });
+  const json& model_counts = r.plan.value("model", json::object());
+  if (sources.model && sources.model->num_vertices() == model_counts.value("vertices", -1) &&
+      sources.model->num_faces() == model_counts.value("faces", -1))
+    r.model = *sources.model;
+  else
+    jobs.push_back([&] { r.model = read_model(r.plan, model_notes); });
   const json programs = r.plan.value("programs", json::array());
-  std::vector<std::optional<GcodeProgramRead>> reads(options.path_points > 0 ? programs.size() : 0);
+  const bool held_programs = sources.programs && sources.programs->size() == programs.size();
+  std::vector<std::optional<GcodeProgramRead>> reads(options.path_points > 0 && !held_programs ? programs.size() : 0);
   std::vector<std::string> program_notes(reads.size());
   const char rotary = r.plan.value("machine", json::object()).value("rotary_letter", std::string("A")).append("A").front();
   for (std::size_t g = 0; g < reads.size(); ++g) {
@@ -396,6 +448,7 @@ ReportPlan read_report_plan(const fs::path& dir, const ReportOptions& options) {
   for (const std::string& n : program_notes)
     if (!n.empty()) r.notes.push_back(n);
   if (!reads.empty()) r.paths = group_paths(r.plan, reads, r.steps);
+  if (held_programs && options.path_points > 0) r.paths = paths_from_programs(r.plan, *sources.programs, r.steps);
   return r;
 }
 

@@ -67,7 +67,10 @@ struct ReportPlan {
 // Reads everything the report shows. Throws InputError naming the file when plan.json is
 // missing, unparsable or not a RotoMill plan, or when segmentation.ply or a listed step file
 // cannot be read; the optional files (verify, programs, the input mesh) only add notes.
-[[nodiscard]] ReportPlan read_report_plan(const std::filesystem::path& dir, const ReportOptions& options);
+// What `sources` holds is taken from memory instead (checked against plan.json's names and counts;
+// whatever does not match is read from the files).
+[[nodiscard]] ReportPlan read_report_plan(const std::filesystem::path& dir, const ReportOptions& options,
+                                          const ReportSources& sources = {});
 
 // The stock of `step` in its frame (read, or the earlier target moved); empty for the mold.
 [[nodiscard]] Mesh stock_of(const std::vector<StepMeshes>& steps, std::size_t step);

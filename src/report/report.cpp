@@ -16,12 +16,12 @@
 
 namespace rotomill {
 
-ReportSummary write_report(const std::filesystem::path& dir, const ReportOptions& options) {
+ReportSummary write_report(const std::filesystem::path& dir, const ReportOptions& options, const ReportSources& sources) {
   if (options.image_width < 16 || options.image_height < 16 || options.supersampling < 1 || options.supersampling > 8)
     throw InputError("report: picture size " + std::to_string(options.image_width) + "x" +
                      std::to_string(options.image_height) + " or supersampling " + std::to_string(options.supersampling) +
                      " out of range");
-  const report_internal::ReportPlan plan = report_internal::read_report_plan(dir, options);
+  const report_internal::ReportPlan plan = report_internal::read_report_plan(dir, options, sources);
   const OutputBatch batch;  // an interrupt waits until the pictures and the page are in place
   ReportSummary summary;
   summary.notes = plan.notes;

@@ -14,6 +14,7 @@
 #include <tbb/task_group.h>
 
 #include <exception>
+#include <optional>
 #include <stdexcept>
 
 namespace rotomill {
@@ -220,15 +221,19 @@ PreparedStep prepare_step(const FabricationStep& step, const Mesh& stock, const 
   return prep;
 }
 
-// The step's tool paths from its preparation and the material as it stands.
+// The material as it stands, seen from the step (none for a step cut from its own block).
+HeightMap standing_voxels_of(const PreparedStep& prep, const FabricationStep& step, const VoxelGrid* material) {
+  return material ? voxel_map(*material, step.machine_to_step, prep.box, prep.finest) : HeightMap{};
+}
+
+// The step's tool paths from its preparation and the material as it stands (`voxels`, from
+// standing_voxels_of; empty: the stock mesh alone).
 StepToolpaths finish_step(PreparedStep&& prep, const FabricationStep& step, const ToolSet& tools,
-                          const ToolpathOptions& options, const VoxelGrid* material) {
+                          const ToolpathOptions& options, const HeightMap& voxels) {
   StepToolpaths out = std::move(prep.out);
   const StepGrid& rough = prep.rough;
   const StepGrid& fine = prep.fine;
-  HeightMap voxels;
-  if (material) voxels = voxel_map(*material, step.machine_to_step, prep.box, prep.finest);
-  const HeightMap* standing_voxels = material ? &voxels : nullptr;
+  const HeightMap* standing_voxels = voxels.z.empty() ? nullptr : &voxels;
   std::vector<double> standing;
   toolpath_detail::RoughingResult roughing;
   tbb::parallel_invoke(
@@ -274,8 +279,9 @@ StepToolpaths finish_step(PreparedStep&& prep, const FabricationStep& step, cons
 StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock, const ToolSet& tools,
                                   const Machine& machine, const std::vector<HeldZone>& zones, double stock_radius,
                                   const ToolpathOptions& options, const VoxelGrid* material, const Mesh* keep) {
-  return finish_step(prepare_step(step, stock, tools, machine, zones, stock_radius, options, material, keep), step, tools,
-                     options, material);
+  PreparedStep prep = prepare_step(step, stock, tools, machine, zones, stock_radius, options, material, keep);
+  const HeightMap voxels = standing_voxels_of(prep, step, material);
+  return finish_step(std::move(prep), step, tools, options, voxels);
 }
 
 std::vector<StepToolpaths> plan_toolpaths(const std::vector<FabricationStep>& steps, const std::vector<const Mesh*>& stocks,
@@ -289,32 +295,43 @@ std::vector<StepToolpaths> plan_toolpaths(const std::vector<FabricationStep>& st
   const auto prepare = [&](std::size_t s) {
     return prepare_step(steps[s], *stocks[s], tools, machine, zones, stock_radius, options, material_of(s), keep);
   };
-  // Step after step, each from the material the ones before it leave; meanwhile the next step's
-  // preparation (which reads the voxels' extent only) fills the cores the planning leaves idle.
-  PreparedStep current = prepare(0);
+  // Step after step, each from the material the ones before it leave. Each step's preparation
+  // (which reads the voxels' extent only) is made while an earlier step is planned: the next
+  // one, and the one after it too when the next is a mold (planned in no time, it would leave
+  // the cores idle while its successor is prepared). The material's map of a step is made first,
+  // on every core, and the preparations start after it.
+  std::vector<std::optional<PreparedStep>> prepared(steps.size());
+  prepared[0] = prepare(0);
   for (std::size_t s = 0; s < steps.size(); ++s) {
-    PreparedStep next;
+    const HeightMap voxels = standing_voxels_of(*prepared[s], steps[s], material_of(s));
+    std::vector<std::size_t> wanted;
+    for (std::size_t t = s + 1; t < steps.size() && t <= s + 2; ++t) {
+      if (!prepared[t]) wanted.push_back(t);
+      if (steps[t].kind != StepKind::mold) break;
+    }
+    std::vector<std::optional<PreparedStep>> made(wanted.size());
     std::exception_ptr failure;
     tbb::task_group ahead;
-    if (s + 1 < steps.size())
+    if (!wanted.empty())
       ahead.run([&] {
         try {
-          next = prepare(s + 1);
+          for (std::size_t w = 0; w < wanted.size(); ++w) made[w] = prepare(wanted[w]);
         } catch (...) {
           failure = std::current_exception();
         }
       });
     try {
-      paths[s] = finish_step(std::move(current), steps[s], tools, options, material_of(s));
-      if (VoxelGrid* voxels = material_of(s)) (void)remove_above(*voxels, steps[s].machine_to_step, paths[s].removal);
+      paths[s] = finish_step(std::move(*prepared[s]), steps[s], tools, options, voxels);
+      prepared[s].reset();
+      if (VoxelGrid* cut = material_of(s)) (void)remove_above(*cut, steps[s].machine_to_step, paths[s].removal);
     } catch (...) {
       ahead.wait();
       throw;
     }
     ahead.wait();
     if (failure) std::rethrow_exception(failure);
+    for (std::size_t w = 0; w < wanted.size(); ++w) prepared[wanted[w]] = std::move(made[w]);
     paths[s].removal = HeightMap{};
-    current = std::move(next);
     if (step_done) step_done();
   }
   return paths;

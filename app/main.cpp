@@ -109,6 +109,10 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
                   "Taubin prefilter iterations (0 disables) [count]")->capture_default_str()->check(CLI::NonNegativeNumber);
   plan.add_option("--remesh-edge", o.prefilter.remesh_edge,
                   "Isotropic remeshing target edge length, 0 = off [mm]")->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--max-working-faces", o.prefilter.max_faces,
+                  "Plan a finer input on a simplified copy of at most this many faces (the model itself still makes the "
+                  "tool paths and the verification), 0 = never [count]")
+      ->capture_default_str()->check(CLI::NonNegativeNumber);
   plan.add_option("--max-memory", o.max_memory_mb,
                   "Refuse a mesh whose plan would need more memory than this, 0 = what is available [MB]")
       ->capture_default_str()->check(CLI::NonNegativeNumber);

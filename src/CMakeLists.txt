@@ -11,6 +11,7 @@ add_library(rotomill
   mesh/edge_collapse.cpp
   mesh/validate.cpp
   prefilter/taubin.cpp
+  prefilter/simplify.cpp
   visibility/visibility.cpp
   axis/axis_search.cpp
   axis/end_regions.cpp

@@ -179,6 +179,33 @@ TEST(Cli, AMeshTooBigForTheMemoryIsRefusedBeforeTheWork) {
   EXPECT_LT(rotomill::estimated_plan_memory_mb(37000), 600.0);
 }
 
+// An input finer than --max-working-faces is planned on a simplified copy: plan.json says so and
+// how far the copy's surface lies from the model, the plan is made, and its restored part keeps
+// to the model (the detail is brought back from the model itself, not from the copy).
+TEST(Cli, AFineInputIsPlannedOnASimplifiedCopy) {
+  const fs::path dir = rotomill::test::fresh_temp_dir("cli-simplified");
+  const RunResult r = run_cli("plan " + rotomill::test::bundled_kitten().string() + quick() + " --max-working-faces 12000 -o " +
+                                  (dir / "out").string(),
+                              dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json plan = nlohmann::json::parse(rotomill::test::read_text(dir / "out" / "plan.json"));
+  const nlohmann::json& working = plan["working_mesh"];
+  EXPECT_TRUE(working["simplified"].get<bool>());
+  EXPECT_LE(working["faces"].get<int>(), 15000);  // about the budget: curved parts may keep a few more
+  EXPECT_GT(working["faces"].get<int>(), 3000);
+  EXPECT_GT(working["simplification_error_mm"].get<double>(), 0.0);
+  EXPECT_EQ(plan["model"]["faces"].get<int>(), plan["input"]["faces"].get<int>());  // the model is the input's
+  const double diagonal = plan["model"]["bounding_box_diagonal_mm"].get<double>();
+  EXPECT_LT(plan["details"]["restored_vs_model"]["hausdorff_mm"].get<double>(), 0.01 * diagonal);
+  EXPECT_GE(plan["charts"].size(), 3u);
+  // Left alone below the budget.
+  const RunResult same = run_cli("plan " + rotomill::test::bundled_kitten().string() + quick() + " -o " + (dir / "same").string(), dir);
+  ASSERT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_FALSE(nlohmann::json::parse(rotomill::test::read_text(dir / "same" / "plan.json"))["working_mesh"]["simplified"].get<bool>());
+  // The memory asked of a million faces falls with the working budget.
+  EXPECT_LT(rotomill::estimated_plan_memory_mb(1000000, 80000), 0.5 * rotomill::estimated_plan_memory_mb(1000000));
+}
+
 TEST(Cli, NeverOverwritesTheInput) {
   const fs::path dir = rotomill::test::fresh_temp_dir("cli-protect");
   fs::create_directories(dir / "out");

@@ -69,3 +69,45 @@ TEST(Prefilter, KittenSmoothedKeepsVolumeAndShape) {
   EXPECT_GT(surface_area(out), 0.9 * surface_area(kitten));
   EXPECT_LT((bounding_box(out).extent() - bounding_box(kitten).extent()).norm(), 0.03 * bounding_box(kitten).diagonal());
 }
+
+// ---- simplify_for_planning ------------------------------------------------------------------
+
+TEST(SimplifyForPlanning, AFineTorusComesDownToTheBudgetAsAValidSolidOnItsOwnVertices) {
+  const Mesh fine = rotomill::test::make_torus(10.0, 3.0, 400, 120);  // 96 000 faces
+  ASSERT_GT(fine.num_faces(), 90000);
+  const SimplifiedMesh copy = simplify_for_planning(fine, 10000, 0.002);
+  ASSERT_TRUE(copy.simplified);
+  EXPECT_LE(copy.mesh.num_faces(), 10000);
+  EXPECT_GT(copy.mesh.num_faces(), 2500);  // not far below the budget either
+  const MeshReport report = inspect_mesh(copy.mesh);
+  EXPECT_TRUE(report.closed() && report.manifold() && report.oriented());
+  EXPECT_EQ(report.components, 1);
+  EXPECT_EQ(count_self_intersections(copy.mesh), 0);
+  // Every vertex is the input's own, found again by its index.
+  ASSERT_EQ(copy.input_vertex.size(), copy.mesh.vertices.size());
+  for (std::size_t v = 0; v < copy.mesh.vertices.size(); ++v) EXPECT_EQ(copy.mesh.vertices[v], fine.vertices[copy.input_vertex[v]]);
+  // The surface stays on the torus: the input's vertices lie within the reported error of the
+  // copy, and that is within the bound (0.2% of the 27.8 mm diagonal).
+  EXPECT_GT(copy.error, 0.0);
+  EXPECT_LE(copy.error, 0.002 * bounding_box(fine).diagonal());
+  EXPECT_NEAR(signed_volume(copy.mesh), signed_volume(fine), 0.01 * signed_volume(fine));
+}
+
+TEST(SimplifyForPlanning, ACoarseEnoughMeshOrNoBudgetIsTheInputItself) {
+  const Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 1.0, 32, 16);
+  for (const int budget : {0, sphere.num_faces(), sphere.num_faces() + 1}) {
+    const SimplifiedMesh same = simplify_for_planning(sphere, budget, 0.002);
+    EXPECT_FALSE(same.simplified);
+    EXPECT_EQ(same.mesh.num_faces(), sphere.num_faces());
+    EXPECT_EQ(same.error, 0.0);
+  }
+}
+
+TEST(SimplifyForPlanning, AnErrorBoundTooTightForTheBudgetKeepsTheInput) {
+  // A coarse-ish sphere cannot lose nine faces in ten without moving its surface by far more than
+  // a micrometre in a thousand: the input is planned as it is.
+  const Mesh sphere = rotomill::test::make_sphere(Vec3::Zero(), 10.0, 64, 32);
+  const SimplifiedMesh same = simplify_for_planning(sphere, sphere.num_faces() / 10, 1e-7);
+  EXPECT_FALSE(same.simplified);
+  EXPECT_EQ(same.mesh.num_faces(), sphere.num_faces());
+}

@@ -6,6 +6,7 @@
 
 #include <array>
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -72,8 +73,10 @@ int remove_degenerate_faces(Mesh& mesh, double min_area = 0.0);
 // Collapses every edge (p, q) for which `collapse(p, q)` holds and whose collapse keeps a closed
 // manifold surface manifold and turns no face over, moving q onto p; drops the two faces of each
 // collapsed edge and the unreferenced vertices. Deterministic (face order). Returns the number of
-// edges collapsed.
-int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse);
+// edges collapsed. With `min_cos` > 0, no face may turn by more than acos(min_cos) either, and no
+// edge longer than `max_edge` is made.
+int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse, double min_cos = 0.0,
+                   double max_edge = std::numeric_limits<double>::infinity());
 // The same for the listed edges (vertex index pairs, either order) only.
 int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges);
 

@@ -58,9 +58,11 @@ struct PlanOptions {
 };
 
 // The peak memory a plan of a mesh with `faces` faces is expected to need, MB: a base for the
-// voxel stock and tool maps, and a cost per face of the input (measured: kitten subdivided to
-// 148K faces 559 MB, BU subdivided to 1.16M faces 2.69 GB; the estimate says 711 MB and 2.83 GB).
-[[nodiscard]] double estimated_plan_memory_mb(std::size_t faces);
+// voxel stock and tool maps, a cost per face of the working mesh (measured on whole inputs:
+// kitten subdivided to 148K faces 559 MB, BU subdivided to 1.16M faces 2.69 GB; the estimate says
+// 711 MB and 2.83 GB) and a smaller one per face of the input beyond `max_working_faces` (0: the
+// plan works on the input itself).
+[[nodiscard]] double estimated_plan_memory_mb(std::size_t faces, int max_working_faces = 0);
 
 // Face kinds of the coarse three-region partition (paper 3.2.1), as reported in plan.json.
 enum class RegionKind : int { top = 0, bottom = 1, side = 2 };
@@ -72,6 +74,9 @@ struct PlanResult {
   double wall_angle_needed_deg = 0.0;      // the larger of the two tools' wall_angle_needed_deg
   int input_vertices = 0;
   int input_faces = 0;
+  int planning_faces = 0;      // faces of the copy the decisions were taken on (the input's when not simplified)
+  double planning_error = 0.0; // how far that copy's surface lies from the input's at most, input units (0: the input itself)
+  bool planning_simplified = false;  // the decisions were taken on a simplified copy (--max-working-faces)
   std::vector<std::string> warnings;
 
   Mesh model;    // validated input, scaled into the machine frame (mm)

@@ -13,29 +13,50 @@
 
 namespace rotomill::details_internal {
 
-std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>& points) {
-  using Kernel = CGAL::Simple_cartesian<double>;
-  using Point = Kernel::Point_3;
-  using Triangle = Kernel::Triangle_3;
-  using Iterator = std::vector<Triangle>::const_iterator;
-  using Primitive = CGAL::AABB_triangle_primitive<Kernel, Iterator>;
-  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+namespace {
 
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_3;
+using Triangle = Kernel::Triangle_3;
+using Iterator = std::vector<Triangle>::const_iterator;
+using Primitive = CGAL::AABB_triangle_primitive<Kernel, Iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+
+Point point(const Vec3& p) { return Point(p.x(), p.y(), p.z()); }
+
+// Each point's query on the tree of the mesh's faces, side by side; nothing when it has none.
+template <typename Query>
+void for_each_nearest(const Mesh& mesh, std::size_t count, Query&& query) {
   std::vector<Triangle> triangles;
   triangles.reserve(mesh.faces.size());
-  auto point = [](const Vec3& p) { return Point(p.x(), p.y(), p.z()); };
   for (const Face& f : mesh.faces) {
     const Triangle t(point(mesh.vertices[f[0]]), point(mesh.vertices[f[1]]), point(mesh.vertices[f[2]]));
     if (!t.is_degenerate()) triangles.push_back(t);
   }
-  std::vector<double> out(points.size(), 0.0);
-  if (triangles.empty()) return out;
+  if (triangles.empty()) return;
   Tree tree(triangles.cbegin(), triangles.cend());
   // Built before the queries share it: the tree would otherwise build itself on the first one.
   tree.build();
   tree.accelerate_distance_queries();
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1024), [&](const tbb::blocked_range<std::size_t>& range) {
-    for (std::size_t i = range.begin(); i != range.end(); ++i) out[i] = std::sqrt(tree.squared_distance(point(points[i])));
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 1024), [&](const tbb::blocked_range<std::size_t>& range) {
+    for (std::size_t i = range.begin(); i != range.end(); ++i) query(tree, i);
+  });
+}
+
+}  // namespace
+
+std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>& points) {
+  std::vector<double> out(points.size(), 0.0);
+  for_each_nearest(mesh, points.size(),
+                   [&](const Tree& tree, std::size_t i) { out[i] = std::sqrt(tree.squared_distance(point(points[i]))); });
+  return out;
+}
+
+std::vector<Vec3> nearest_points(const Mesh& mesh, const std::vector<Vec3>& points) {
+  std::vector<Vec3> out = points;
+  for_each_nearest(mesh, points.size(), [&](const Tree& tree, std::size_t i) {
+    const Point q = tree.closest_point(point(points[i]));
+    out[i] = Vec3(q.x(), q.y(), q.z());
   });
   return out;
 }

@@ -11,5 +11,7 @@ namespace rotomill::details_internal {
 
 // Distance from each point to the nearest point of `mesh` (which must have faces).
 std::vector<double> nearest_distances(const Mesh& mesh, const std::vector<Vec3>& points);
+// The nearest point of `mesh` (which must have faces) to each point.
+std::vector<Vec3> nearest_points(const Mesh& mesh, const std::vector<Vec3>& points);
 
 }  // namespace rotomill::details_internal

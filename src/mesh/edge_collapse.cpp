@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <utility>
 #include <vector>
 
@@ -17,7 +18,8 @@ namespace rotomill {
 namespace {
 
 // The collapses of collapse_edges and collapse_marked_edges; `collapse(keep, gone)` on indices.
-int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse) {
+int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse, double min_cos = 0.0,
+                   double max_edge = std::numeric_limits<double>::infinity()) {
   const int n = mesh.num_vertices();
   std::vector<std::vector<int>> faces_of(n);
   for (int f = 0; f < mesh.num_faces(); ++f)
@@ -55,6 +57,10 @@ int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse) {
         std::vector<int> common;
         std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(common));
         if (common.size() != 2) continue;
+        // No edge that `gone` leaves to `keep` may come out longer than max_edge.
+        bool long_edge = false;
+        for (const int w : b) long_edge = long_edge || (mesh.vertices[w] - mesh.vertices[keep]).norm() > max_edge;
+        if (long_edge) continue;
         // No remaining face of `gone` may turn over or collapse when it moves onto `keep`.
         bool flips = false;
         for (int g : faces_of[gone]) {
@@ -62,7 +68,8 @@ int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse) {
           Face moved = mesh.faces[g];
           for (int& v : moved)
             if (v == gone) v = keep;
-          if (normal(moved).dot(normal(mesh.faces[g])) <= 0.0) flips = true;
+          const Vec3 after = normal(moved), before = normal(mesh.faces[g]);
+          if (after.dot(before) <= min_cos * after.norm() * before.norm()) flips = true;
         }
         if (flips) continue;
         for (int g : shared_faces) face_alive[g] = 0;
@@ -90,8 +97,10 @@ int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse) {
 
 }  // namespace
 
-int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse) {
-  return collapse_where(mesh, [&](int keep, int gone) { return collapse(mesh.vertices[keep], mesh.vertices[gone]); });
+int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse, double min_cos,
+                   double max_edge) {
+  return collapse_where(
+      mesh, [&](int keep, int gone) { return collapse(mesh.vertices[keep], mesh.vertices[gone]); }, min_cos, max_edge);
 }
 
 int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges) {

@@ -36,14 +36,15 @@ std::vector<int> region_labels(int num_faces, const EndRegions& regions) {
 
 // Per-face saliency on the working connectivity (paper 3.3.2): automatic on the unsmoothed model
 // (the same faces as the working mesh unless remeshed), combined by maximum with the user's field.
-std::vector<double> compute_face_saliency(const Mesh& validated_input, PlanResult& result, const PlanOptions& options) {
+std::vector<double> compute_face_saliency(const Mesh& validated_input, const SimplifiedMesh& planning, PlanResult& result,
+                                          const PlanOptions& options) {
   const int num_faces = result.working.num_faces();
   const bool remeshed = options.prefilter.remesh_edge > 0.0;
   std::vector<double> automatic;
   if (options.auto_saliency) {
-    // Saliency is scale-invariant (computed at unit diagonal), so the machine-frame model serves.
+    // Saliency is scale-invariant (computed at unit diagonal), so the machine-frame detail serves.
     // Remeshed: the working mesh unsmoothed does not exist, so its own (smoothed) surface is used.
-    const Mesh& detail = remeshed ? result.working : result.model;
+    const Mesh& detail = remeshed ? result.working : result.detail;
     automatic = face_saliency(detail, vertex_saliency(detail, options.saliency));
   }
   if (options.user_saliency.empty()) {
@@ -54,7 +55,18 @@ std::vector<double> compute_face_saliency(const Mesh& validated_input, PlanResul
     throw UsageError("--saliency gives values for the input mesh and cannot be combined with --remesh-edge");
   const UserSaliency user = read_user_saliency(options.user_saliency, validated_input.num_vertices(), validated_input.num_faces());
   result.user_saliency_used = true;
-  const std::vector<double> user_faces = user_saliency_per_face(validated_input, user);
+  std::vector<double> user_faces = user_saliency_per_face(validated_input, user);
+  if (planning.simplified) {
+    // The copy's vertices are the input's: each of its faces takes the most any input face
+    // around one of its corners was given (a painted spot is protected, however coarse the copy).
+    std::vector<double> at_vertex(validated_input.vertices.size(), 0.0);
+    for (std::size_t f = 0; f < validated_input.faces.size(); ++f)
+      for (const int v : validated_input.faces[f]) at_vertex[v] = std::max(at_vertex[v], user_faces[f]);
+    std::vector<double> copy_faces(planning.mesh.faces.size(), 0.0);
+    for (std::size_t f = 0; f < planning.mesh.faces.size(); ++f)
+      for (const int v : planning.mesh.faces[f]) copy_faces[f] = std::max(copy_faces[f], at_vertex[planning.input_vertex[v]]);
+    user_faces = std::move(copy_faces);
+  }
   return automatic.empty() ? user_faces : combine_saliency(automatic, user_faces);
 }
 
@@ -150,7 +162,13 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
 
 }  // namespace
 
-double estimated_plan_memory_mb(std::size_t faces) { return 400.0 + 2.1e-3 * static_cast<double>(faces); }
+double estimated_plan_memory_mb(std::size_t faces, int max_working_faces) {
+  // The planning's share follows the working copy; the input itself stays, with the distances'
+  // and the tool paths' structures over it (about a quarter of the planning's per face).
+  const double working = max_working_faces > 0 ? std::min<double>(static_cast<double>(faces), max_working_faces)
+                                               : static_cast<double>(faces);
+  return 400.0 + 2.1e-3 * working + 0.5e-3 * (static_cast<double>(faces) - working);
+}
 
 namespace {
 
@@ -170,13 +188,13 @@ double available_memory_mb() {
 void check_memory(const Mesh& mesh, const std::filesystem::path& input, const PlanOptions& options) {
   if (options.prefilter.remesh_edge > 0.0) return;  // the plan works on the remeshed copy
   const double limit = options.max_memory_mb > 0.0 ? options.max_memory_mb : available_memory_mb();
-  const double need = estimated_plan_memory_mb(static_cast<std::size_t>(mesh.num_faces()));
+  const double need = estimated_plan_memory_mb(static_cast<std::size_t>(mesh.num_faces()), options.prefilter.max_faces);
   if (limit <= 0.0 || need <= limit) return;
   std::ostringstream what;
   what.precision(0);
   what << std::fixed << input.string() << ": " << mesh.num_faces() << " faces would need about " << need << " MB, more than the "
        << limit << " MB " << (options.max_memory_mb > 0.0 ? "allowed (--max-memory)" : "available")
-       << "; plan a coarser working mesh with --remesh-edge MM (for instance 0.5) or free memory";
+       << "; plan a coarser working mesh with --remesh-edge MM (for instance 0.5) or a smaller --max-working-faces, or free memory";
   throw InfeasibleError(what.str());
 }
 
@@ -222,11 +240,30 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
   });
   for (const std::string& w : result.warnings) progress.message("warning: " + w);
 
+  // A finer input than the decisions need is planned on a coarser copy of the same shape: its
+  // cost and the smoothing's reach would follow the tessellation otherwise. The model itself
+  // still makes the fit, the distances, the verification and the tool paths.
+  SimplifiedMesh planning;
+  timed("simplify", [&] {
+    planning = options.prefilter.remesh_edge > 0.0
+                   ? simplify_for_planning(mesh, 0, 0.0)  // the remeshing makes the working mesh
+                   : simplify_for_planning(mesh, options.prefilter.max_faces, options.prefilter.max_error);
+  });
+  result.planning_faces = planning.mesh.num_faces();
+  result.planning_error = planning.error;
+  result.planning_simplified = planning.simplified;
+  if (planning.simplified) {
+    std::ostringstream line;
+    line.precision(3);
+    line << "planning on a copy of " << planning.mesh.num_faces() << " faces (of " << mesh.num_faces()
+         << "), the surface within " << planning.error << " input units";
+    progress.message(line.str());
+  }
   // Decisions (axis, regions) are taken on the prefiltered copy; the fit uses the real model.
   Mesh smoothed;
   PrefilterOptions smoothing = options.prefilter;
   smoothing.remesh_edge = 0.0;  // remeshing is in millimetres, so it runs after scaling
-  timed("prefilter", [&] { smoothed = taubin_smooth(mesh, smoothing); });
+  timed("prefilter", [&] { smoothed = taubin_smooth(planning.mesh, smoothing); });
 
   std::unique_ptr<StockFitter> fitter;
   timed("stock fit", [&] { fitter = std::make_unique<StockFitter>(mesh, options.stock, options.scale); });
@@ -270,19 +307,22 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
   } else {
     // Same faces as scored by the search: the similarity transform does not change visibility.
     result.working = transformed(smoothed, result.placement.transform);
-    result.detail = result.model;
+    result.detail = planning.simplified ? transformed(planning.mesh, result.placement.transform) : result.model;
     result.regions = result.axis.regions;
   }
   result.face_region = region_labels(result.working.num_faces(), result.regions);
 
-  timed("saliency", [&] { result.face_saliency = compute_face_saliency(mesh, result, options); });
+  timed("saliency", [&] { result.face_saliency = compute_face_saliency(mesh, planning, result, options); });
   segment_into_charts(result, options, progress, timed);
   timed("detail recovery", [&] {
     if (!options.recover_details) {
       result.restored = result.charted.mesh;
       return;
     }
-    const std::vector<Vec3> targets = detail_targets(result.detail, result.charted.vertex_origin);
+    std::vector<Vec3> targets = detail_targets(result.detail, result.charted.vertex_origin);
+    // Planned on a simplified copy: the detail to bring back is the model's own surface, at
+    // the copy's resolution (each target moves to its nearest point of the model).
+    if (result.planning_simplified) targets = details_internal::nearest_points(result.model, targets);
     result.details = recover_details(result.charted.mesh, targets, result.face_label,
                                      label_directions(options.segmentation.side_directions), options.details);
     DetailResult& d = result.details;

@@ -79,7 +79,11 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                   {"area_mm2", model_area},
                   {"volume_mm3", signed_volume(r.model)},
                   {"bounding_box_diagonal_mm", bounding_box(r.model).diagonal()}};
-  doc["working_mesh"] = {{"vertices", r.working.num_vertices()}, {"faces", r.working.num_faces()}};
+  doc["working_mesh"] = {{"vertices", r.working.num_vertices()},
+                         {"faces", r.working.num_faces()},
+                         {"simplified", r.planning_simplified},
+                         {"simplification_error_mm", r.planning_error * r.placement.scale},
+                         {"max_faces", o.prefilter.max_faces}};
   doc["warnings"] = r.warnings;
   doc["transform"] = matrix_rows(r.placement.transform);
   if (!o.stock_file.empty())

@@ -17,7 +17,14 @@
 //
 // --paper-sizes plans the paper's models at the paper's parameters (kitten 70/72/88, david 54/62/86,
 // 3holes 80 unfiltered), and prints "plan:toolpaths_vs_fabrication <ratio of the medians>".
-// Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--paper-sizes] [--fabrication] [model.obj ...]   (default: ../shared/models)
+// --scaling plans each model (default: kitten) again at 25K, 50K, 100K and 200K faces (the same
+// surface: midpoint subdivision, then the planning's own simplification down to the count), once
+// on the whole mesh (--max-working-faces 0) and once with the default working budget, and with
+// the min-chart-area / side-directions pairs that give kitten 7, 11 and 15 steps; without
+// programs (their cost follows the stock, not the faces). One line per plan and stage, "scaling
+// <model> <faces> <working faces> <steps> <budget> <stage> <median seconds>", then the same as a
+// table (docs/scaling.md keeps one).
+// Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--paper-sizes] [--fabrication] [--scaling] [model.obj ...]   (default: ../shared/models)
 #include "rotomill/axis.h"
 #include "bench_timing.h"
 #include "rotomill/fabrication.h"
@@ -27,6 +34,9 @@
 #include "rotomill/placement.h"
 #include "rotomill/prefilter.h"
 #include "rotomill/visibility.h"
+
+#include <map>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -108,6 +118,125 @@ PlanOptions paper_options(const std::string& name) {
   return o;
 }
 
+
+// Each face split in four at its edges' midpoints: the same surface, four times the faces.
+Mesh midpoint_subdivided(const Mesh& mesh) {
+  Mesh out;
+  out.vertices = mesh.vertices;
+  std::map<std::pair<int, int>, int> middle;
+  const auto mid = [&](int a, int b) {
+    const std::pair<int, int> key(std::min(a, b), std::max(a, b));
+    const auto [it, fresh] = middle.emplace(key, static_cast<int>(out.vertices.size()));
+    if (fresh) out.vertices.push_back(0.5 * (mesh.vertices[a] + mesh.vertices[b]));
+    return it->second;
+  };
+  for (const Face& f : mesh.faces) {
+    const int ab = mid(f[0], f[1]), bc = mid(f[1], f[2]), ca = mid(f[2], f[0]);
+    out.faces.push_back({f[0], ab, ca});
+    out.faces.push_back({ab, f[1], bc});
+    out.faces.push_back({ca, bc, f[2]});
+    out.faces.push_back({ab, bc, ca});
+  }
+  return out;
+}
+
+// The model with about `faces` faces and the same surface.
+Mesh at_faces(const Mesh& model, int faces) {
+  Mesh fine = model;
+  while (fine.num_faces() < faces) fine = midpoint_subdivided(fine);
+  if (fine.num_faces() == faces) return fine;
+  const SimplifiedMesh copy = simplify_for_planning(fine, faces, 0.01);
+  return copy.simplified ? copy.mesh : fine;
+}
+
+void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes) {
+  const std::string name = path.stem().string();
+  Mesh model = read_mesh(path);
+  std::vector<std::string> warnings;
+  validate_solid(model, path.string(), {}, warnings);
+  struct Case {
+    int faces;
+    int budget;  // --max-working-faces
+    double min_chart_area;
+    int side_directions;
+  };
+  const PlanOptions defaults = paper_sizes ? paper_options(name) : PlanOptions{};
+  std::vector<Case> cases;
+  for (const int budget : {0, defaults.prefilter.max_faces})
+    for (const int faces : {25000, 50000, 100000, 200000}) cases.push_back({faces, budget, defaults.charts.min_chart_area, defaults.segmentation.side_directions});
+  // more steps: smaller charts kept (kitten: 7, 11 and 15 steps at the paper's sizes)
+  for (const auto& [area, directions] : std::vector<std::pair<double, int>>{{0.004, 120}, {0.0015, 120}})
+    cases.push_back({model.num_faces(), defaults.prefilter.max_faces, area, directions});
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("rotomill-scaling-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  struct Result {
+    Case c;
+    int faces = 0, working = 0, steps = 0;
+    std::vector<std::pair<std::string, double>> stages;  // medians
+  };
+  std::vector<Result> results;
+  std::map<int, std::filesystem::path> files;
+  for (const Case& c : cases) {
+    if (!files.count(c.faces)) {
+      const Mesh mesh = c.faces == model.num_faces() ? model : at_faces(model, c.faces);
+      files[c.faces] = dir / (name + "_" + std::to_string(mesh.num_faces()) + ".ply");
+      write_ply(files[c.faces], mesh);
+    }
+    PlanOptions options = defaults;
+    options.programs = false;
+    options.prefilter.max_faces = c.budget;
+    options.charts.min_chart_area = c.min_chart_area;
+    options.segmentation.side_directions = c.side_directions;
+    Result r;
+    r.c = c;
+    std::vector<std::pair<std::string, std::vector<double>>> stages;
+    try {
+      for (int run = 0; run < runs; ++run) {
+        Progress quiet(true);
+        const PlanResult plan = run_plan(files[c.faces], options, quiet);
+        r.faces = plan.input_faces;
+        r.working = plan.working.num_faces();
+        r.steps = static_cast<int>(plan.fabrication.steps.size());
+        for (std::size_t k = 0; k < plan.timings.size(); ++k) {
+          if (stages.size() <= k) stages.push_back({plan.timings[k].first, {}});
+          stages[k].second.push_back(plan.timings[k].second);
+        }
+      }
+    } catch (const std::exception& e) {
+      std::printf("scaling %s %d error %s\n", name.c_str(), c.faces, e.what());
+      continue;
+    }
+    for (auto& [stage, seconds] : stages) {
+      std::string key = stage;
+      std::replace(key.begin(), key.end(), ' ', '_');
+      r.stages.emplace_back(key, median(seconds));
+      std::printf("scaling %s %d %d %d %d %s %.4f\n", name.c_str(), r.faces, r.working, r.steps, c.budget, key.c_str(), median(seconds));
+    }
+    std::fflush(stdout);
+    results.push_back(std::move(r));
+  }
+  std::filesystem::remove_all(dir);
+  // The table: the stages that cost, one column each.
+  const std::vector<std::string> columns{"validate", "simplify", "axis_search", "saliency", "segmentation",
+                                         "detail_recovery", "distances", "fabrication", "total"};
+  std::printf("\n| faces | working faces | budget | steps |");
+  for (const std::string& c : columns) std::printf(" %s |", c.c_str());
+  std::printf("\n|---|---|---|---|");
+  for (std::size_t k = 0; k < columns.size(); ++k) std::printf("---|");
+  std::printf("\n");
+  for (const Result& r : results) {
+    std::printf("| %d | %d | %s | %d |", r.faces, r.working, r.c.budget > 0 ? std::to_string(r.c.budget).c_str() : "none", r.steps);
+    for (const std::string& c : columns) {
+      double v = -1.0;
+      for (const auto& [stage, seconds] : r.stages)
+        if (stage == c) v = seconds;
+      if (v < 0.0) std::printf(" - |");
+      else std::printf(" %.2f |", v);
+    }
+    std::printf("\n");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -116,6 +245,7 @@ int main(int argc, char** argv) {
   bool pipeline = false;
   bool fabrication_only = false;
   bool paper_sizes = false;
+  bool scaling = false;
   std::vector<std::filesystem::path> models;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--runs") && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
@@ -123,7 +253,13 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--pipeline")) pipeline = true;
     else if (!std::strcmp(argv[i], "--fabrication")) fabrication_only = true;
     else if (!std::strcmp(argv[i], "--paper-sizes")) paper_sizes = true;
+    else if (!std::strcmp(argv[i], "--scaling")) scaling = true;
     else models.emplace_back(argv[i]);
+  }
+  if (scaling) {
+    if (models.empty()) models.push_back(std::filesystem::path(ROTOMILL_SHARED_MODELS_DIR) / "kitten.obj");
+    for (const auto& path : models) scaling_table(path, runs, paper_sizes);
+    return 0;
   }
   if (models.empty()) {
     const std::filesystem::path dir(ROTOMILL_SHARED_MODELS_DIR);

@@ -20,7 +20,7 @@
 // --scaling plans each model (default: kitten) again at 25K, 50K, 100K and 200K faces (the same
 // surface: midpoint subdivision, then the planning's own simplification down to the count), once
 // on the whole mesh (--max-working-faces 0) and once with the default working budget, and with
-// the min-chart-area / side-directions pairs that give kitten 7, 11 and 15 steps; without
+// smaller charts and less smoothing, which give kitten 10 and 12 steps against 7; without
 // programs (their cost follows the stock, not the faces). One line per plan and stage, "scaling
 // <model> <faces> <working faces> <steps> <budget> <stage> <median seconds>", then the same as a
 // table (docs/scaling.md keeps one).
@@ -158,15 +158,16 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
     int faces;
     int budget;  // --max-working-faces
     double min_chart_area;
-    int side_directions;
+    int smooth_iterations;
   };
   const PlanOptions defaults = paper_sizes ? paper_options(name) : PlanOptions{};
   std::vector<Case> cases;
   for (const int budget : {0, defaults.prefilter.max_faces})
-    for (const int faces : {25000, 50000, 100000, 200000}) cases.push_back({faces, budget, defaults.charts.min_chart_area, defaults.segmentation.side_directions});
-  // more steps: smaller charts kept (kitten: 7, 11 and 15 steps at the paper's sizes)
-  for (const auto& [area, directions] : std::vector<std::pair<double, int>>{{0.004, 120}, {0.0015, 120}})
-    cases.push_back({model.num_faces(), defaults.prefilter.max_faces, area, directions});
+    for (const int faces : {25000, 50000, 100000, 200000}) cases.push_back({faces, budget, defaults.charts.min_chart_area, defaults.prefilter.smooth_iterations});
+  // more steps: smaller charts kept, and less smoothing (kitten at the paper's sizes: 10 and 12
+  // steps against the default's 7)
+  for (const auto& [area, iterations] : std::vector<std::pair<double, int>>{{0.0002, defaults.prefilter.smooth_iterations}, {0.0, 50}})
+    cases.push_back({model.num_faces(), defaults.prefilter.max_faces, area, iterations});
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("rotomill-scaling-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   struct Result {
@@ -179,14 +180,14 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
   for (const Case& c : cases) {
     if (!files.count(c.faces)) {
       const Mesh mesh = c.faces == model.num_faces() ? model : at_faces(model, c.faces);
-      files[c.faces] = dir / (name + "_" + std::to_string(mesh.num_faces()) + ".ply");
-      write_ply(files[c.faces], mesh);
+      files[c.faces] = dir / (name + "_" + std::to_string(mesh.num_faces()) + ".obj");
+      write_obj(files[c.faces], mesh);  // exact coordinates (a float PLY would weld the subdivision's close vertices)
     }
     PlanOptions options = defaults;
     options.programs = false;
     options.prefilter.max_faces = c.budget;
     options.charts.min_chart_area = c.min_chart_area;
-    options.segmentation.side_directions = c.side_directions;
+    options.prefilter.smooth_iterations = c.smooth_iterations;
     Result r;
     r.c = c;
     std::vector<std::pair<std::string, std::vector<double>>> stages;
@@ -206,6 +207,10 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
       std::printf("scaling %s %d error %s\n", name.c_str(), c.faces, e.what());
       continue;
     }
+    std::vector<double> totals(runs, 0.0);
+    for (auto& [stage, seconds] : stages)
+      for (std::size_t k = 0; k < seconds.size(); ++k) totals[k] += seconds[k];
+    stages.push_back({"total", totals});
     for (auto& [stage, seconds] : stages) {
       std::string key = stage;
       std::replace(key.begin(), key.end(), ' ', '_');

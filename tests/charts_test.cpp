@@ -416,6 +416,58 @@ TEST_F(FlatBox, RedirectedMergeHandsUnseenFacesToTheChartsAround) {
   }
 }
 
+TEST(Charts, TheHiddenFloorIsWhatNoAllowedDirectionSees) {
+  // A torus about the X axis: the faces around its inner equator look at the axis, and every side
+  // direction they face runs across the hole into the far wall: no side direction sees them. From
+  // +X (an end's direction) only the faces turned towards +X can be seen.
+  Mesh torus = rotomill::test::make_torus(10.0, 3.0, 96, 32);
+  for (Vec3& v : torus.vertices) v = Vec3(v.z(), v.y(), -v.x());  // its axis from Z to X
+  if (signed_volume(torus) < 0.0) flip_orientation(torus);
+  const VisibilityScene scene(torus);
+  constexpr int kSides = 120;
+  Chart chart;
+  chart.label = 0;
+  chart.faces.resize(torus.num_faces());
+  std::iota(chart.faces.begin(), chart.faces.end(), 0);
+  const std::vector<double> areas = face_areas(torus);
+  const auto centroid = [&](int f) {
+    const Face& t = torus.faces[f];
+    return (torus.vertices[t[0]] + torus.vertices[t[1]] + torus.vertices[t[2]]) / 3.0;
+  };
+  const HiddenFloor side = hidden_floor(torus, scene, {chart}, kSides);
+  double inner = 0.0, on_inner_equator = 0.0;
+  for (int f = 0; f < torus.num_faces(); ++f) {
+    const Vec3 c = centroid(f);
+    const double from_axis = std::hypot(c.y(), c.z());
+    if (from_axis < 10.0) inner += areas[f];
+    if (side.in_floor[f]) {
+      EXPECT_LT(from_axis, 10.0) << f;  // only the inner half can hide from every side
+    }
+    if (from_axis < 7.2 && !side.in_floor[f]) ADD_FAILURE() << "inner-equator face " << f << " seen from a side";
+    if (from_axis < 7.2) on_inner_equator += areas[f];
+  }
+  EXPECT_GT(on_inner_equator, 0.0);
+  EXPECT_GT(side.area, on_inner_equator - 1e-9);
+  // (every face turned to the axis sends its rays across the hole into the far wall: the whole
+  // inner half, within the faces whose centroid lies just beyond R)
+  EXPECT_NEAR(side.area, inner, 0.05 * inner);
+  ASSERT_EQ(side.chart_hidden_in_floor.size(), 1u);
+  EXPECT_NEAR(side.chart_hidden_in_floor[0], side.area, 1e-9);
+  // The chart's own direction sees less than all of them together: its hidden area holds the floor.
+  EXPECT_GT(chart_hidden_areas(torus, scene, {chart}, kSides)[0], side.area);
+  // As the +X end's chart, the floor is exactly what +X does not see, its hidden area.
+  chart.label = top_label(kSides);
+  const HiddenFloor end = hidden_floor(torus, scene, {chart}, kSides);
+  EXPECT_NEAR(end.area, chart_hidden_areas(torus, scene, {chart}, kSides)[0], 1e-9);
+  for (int f = 0; f < torus.num_faces(); ++f) {
+    const Face& t = torus.faces[f];
+    const Vec3 n = (torus.vertices[t[1]] - torus.vertices[t[0]]).cross(torus.vertices[t[2]] - torus.vertices[t[0]]);
+    if (n.x() < -1e-9 * n.norm()) {
+      EXPECT_TRUE(end.in_floor[f]) << f;  // turned away from +X
+    }
+  }
+}
+
 TEST(Charts, RejectsBadInput) {
   const Mesh box = test::make_box(Vec3::Constant(-1), Vec3::Constant(1));
   const VisibilityScene scene(box);

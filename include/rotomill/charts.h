@@ -95,4 +95,16 @@ ReaimResult reaim_side_charts(const Mesh& working, const std::vector<FaceBitset>
                                                      const std::vector<Chart>& charts, int side_count,
                                                      const VisibilityOptions& options = {});
 
+// The floor of the hidden area (issue 18): the surface that no direction its chart may take sees
+// at all, so that no segmentation could do better there. A face of a side chart is in it when
+// none of the `side_count` side directions sees it; a face of an end chart when its own axial
+// direction does not. Ray tests from the face centroids with `options`, as chart_hidden_areas.
+struct HiddenFloor {
+  std::vector<char> in_floor;                 // per face of `mesh`
+  double area = 0.0;                          // mesh units squared
+  std::vector<double> chart_hidden_in_floor;  // per chart: the part of its hidden area in the floor
+};
+[[nodiscard]] HiddenFloor hidden_floor(const Mesh& mesh, const VisibilityScene& scene, const std::vector<Chart>& charts,
+                                       int side_count, const VisibilityOptions& options = {});
+
 }  // namespace rotomill

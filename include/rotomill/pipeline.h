@@ -105,6 +105,7 @@ struct PlanResult {
   std::vector<int> face_label;        // label per face of charted.mesh (segmentation.h labels)
   std::vector<Chart> charts;          // charts of charted.mesh, ids as in charted.face_chart
   std::vector<double> chart_hidden_area;  // per chart, area not visible from its own direction (mm2)
+  HiddenFloor hidden_floor;               // on `restored`: what no allowed direction sees at all (mm2)
 
   // Detail recovery (paper 3.4): the final geometry, charted.mesh's connectivity.
   Mesh restored;                      // = charted.mesh when detail recovery is off

@@ -97,4 +97,33 @@ std::vector<double> chart_hidden_areas(const Mesh& mesh, const VisibilityScene& 
   return hidden;
 }
 
+HiddenFloor hidden_floor(const Mesh& mesh, const VisibilityScene& scene, const std::vector<Chart>& charts, int side_count,
+                         const VisibilityOptions& options) {
+  if (scene.num_faces() != mesh.num_faces()) throw Error("hidden_floor: the visibility scene does not match the mesh");
+  // All N + 2 directions at once: the side ones see the side charts' faces, each end its own.
+  const std::vector<FaceBitset> visible = scene.visible_faces(label_directions(side_count), options);
+  const std::vector<double> areas = face_areas(mesh);
+  HiddenFloor floor;
+  floor.in_floor.assign(mesh.faces.size(), 0);
+  floor.chart_hidden_in_floor.assign(charts.size(), 0.0);
+  for (std::size_t c = 0; c < charts.size(); ++c) {
+    const int label = charts[c].label;
+    if (label < 0 || label > side_count + 1) throw Error("hidden_floor: chart label " + std::to_string(label) + " out of range");
+    const bool side = is_side_label(label, side_count);
+    for (const int f : charts[c].faces) {
+      bool seen = false;
+      if (side) {
+        for (int d = 0; d < side_count && !seen; ++d) seen = visible[d].test(f);
+      } else {
+        seen = visible[label].test(f);
+      }
+      if (seen) continue;
+      floor.in_floor[f] = 1;
+      floor.area += areas[f];
+      floor.chart_hidden_in_floor[c] += areas[f];  // unseen from every allowed direction: from its own too
+    }
+  }
+  return floor;
+}
+
 }  // namespace rotomill

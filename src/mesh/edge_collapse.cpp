@@ -70,6 +70,13 @@ int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse, do
             if (v == gone) v = keep;
           const Vec3 after = normal(moved), before = normal(mesh.faces[g]);
           if (after.dot(before) <= min_cos * after.norm() * before.norm()) flips = true;
+          // With an angle bound (a simplification), no face may come out a sliver either: its
+          // lowest altitude at least 5% of its longest side.
+          if (min_cos > 0.0) {
+            const Vec3 &a = mesh.vertices[moved[0]], &b = mesh.vertices[moved[1]], &c = mesh.vertices[moved[2]];
+            const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+            if (cap_altitude(a, b, c) < 0.05 * longest) flips = true;
+          }
         }
         if (flips) continue;
         for (int g : shared_faces) face_alive[g] = 0;

@@ -348,6 +348,8 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     const VisibilityScene final_scene(result.restored);
     result.chart_hidden_area = chart_hidden_areas(result.restored, final_scene, result.charts,
                                                   options.segmentation.side_directions, options.segmentation.visibility);
+    result.hidden_floor = hidden_floor(result.restored, final_scene, result.charts, options.segmentation.side_directions,
+                                       options.segmentation.visibility);
   });
   {
     std::ostringstream summary;

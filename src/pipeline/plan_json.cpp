@@ -180,6 +180,8 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
   double hidden_total = 0.0;
   for (const Chart& c : r.charts) {
     const double hidden = c.id < static_cast<int>(r.chart_hidden_area.size()) ? r.chart_hidden_area[c.id] : 0.0;
+    const double in_floor =
+        c.id < static_cast<int>(r.hidden_floor.chart_hidden_in_floor.size()) ? r.hidden_floor.chart_hidden_in_floor[c.id] : 0.0;
     hidden_total += hidden;
     const double angle = label_angle_deg(c.label, side_count);
     charts.push_back({{"id", c.id},
@@ -188,14 +190,21 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                       {"a_deg", std::isnan(angle) ? ordered_json(nullptr) : ordered_json(angle)},
                       {"area_mm2", c.area},
                       {"faces", c.faces.size()},
-                      {"hidden_area_mm2", hidden}});
+                      {"hidden_area_mm2", hidden},
+                      {"hidden_in_floor_mm2", in_floor}});
   }
   doc["charts"] = charts;
   const double final_area = surface_area(r.restored);
   doc["charts_summary"] = {{"count", r.charts.size()},
                            {"segmented_faces", r.charted.mesh.num_faces()},
                            {"hidden_area_mm2", hidden_total},
-                           {"hidden_area_fraction", final_area > 0 ? hidden_total / final_area : 0.0}};
+                           {"hidden_area_fraction", final_area > 0 ? hidden_total / final_area : 0.0},
+                           // the floor: what no direction a chart may take sees at all (issue 18)
+                           {"floor_area_mm2", r.hidden_floor.area},
+                           {"floor_area_fraction", final_area > 0 ? r.hidden_floor.area / final_area : 0.0},
+                           {"hidden_outside_floor_mm2", std::max(0.0, hidden_total - r.hidden_floor.area)},
+                           {"hidden_outside_floor_fraction",
+                            final_area > 0 ? std::max(0.0, hidden_total - r.hidden_floor.area) / final_area : 0.0}};
   const double diagonal = bounding_box(r.model).diagonal();
   auto distance_json = [&](const SurfaceDistance& d) {
     return ordered_json{{"hausdorff_mm", d.hausdorff},

@@ -313,20 +313,22 @@ json page_data(const fs::path& html) {
   return json::parse(page.substr(start, page.find("</script>", start) - start));
 }
 
-TEST(Report, ToolPathsAreDrawnOverTheStepTheyAreCutIn) {
-  // A hand-made program of two side steps (the real ones take minutes to plan): the moves at each
-  // step's A angle go to that step, less the work offset; rapids are left out.
-  const fs::path dir = rotomill::test::fresh_temp_dir("report-paths");
+// The step's file stem ("02_side_A90"): its target file's stem less "_target".
+std::string step_stem(const json& step) {
+  const std::string name = fs::path(step["target"].get<std::string>()).stem().string();
+  return name.substr(0, name.size() - 7);
+}
+
+// A copy of the shared plan in DIR/plan with a hand-made LinuxCNC program of its first two (side)
+// steps in place of its own (the real ones take minutes to plan). In program coordinates (work
+// offset 50 along X), at step 0's A: a rapid to (60,0,30), cuts to (60,0,20) (70,0,20) (70,5,20),
+// up; at step 1's A: a rapid to (55,1,30), cuts to (55,1,25) (65,1,25). Returns plan.json as
+// written, with `extra_programs` after the sides.
+json plan_with_two_step_program(const fs::path& dir, const json& extra_programs = json::array()) {
   fs::copy(shared_plan(), dir / "plan", fs::copy_options::recursive);
   json plan = plan_json(dir / "plan");
   const json& s0 = plan["steps"][0];
   const json& s1 = plan["steps"][1];
-  ASSERT_EQ(s0["kind"], "side");
-  ASSERT_EQ(s1["kind"], "side");
-  const auto stem = [](const json& step) {
-    std::string name = fs::path(step["target"].get<std::string>()).stem().string();
-    return name.substr(0, name.size() - 7);  // less "_target"
-  };
   fs::create_directories(dir / "plan" / "gcode");
   std::ofstream(dir / "plan" / "gcode" / "01_sides.ngc")
       << "G21 G90\nG0 A" << s0["a_deg"].get<double>() << "\nG0 X60 Y0 Z30\nG1 Z20 F500\nG1 X70\nG1 Y5\nG0 Z30\n"
@@ -336,9 +338,21 @@ TEST(Report, ToolPathsAreDrawnOverTheStepTheyAreCutIn) {
   plan["programs"].push_back({{"name", "sides"},
                               {"files", {{"linuxcnc", "gcode/01_sides.ngc"}}},
                               {"work_offset_mm", {50.0, 0.0, 0.0}},
-                              {"steps", {{{"name", stem(s0)}, {"a_deg", s0["a_deg"]}}, {{"name", stem(s1)}, {"a_deg", s1["a_deg"]}}}}});
-  plan["programs"].push_back({{"name", "top"}, {"files", {{"linuxcnc", "gcode/02_top.ngc"}}}, {"steps", json::array()}});
+                              {"steps", {{{"name", step_stem(s0)}, {"a_deg", s0["a_deg"]}},
+                                         {{"name", step_stem(s1)}, {"a_deg", s1["a_deg"]}}}}});
+  for (const json& p : extra_programs) plan["programs"].push_back(p);
   std::ofstream(dir / "plan" / "plan.json") << plan.dump(1);
+  return plan;
+}
+
+TEST(Report, ToolPathsAreDrawnOverTheStepTheyAreCutIn) {
+  // A hand-made program of two side steps (the real ones take minutes to plan): the moves at each
+  // step's A angle go to that step, less the work offset; rapids are left out.
+  const fs::path dir = rotomill::test::fresh_temp_dir("report-paths");
+  const json plan = plan_with_two_step_program(
+      dir, json::array({{{"name", "top"}, {"files", {{"linuxcnc", "gcode/02_top.ngc"}}}, {"steps", json::array()}}}));
+  ASSERT_EQ(plan["steps"][0]["kind"], "side");
+  ASSERT_EQ(plan["steps"][1]["kind"], "side");
   const Outcome r = run_cli("report -q " + (dir / "plan").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json data = page_data(dir / "plan" / "report.html");
@@ -365,25 +379,7 @@ TEST(Report, WhatThePlanHoldsInMemoryReplacesItsFiles) {
   // the tool paths it was written from: the same runs of cuts over the same steps. The steps and
   // the model held in memory are taken instead of their files (a box for the target tells which).
   const fs::path dir = rotomill::test::fresh_temp_dir("report-memory");
-  fs::copy(shared_plan(), dir / "plan", fs::copy_options::recursive);
-  json plan = plan_json(dir / "plan");
-  const auto stem = [](const json& step) {
-    std::string name = fs::path(step["target"].get<std::string>()).stem().string();
-    return name.substr(0, name.size() - 7);
-  };
-  const json& s0 = plan["steps"][0];
-  const json& s1 = plan["steps"][1];
-  fs::create_directories(dir / "plan" / "gcode");
-  std::ofstream(dir / "plan" / "gcode" / "01_sides.ngc")
-      << "G21 G90\nG0 A" << s0["a_deg"].get<double>() << "\nG0 X60 Y0 Z30\nG1 Z20 F500\nG1 X70\nG1 Y5\nG0 Z30\n"
-      << "G0 A" << s1["a_deg"].get<double>() << "\nG0 X55 Y1 Z30\nG1 Z25 F500\nG1 X65\nM2\n";
-  plan["machine"] = {{"rotary_letter", "A"}};
-  plan["programs"] = json::array();
-  plan["programs"].push_back({{"name", "sides"},
-                              {"files", {{"linuxcnc", "gcode/01_sides.ngc"}}},
-                              {"work_offset_mm", {50.0, 0.0, 0.0}},
-                              {"steps", {{{"name", stem(s0)}, {"a_deg", s0["a_deg"]}}, {{"name", stem(s1)}, {"a_deg", s1["a_deg"]}}}}});
-  std::ofstream(dir / "plan" / "plan.json") << plan.dump(1);
+  const json plan = plan_with_two_step_program(dir);
 
   const auto toolpath = [](std::vector<std::pair<MoveKind, Vec3>> moves) {
     Toolpath path;
@@ -394,11 +390,11 @@ TEST(Report, WhatThePlanHoldsInMemoryReplacesItsFiles) {
   sides.name = "sides";
   sides.work_offset = Vec3(50, 0, 0);
   sides.steps.resize(2);
-  sides.steps[0].name = stem(s0);
+  sides.steps[0].name = step_stem(plan["steps"][0]);
   sides.steps[0].paths.push_back(toolpath({{MoveKind::rapid, Vec3(10, 0, 30)}, {MoveKind::feed, Vec3(10, 0, 20)},
                                            {MoveKind::feed, Vec3(20, 0, 20)}, {MoveKind::feed, Vec3(20, 5, 20)},
                                            {MoveKind::rapid, Vec3(20, 5, 30)}}));
-  sides.steps[1].name = stem(s1);
+  sides.steps[1].name = step_stem(plan["steps"][1]);
   sides.steps[1].paths.push_back(
       toolpath({{MoveKind::rapid, Vec3(5, 1, 30)}, {MoveKind::feed, Vec3(5, 1, 25)}, {MoveKind::feed, Vec3(15, 1, 25)}}));
   const std::vector<SetupProgram> programs{sides};

@@ -70,13 +70,20 @@ struct MeshReport {
 // Returns the number of faces removed.
 int remove_degenerate_faces(Mesh& mesh, double min_area = 0.0);
 
+// What a collapse must keep besides a closed manifold surface with no face turned over. The
+// defaults ask nothing more (a tiny feature's edges, which must go whatever their faces look like).
+struct CollapseLimits {
+  double min_cos = -1.0;           // no face may turn by more than acos(min_cos) (-1: only not over)
+  double max_edge = std::numeric_limits<double>::infinity();  // no edge longer than this is made (mesh units)
+  double min_altitude_ratio = 0.0;  // no face comes out with its lowest altitude below this x its longest side (a sliver)
+};
+
 // Collapses every edge (p, q) for which `collapse(p, q)` holds and whose collapse keeps a closed
-// manifold surface manifold and turns no face over, moving q onto p; drops the two faces of each
-// collapsed edge and the unreferenced vertices. Deterministic (face order). Returns the number of
-// edges collapsed. With `min_cos` > 0, no face may turn by more than acos(min_cos) either, and no
-// edge longer than `max_edge` is made.
-int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse, double min_cos = 0.0,
-                   double max_edge = std::numeric_limits<double>::infinity());
+// manifold surface manifold, turns no face over and holds `limits`, moving q onto p; drops the two
+// faces of each collapsed edge and the unreferenced vertices. Deterministic (face order). Returns
+// the number of edges collapsed.
+int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse,
+                   const CollapseLimits& limits = {});
 // The same for the listed edges (vertex index pairs, either order) only.
 int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges);
 

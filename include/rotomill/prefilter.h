@@ -42,7 +42,7 @@ struct PrefilterOptions {
 struct SimplifiedMesh {
   Mesh mesh;                      // the copy (the input itself when it has no more than max_faces)
   std::vector<int> input_vertex;  // for each of its vertices, the input's vertex it is
-  double error = 0.0;             // how far the surface moved at most, mesh units (meshoptimizer's estimate)
+  double error = 0.0;             // how far the input's vertices lie from the copy's surface at most, mesh units (measured)
   bool simplified = false;
 };
 [[nodiscard]] SimplifiedMesh simplify_for_planning(const Mesh& mesh, int max_faces, double max_error);

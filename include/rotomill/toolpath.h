@@ -91,27 +91,27 @@ struct StepToolpaths {
 // when given, is the material as the programs before this step really leave it (voxels, machine
 // frame): the paths keep out of whichever of the two stands higher, so that what an earlier step
 // could not reach is met as material, not as air. `zones` are in the machine frame and apply to
-// side steps. `keep`, when given, is a solid (machine frame, closed and outward: the model) that
+// side steps. `model_to_keep`, when given, is a solid (machine frame, closed and outward: the model) that
 // no flute cuts into, whatever the target: where the plan's target strays inside the model, the
 // paths leave the model's surface standing. What the assembly cannot reach is reported in the
 // result. Deterministic.
 [[nodiscard]] StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock, const ToolSet& tools,
                                                 const Machine& machine, const std::vector<HeldZone>& zones,
                                                 double stock_radius, const ToolpathOptions& options,
-                                                const VoxelGrid* material = nullptr, const Mesh* keep = nullptr);
+                                                const VoxelGrid* material = nullptr, const Mesh* model_to_keep = nullptr);
 
 // The tool paths of every step, in milling order, each from the material the steps before it
 // leave: `material` (voxels, machine frame) starts as the stock and is cut by each step's
 // removal surface in turn (mold steps are cut from their own `stocks[s]` and leave it alone).
 // `stocks[s]` is the step's stock mesh (step frame). `step_done` is called after each step.
-// `keep` as for plan_step_toolpaths (mold steps ignore it). The same result as
+// `model_to_keep` as for plan_step_toolpaths (mold steps ignore it). The same result as
 // plan_step_toolpaths step by step; deterministic.
 [[nodiscard]] std::vector<StepToolpaths> plan_toolpaths(const std::vector<FabricationStep>& steps,
                                                         const std::vector<const Mesh*>& stocks, const ToolSet& tools,
                                                         const Machine& machine, const std::vector<HeldZone>& zones,
                                                         double stock_radius, const ToolpathOptions& options,
                                                         VoxelGrid& material, const std::function<void()>& step_done = {},
-                                                        const Mesh* keep = nullptr);
+                                                        const Mesh* model_to_keep = nullptr);
 
 // Finishing step-over of a ball (or the corner of a flat) of `radius` for a cusp of `scallop`, mm.
 [[nodiscard]] double scallop_step_over(double radius, double scallop);

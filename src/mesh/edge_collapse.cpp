@@ -18,8 +18,7 @@ namespace rotomill {
 namespace {
 
 // The collapses of collapse_edges and collapse_marked_edges; `collapse(keep, gone)` on indices.
-int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse, double min_cos = 0.0,
-                   double max_edge = std::numeric_limits<double>::infinity()) {
+int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse, const CollapseLimits& limits = {}) {
   const int n = mesh.num_vertices();
   std::vector<std::vector<int>> faces_of(n);
   for (int f = 0; f < mesh.num_faces(); ++f)
@@ -57,9 +56,9 @@ int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse, do
         std::vector<int> common;
         std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(common));
         if (common.size() != 2) continue;
-        // No edge that `gone` leaves to `keep` may come out longer than max_edge.
+        // No edge that `gone` leaves to `keep` may come out longer than limits.max_edge.
         bool long_edge = false;
-        for (const int w : b) long_edge = long_edge || (mesh.vertices[w] - mesh.vertices[keep]).norm() > max_edge;
+        for (const int w : b) long_edge = long_edge || (mesh.vertices[w] - mesh.vertices[keep]).norm() > limits.max_edge;
         if (long_edge) continue;
         // No remaining face of `gone` may turn over or collapse when it moves onto `keep`.
         bool flips = false;
@@ -69,13 +68,12 @@ int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse, do
           for (int& v : moved)
             if (v == gone) v = keep;
           const Vec3 after = normal(moved), before = normal(mesh.faces[g]);
-          if (after.dot(before) <= min_cos * after.norm() * before.norm()) flips = true;
-          // With an angle bound (a simplification), no face may come out a sliver either: its
-          // lowest altitude at least 5% of its longest side.
-          if (min_cos > 0.0) {
-            const Vec3 &a = mesh.vertices[moved[0]], &b = mesh.vertices[moved[1]], &c = mesh.vertices[moved[2]];
-            const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
-            if (cap_altitude(a, b, c) < 0.05 * longest) flips = true;
+          // turned over (dot <= 0), or further than the limits allow
+          if (after.dot(before) <= std::max(0.0, limits.min_cos) * after.norm() * before.norm()) flips = true;
+          if (limits.min_altitude_ratio > 0.0) {
+            const Vec3 &p = mesh.vertices[moved[0]], &q = mesh.vertices[moved[1]], &r = mesh.vertices[moved[2]];
+            const double longest = std::max({(q - p).norm(), (r - q).norm(), (p - r).norm()});
+            if (cap_altitude(p, q, r) < limits.min_altitude_ratio * longest) flips = true;
           }
         }
         if (flips) continue;
@@ -104,10 +102,9 @@ int collapse_where(Mesh& mesh, const std::function<bool(int, int)>& collapse, do
 
 }  // namespace
 
-int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse, double min_cos,
-                   double max_edge) {
+int collapse_edges(Mesh& mesh, const std::function<bool(const Vec3&, const Vec3&)>& collapse, const CollapseLimits& limits) {
   return collapse_where(
-      mesh, [&](int keep, int gone) { return collapse(mesh.vertices[keep], mesh.vertices[gone]); }, min_cos, max_edge);
+      mesh, [&](int keep, int gone) { return collapse(mesh.vertices[keep], mesh.vertices[gone]); }, limits);
 }
 
 int collapse_marked_edges(Mesh& mesh, std::vector<std::array<int, 2>> edges) {

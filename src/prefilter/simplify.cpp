@@ -33,8 +33,9 @@ SimplifiedMesh simplify_for_planning(const Mesh& mesh, int max_faces, double max
   if (max_faces <= 0 || mesh.num_faces() <= max_faces) return the_input(mesh);
   // Edges shorter than the side of the equilateral triangles that would tile the surface with
   // the budget's faces collapse (repeatedly: the edges left grow as their neighbours go), each
-  // keeping the surface a closed manifold, turning no face by more than a set angle and making
-  // no edge longer than twice the side (chains of collapses would stretch edges across the part).
+  // keeping the surface a closed manifold, turning no face by more than a set angle, making no
+  // sliver (lowest altitude under 5% of the longest side) and no edge longer than twice the side
+  // (chains of collapses would stretch edges across the part).
   // Survivors end up at least `side` apart, a sparser tiling than the equilateral one (about a
   // third of its faces on a fine uniform mesh), hence the 0.6 to start with; while too many
   // faces remain, the side grows with their square root and the copy is collapsed further.
@@ -48,7 +49,8 @@ SimplifiedMesh simplify_for_planning(const Mesh& mesh, int max_faces, double max
     for (int round = 0; round < 6 && copy.num_faces() > max_faces; ++round) {
       if (round > 0) side *= std::sqrt(static_cast<double>(copy.num_faces()) / max_faces);
       const double s = side;
-      if (collapse_edges(copy, [s](const Vec3& keep, const Vec3& gone) { return (gone - keep).norm() < s; }, min_cos, 2.0 * s) == 0)
+      const CollapseLimits limits{.min_cos = min_cos, .max_edge = 2.0 * s, .min_altitude_ratio = 0.05};
+      if (collapse_edges(copy, [s](const Vec3& keep, const Vec3& gone) { return (gone - keep).norm() < s; }, limits) == 0)
         break;
     }
     if (copy.num_faces() >= mesh.num_faces()) break;  // nothing to gain

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 # Module "report" (include/rotomill/report.h): the HTML report and the PNG pictures of a plan.
 # Included from src/CMakeLists.txt after the library target exists.
-find_package(meshoptimizer REQUIRED CONFIG)  # Debian libmeshoptimizer-dev: display meshes, and the working copy of a fine input (prefilter)
+find_package(meshoptimizer REQUIRED CONFIG)  # Debian libmeshoptimizer-dev: display meshes
 find_package(ZLIB REQUIRED)                  # the PNG pictures' deflate and CRC
 
 # three.js r111 as Debian's libjs-three installs it: the UMD build and the classic OrbitControls,

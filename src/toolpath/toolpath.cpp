@@ -108,13 +108,13 @@ HeightMap removal_surface(const std::vector<double>& roughed, const std::vector<
   return removal;
 }
 
-// The surface no flute may cut into, in the step frame: the faces of the target, and of `keep`,
+// The surface no flute may cut into, in the step frame: the faces of the target, and of `model_to_keep`,
 // that face the tool (n.z >= 0). A cutter coming down meets a closed solid first on its lower
 // half, where the solid's normal points up, and the highest point of a closed solid over a spot
 // lies on such a face too: the faces turned away change no drop, and no top but within the
 // rasteriser's half-micrometre tolerance beside a silhouette (and they are a good part of a
 // step's target: the stock's underside).
-Mesh protected_surface(const Mesh& target, const Mesh* keep, const Mat4& to_step) {
+Mesh protected_surface(const Mesh& target, const Mesh* model_to_keep, const Mat4& to_step) {
   Mesh out;
   const auto add = [&](const Mesh& solid) {
     const int base = static_cast<int>(out.vertices.size());
@@ -126,7 +126,7 @@ Mesh protected_surface(const Mesh& target, const Mesh* keep, const Mat4& to_step
     }
   };
   add(target);
-  if (keep) add(transformed(*keep, to_step));
+  if (model_to_keep) add(transformed(*model_to_keep, to_step));
   return out;
 }
 
@@ -150,7 +150,7 @@ struct PreparedStep {
 
 PreparedStep prepare_step(const FabricationStep& step, const Mesh& stock, const ToolSet& tools, const Machine& machine,
                           const std::vector<HeldZone>& zones, double stock_radius, const ToolpathOptions& options,
-                          const VoxelGrid* material, const Mesh* keep) {
+                          const VoxelGrid* material, const Mesh* model_to_keep) {
   if (step.target.empty() || stock.empty())
     throw InputError("tool paths: step " + step.name + " has no stock or no target");
   PreparedStep prep;
@@ -199,7 +199,7 @@ PreparedStep prepare_step(const FabricationStep& step, const Mesh& stock, const 
   prep.finest = std::min(options.finishing_grid, 0.5 * step_over);
   prep.fine = make_grid(box, prep.finest);
   const StepGrid& fine = prep.fine;
-  const Mesh surface = protected_surface(step.target, step.kind == StepKind::mold ? nullptr : keep, step.machine_to_step);
+  const Mesh surface = protected_surface(step.target, step.kind == StepKind::mold ? nullptr : model_to_keep, step.machine_to_step);
   tbb::parallel_invoke(
       [&] {
         prep.rough_zones = toolpath_detail::zones_floor(step_zones, prep.rough, tools.roughing, step.machine_to_step);
@@ -278,8 +278,8 @@ StepToolpaths finish_step(PreparedStep&& prep, const FabricationStep& step, cons
 
 StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock, const ToolSet& tools,
                                   const Machine& machine, const std::vector<HeldZone>& zones, double stock_radius,
-                                  const ToolpathOptions& options, const VoxelGrid* material, const Mesh* keep) {
-  PreparedStep prep = prepare_step(step, stock, tools, machine, zones, stock_radius, options, material, keep);
+                                  const ToolpathOptions& options, const VoxelGrid* material, const Mesh* model_to_keep) {
+  PreparedStep prep = prepare_step(step, stock, tools, machine, zones, stock_radius, options, material, model_to_keep);
   const HeightMap voxels = standing_voxels_of(prep, step, material);
   return finish_step(std::move(prep), step, tools, options, voxels);
 }
@@ -287,13 +287,13 @@ StepToolpaths plan_step_toolpaths(const FabricationStep& step, const Mesh& stock
 std::vector<StepToolpaths> plan_toolpaths(const std::vector<FabricationStep>& steps, const std::vector<const Mesh*>& stocks,
                                           const ToolSet& tools, const Machine& machine, const std::vector<HeldZone>& zones,
                                           double stock_radius, const ToolpathOptions& options, VoxelGrid& material,
-                                          const std::function<void()>& step_done, const Mesh* keep) {
+                                          const std::function<void()>& step_done, const Mesh* model_to_keep) {
   if (stocks.size() != steps.size()) throw std::invalid_argument("plan_toolpaths: one stock per step");
   std::vector<StepToolpaths> paths(steps.size());
   if (steps.empty()) return paths;
   const auto material_of = [&](std::size_t s) -> VoxelGrid* { return steps[s].kind == StepKind::mold ? nullptr : &material; };
   const auto prepare = [&](std::size_t s) {
-    return prepare_step(steps[s], *stocks[s], tools, machine, zones, stock_radius, options, material_of(s), keep);
+    return prepare_step(steps[s], *stocks[s], tools, machine, zones, stock_radius, options, material_of(s), model_to_keep);
   };
   // Step after step, each from the material the ones before it leave. Each step's preparation
   // (which reads the voxels' extent only) is made while an earlier step is planned: the next

@@ -2,6 +2,7 @@
 // The rotomill command-line program. Maps every outcome to an exit code (errors.h) and never lets
 // an exception escape.
 #include "interrupt.h"
+#include "rotomill/heap.h"
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
 #include "rotomill/machine.h"
@@ -388,6 +389,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  rotomill::keep_freed_memory();
   rotomill::cli::install_interrupt_handlers();
   try {
     return run(argc, argv);

@@ -15,6 +15,7 @@
 //                                  [--plan DIR] [--write-plan DIR] [model.obj ...]
 //        (default model: ../shared/models/kitten.obj)
 #include "bench_timing.h"
+#include "rotomill/heap.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/placement.h"
@@ -140,6 +141,7 @@ Workload synthetic(const std::filesystem::path& path, int sides) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  rotomill::keep_freed_memory();
   int runs = 3, sides = 8;
   SimulationOptions options;
   Tool tool;

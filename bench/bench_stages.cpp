@@ -25,6 +25,7 @@
 // <model> <faces> <working faces> <steps> <budget> <stage> <median seconds>", then the same as a
 // table (docs/scaling.md keeps one).
 // Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--paper-sizes] [--fabrication] [--scaling] [model.obj ...]   (default: ../shared/models)
+#include "rotomill/heap.h"
 #include "rotomill/axis.h"
 #include "bench_timing.h"
 #include "rotomill/fabrication.h"
@@ -245,6 +246,7 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
 }  // namespace
 
 int main(int argc, char** argv) {
+  rotomill::keep_freed_memory();
   int runs = 3;
   bool brute_force = false;
   bool pipeline = false;

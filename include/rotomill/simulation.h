@@ -10,6 +10,7 @@
 #include "rotomill/progress.h"
 #include "rotomill/types.h"
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <filesystem>
@@ -58,8 +59,25 @@ struct HeightMap {
   [[nodiscard]] double at(int i, int j) const { return z[static_cast<std::size_t>(i) + static_cast<std::size_t>(nx) * j]; }
   [[nodiscard]] double x(int i) const { return x0 + i * spacing; }
   [[nodiscard]] double y(int j) const { return y0 + j * spacing; }
-  // Bilinear interpolation; positions outside the grid are clamped to it.
-  [[nodiscard]] double sample(double px, double py) const;
+  // Bilinear interpolation; positions outside the grid are clamped to it. (Inline: the voxel
+  // removal samples it once per voxel near the surface.)
+  [[nodiscard]] double sample(double px, double py) const {
+    double u = (px - x0) / spacing, v = (py - y0) / spacing;
+    u = std::clamp(u, 0.0, static_cast<double>(nx - 1));
+    v = std::clamp(v, 0.0, static_cast<double>(ny - 1));
+    const int i = std::min(static_cast<int>(u), nx - 2 < 0 ? 0 : nx - 2);
+    const int j = std::min(static_cast<int>(v), ny - 2 < 0 ? 0 : ny - 2);
+    double fu = u - i, fv = v - j;
+    // Snap near-integer positions so that axis-aligned steps read the node value exactly.
+    if (fu < 1e-9) fu = 0.0;
+    if (fu > 1.0 - 1e-9) fu = 1.0;
+    if (fv < 1e-9) fv = 0.0;
+    if (fv > 1.0 - 1e-9) fv = 1.0;
+    const int i1 = std::min(i + 1, nx - 1), j1 = std::min(j + 1, ny - 1);
+    const double a = fu == 1.0 ? at(i1, j) : (fu == 0.0 ? at(i, j) : (1 - fu) * at(i, j) + fu * at(i1, j));
+    const double b = fu == 1.0 ? at(i1, j1) : (fu == 0.0 ? at(i, j1) : (1 - fu) * at(i, j1) + fu * at(i1, j1));
+    return fv == 0.0 ? a : (fv == 1.0 ? b : (1 - fv) * a + fv * b);
+  }
 };
 
 // A grid covering [xmin, xmax] x [ymin, ymax] whose nodes are integer multiples of `spacing`
@@ -117,7 +135,9 @@ struct VoxelGrid {
                                   (static_cast<std::size_t>(j >> 3) + static_cast<std::size_t>(bricks[1]) * (k >> 3));
     return (words[brick * 8 + (k & 7)] >> ((i & 7) | ((j & 7) << 3))) & 1U;
   }
-  [[nodiscard]] Vec3 center(int i, int j, int k) const;
+  [[nodiscard]] Vec3 center(int i, int j, int k) const {
+    return Vec3((first[0] + i) * spacing, (first[1] + j) * spacing, (first[2] + k) * spacing);
+  }
   [[nodiscard]] long long count() const;  // solid voxels
   [[nodiscard]] double volume() const { return static_cast<double>(count()) * spacing * spacing * spacing; }
   // Trilinear interpolation of the 0/1 occupancy at p (mm); the part surface is the 0.5 level.

@@ -33,7 +33,7 @@ struct ToolpathOptions {
   double stock_allowance = 0.3;     // mm roughing leaves on the target (--stock-allowance)
   double scallop = 0.01;            // mm cusp height between finishing passes: sets their step-over (--scallop)
   double finish_margin = 0.5;       // mm the finishing raster reaches beyond the surface the step exposes
-  double roughing_grid = 0.25;      // mm spacing of the roughing height maps (below 2 x the allowance: nothing is gouged between nodes)
+  double roughing_grid = 0.4;       // mm, largest spacing of the roughing height maps; the one taken divides T1's step-over (below 2 x the allowance: nothing is gouged between nodes)
   double finishing_grid = 0.1;      // mm spacing of the finishing height maps and of the points along a pass
   double link_clearance = 1.0;      // mm links keep above the material as it stands
   double stay_down_length = 40.0;   // mm: roughing moves between passes of a level at the level, through what it cleared, up to this long (0: always link over the material)

@@ -76,25 +76,6 @@ std::string describe(const Tool& tool) {
   return text;
 }
 
-double HeightMap::sample(double px, double py) const {
-  double u = (px - x0) / spacing;
-  double v = (py - y0) / spacing;
-  u = std::clamp(u, 0.0, static_cast<double>(nx - 1));
-  v = std::clamp(v, 0.0, static_cast<double>(ny - 1));
-  int i = std::min(static_cast<int>(u), nx - 2 < 0 ? 0 : nx - 2);
-  int j = std::min(static_cast<int>(v), ny - 2 < 0 ? 0 : ny - 2);
-  double fu = u - i, fv = v - j;
-  // Snap near-integer positions so that axis-aligned steps read the node value exactly.
-  if (fu < 1e-9) fu = 0.0;
-  if (fu > 1.0 - 1e-9) fu = 1.0;
-  if (fv < 1e-9) fv = 0.0;
-  if (fv > 1.0 - 1e-9) fv = 1.0;
-  const int i1 = std::min(i + 1, nx - 1), j1 = std::min(j + 1, ny - 1);
-  const double a = fu == 1.0 ? at(i1, j) : (fu == 0.0 ? at(i, j) : (1 - fu) * at(i, j) + fu * at(i1, j));
-  const double b = fu == 1.0 ? at(i1, j1) : (fu == 0.0 ? at(i, j1) : (1 - fu) * at(i, j1) + fu * at(i1, j1));
-  return fv == 0.0 ? a : (fv == 1.0 ? b : (1 - fv) * a + fv * b);
-}
-
 HeightMap make_height_map(double xmin, double xmax, double ymin, double ymax, double spacing) {
   HeightMap map;
   map.spacing = spacing;

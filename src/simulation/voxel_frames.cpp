@@ -49,12 +49,9 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
   const auto near_id = [&](int a, int b, int c) {
     return static_cast<std::size_t>(a) + static_cast<std::size_t>(bx) * (static_cast<std::size_t>(b) + static_cast<std::size_t>(by) * c);
   };
-  const auto voxel_index = [&](double machine, int axis) {
-    return static_cast<int>(std::floor(machine / res + 0.5)) - voxels.first[axis];
-  };
-  const auto brick_near = [&](const Vec3& m) {
-    // floor division by 8, shifted by the padding brick
-    const int a = (voxel_index(m.x(), 0) >> 3) + 1, b = (voxel_index(m.y(), 1) >> 3) + 1, c = (voxel_index(m.z(), 2) >> 3) + 1;
+  const auto brick_near = [&](int i, int j, int k) {
+    // the voxel's brick (floor division by 8), shifted by the padding brick
+    const int a = (i >> 3) + 1, b = (j >> 3) + 1, c = (k >> 3) + 1;
     return a >= 0 && b >= 0 && c >= 0 && a < bx && b < by && c < bz && near[near_id(a, b, c)];
   };
   const int steps = static_cast<int>(std::floor((hi.z() - lo.z() + 2.0 * res) / res + 1e-9)) + 1;
@@ -92,6 +89,8 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
           }
       }
   const Vec3 down = back * Vec3(0.0, 0.0, 1.0);
+  const double inverse = 1.0 / res;
+  const Vec3 offset(0.5 - voxels.first[0], 0.5 - voxels.first[1], 0.5 - voxels.first[2]);
   // Marching by a voxel at a time meets every voxel whose centre is within half a voxel of the column.
   tbb::parallel_for(0, map.ny, [&](int j) {
     for (int i = 0; i < map.nx; ++i) {
@@ -103,14 +102,20 @@ void voxel_top(const VoxelGrid& voxels, const Mat4& to_frame, double lift, Heigh
       if (highest == -std::numeric_limits<double>::infinity()) continue;
       const int first = std::max(0, static_cast<int>(std::floor((hi.z() + res - highest) / res)) - 1);
       const Vec3 base = back * (column - shift);
+      // The march in lattice units: sample t lies at u0 - t down, its voxel at the floor of that
+      // (the nearest centre), with no division per sample.
+      const Vec3 u0 = (base + (hi.z() + res) * down) * inverse + offset;
       for (int s = first; s < steps; s += 8) {
-        if (!brick_near(base + (hi.z() + res - s * res) * down)) continue;
+        const Vec3 u = u0 - static_cast<double>(s) * down;
+        if (!brick_near(static_cast<int>(std::floor(u.x())), static_cast<int>(std::floor(u.y())),
+                        static_cast<int>(std::floor(u.z()))))
+          continue;
         bool found = false;
         for (int t = s; t < std::min(steps, s + 8) && !found; ++t) {
-          const double z = hi.z() + res - t * res;
-          const Vec3 m = base + z * down;
-          if (voxels.solid(voxel_index(m.x(), 0), voxel_index(m.y(), 1), voxel_index(m.z(), 2))) {
-            map.z[static_cast<std::size_t>(i) + static_cast<std::size_t>(map.nx) * j] = z + lift;
+          const Vec3 u = u0 - static_cast<double>(t) * down;
+          if (voxels.solid(static_cast<int>(std::floor(u.x())), static_cast<int>(std::floor(u.y())),
+                           static_cast<int>(std::floor(u.z())))) {
+            map.z[static_cast<std::size_t>(i) + static_cast<std::size_t>(map.nx) * j] = hi.z() + res - t * res + lift;
             found = true;
           }
         }
@@ -185,11 +190,16 @@ long remove_above(VoxelGrid& voxels, const Mat4& to_frame, const HeightMap& surf
         }
         continue;
       }
+      // Each voxel's centre in the frame from the brick's first: a step along the lattice's axes
+      // is a column of the rotation.
+      const Vec3 origin = rot * voxels.center(bi * 8, bj * 8, bk * 8) + shift;
+      const Vec3 along_x = rot.col(0) * res, along_y = rot.col(1) * res, along_z = rot.col(2) * res;
       for (int z = 0; z < 8; ++z)
         for (std::uint64_t w = words[z]; w; w &= w - 1) {
           const int bit = std::countr_zero(w);
           const Vec3 c = voxels.center(bi * 8 + (bit & 7), bj * 8 + (bit >> 3), bk * 8 + z);
-          const Vec3 p = rot * c + shift;
+          const Vec3 p = origin + static_cast<double>(bit & 7) * along_x + static_cast<double>(bit >> 3) * along_y +
+                         static_cast<double>(z) * along_z;
           const double u = (p.x() - surface.x0) / surface.spacing, v = (p.y() - surface.y0) / surface.spacing;
           if (u < 0 || v < 0 || u > surface.nx - 1 || v > surface.ny - 1) continue;
           if (p.z() <= surface.sample(p.x(), p.y()) + 1e-9) continue;

@@ -20,10 +20,6 @@ namespace rotomill {
 // ---------------------------------------------------------------------------------------------
 // VoxelGrid
 
-Vec3 VoxelGrid::center(int i, int j, int k) const {
-  return Vec3((first[0] + i) * spacing, (first[1] + j) * spacing, (first[2] + k) * spacing);
-}
-
 long long VoxelGrid::count() const {
   long long n = 0;
   for (const std::uint64_t w : words) n += std::popcount(w);

@@ -14,6 +14,7 @@
 #include <cmath>
 #include <limits>
 
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_invoke.h>
 
 namespace rotomill::toolpath_detail {
@@ -230,9 +231,10 @@ void raster_passes(const RasterContext& c, const std::vector<char>& region, cons
 // cutter's radius of a visited one, down to the ball's surface there, where the material's top
 // lies within the flutes' length above the tip (the whole column is then in the cut; above the
 // flutes the height map cannot say what is left), or anywhere where the tool came down onto the
-// node from above.
-void lower_under_flutes(std::vector<double>& material, const std::vector<char>& visited, const std::vector<double>& tip,
-                        const StepGrid& grid, const ToolAssembly& tool, double lift) {
+// node from above. Returns the rows it lowered a node of (1) or not (0).
+std::vector<char> lower_under_flutes(std::vector<double>& material, const std::vector<char>& visited,
+                                     const std::vector<double>& tip, const StepGrid& grid, const ToolAssembly& tool,
+                                     double lift) {
   const double r = tool.radius(), h = grid.shape.spacing;
   const bool ball = tool.kind == CutterKind::ball;
   const int w = static_cast<int>(std::floor(r / h + 1e-9));
@@ -248,23 +250,49 @@ void lower_under_flutes(std::vector<double>& material, const std::vector<char>& 
       below[static_cast<std::size_t>((dj + w) * (2 * w + 1) + di + w)] = ball ? r - std::sqrt(std::max(0.0, r * r - d * d)) : 0.0;
     }
   const int nx = grid.shape.nx, ny = grid.shape.ny;
-  for (int j = 0; j < ny; ++j)
-    for (int i = 0; i < nx; ++i) {
-      const std::size_t p = grid.id(i, j);
-      if (!visited[p]) continue;
-      const double t = tip[p] + lift;
-      for (int dj = -w; dj <= w; ++dj) {
-        const int jj = j + dj;
-        if (jj < 0 || jj >= ny) continue;
-        for (int di = -w; di <= w; ++di) {
-          const int ii = i + di;
-          const double b = below[static_cast<std::size_t>((dj + w) * (2 * w + 1) + di + w)];
-          if (ii < 0 || ii >= nx || b < 0.0) continue;
-          double& m = material[grid.id(ii, jj)];
-          if (m > t + b && (m <= t + tool.flute_length || visited[p] == 2)) m = t + b;
+  std::vector<char> changed(static_cast<std::size_t>(ny), 0);
+  // Whether a node is lowered depends on how low the visits before left it, so every node takes
+  // the visits in the same order (rows, then columns) whatever the bands: bands of rows in
+  // parallel, each taking the visits within the cutter's reach of its rows.
+  const int band = std::max(16, (ny + 31) / 32);
+  tbb::parallel_for(0, (ny + band - 1) / band, [&](int bk) {
+    const int b0 = bk * band, b1 = std::min(ny, b0 + band);
+    for (int j = std::max(0, b0 - w); j < std::min(ny, b1 + w); ++j)
+      for (int i = 0; i < nx; ++i) {
+        const std::size_t p = grid.id(i, j);
+        if (!visited[p]) continue;
+        const double t = tip[p] + lift;
+        for (int jj = std::max(b0, j - w); jj <= std::min(b1 - 1, j + w); ++jj) {
+          const int dj = jj - j;
+          double* row = &material[grid.id(0, jj)];
+          for (int di = std::max(-w, -i); di <= std::min(w, nx - 1 - i); ++di) {
+            const double b = below[static_cast<std::size_t>((dj + w) * (2 * w + 1) + di + w)];
+            if (b < 0.0) continue;
+            double& m = row[i + di];
+            if (m > t + b && (m <= t + tool.flute_length || visited[p] == 2)) {
+              m = t + b;
+              changed[jj] = 1;
+            }
+          }
         }
       }
-    }
+  });
+  return changed;
+}
+
+// The rows within `reach` rows of a flagged one, as windows [begin, end) of whole rows.
+std::vector<std::pair<int, int>> row_windows(const std::vector<char>& rows, int reach) {
+  std::vector<std::pair<int, int>> windows;
+  const int ny = static_cast<int>(rows.size());
+  for (int j = 0; j < ny; ++j) {
+    if (!rows[j]) continue;
+    const int begin = std::max(0, j - reach), end = std::min(ny, j + reach + 1);
+    if (!windows.empty() && begin <= windows.back().second)
+      windows.back().second = std::max(windows.back().second, end);
+    else
+      windows.emplace_back(begin, end);
+  }
+  return windows;
 }
 
 }  // namespace
@@ -293,16 +321,44 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
   // first: up to the height at which the neck clears everything there, across, and down onto the
   // node, the neck then following in the flutes' own column.
   const std::vector<double>& target_near = maps.target_near;
-  const auto neck_maps = [&](const std::vector<double>& top, std::vector<double>& narrow, std::vector<double>& neck_clear) {
-    std::vector<double> beyond_allowance(n);
-    for (std::size_t k = 0; k < n; ++k)
-      beyond_allowance[k] = top[k] > target_near[k] + options.stock_allowance + h ? top[k] : HeightMap::empty;
+  // On `on` (the grid or a window of its rows; `top` and target_near's rows there).
+  const auto neck_maps_on = [&](const std::vector<double>& top, const StepGrid& on, std::vector<double>& narrow,
+                                std::vector<double>& neck_clear) {
+    const std::size_t first = static_cast<std::size_t>(std::lround((on.shape.y0 - grid.shape.y0) / h)) * grid.shape.nx;
+    std::vector<double> beyond_allowance(top.size());
+    for (std::size_t k = 0; k < top.size(); ++k)
+      beyond_allowance[k] = top[k] > target_near[first + k] + options.stock_allowance + h ? top[k] : HeightMap::empty;
     tbb::parallel_invoke(
-        [&] { narrow = sections_floor(beyond_allowance, grid, tool, tool.flute_length, -1.0, r + 1e-9, false); },
-        [&] { neck_clear = sections_floor(top, grid, tool, tool.flute_length, -1.0, r + 1e-9, false); });
+        [&] { narrow = sections_floor(beyond_allowance, on, tool, tool.flute_length, -1.0, r + 1e-9, false); },
+        [&] { neck_clear = sections_floor(top, on, tool, tool.flute_length, -1.0, r + 1e-9, false); });
+  };
+  const auto neck_maps = [&](const std::vector<double>& top, std::vector<double>& narrow, std::vector<double>& neck_clear) {
+    neck_maps_on(top, grid, narrow, neck_clear);
   };
   std::vector<double> narrow, neck_clear;
   neck_maps(material, narrow, neck_clear);
+  // The neck's maps reach `reach` rows (the neck's radius and half a cell diagonal, and a row to
+  // spare): where the flutes lowered nothing within that, they stand as they were, so only the
+  // windows of rows about the lowered ones are made again (the maps there are the same as made
+  // whole: each value depends on the rows within its reach only).
+  const int reach = static_cast<int>(std::ceil((r + 0.5 * std::sqrt(2.0) * h) / h)) + 2;
+  const auto update_neck_maps = [&](const std::vector<double>& top, const std::vector<char>& lowered_rows) {
+    const std::size_t nx = static_cast<std::size_t>(grid.shape.nx);
+    for (const auto& [begin, end] : row_windows(lowered_rows, reach)) {
+      // the window with `reach` more rows each side, of which its own rows are kept
+      const int from = std::max(0, begin - reach), to = std::min(grid.shape.ny, end + reach);
+      StepGrid window = grid;
+      window.shape.y0 = grid.y(from);
+      window.shape.ny = to - from;
+      const std::vector<double> part(top.begin() + static_cast<std::ptrdiff_t>(nx * from),
+                                     top.begin() + static_cast<std::ptrdiff_t>(nx * to));
+      std::vector<double> part_narrow, part_neck;
+      neck_maps_on(part, window, part_narrow, part_neck);
+      const std::ptrdiff_t skip = static_cast<std::ptrdiff_t>(nx * (begin - from)), count = static_cast<std::ptrdiff_t>(nx * (end - begin));
+      std::copy(part_narrow.begin() + skip, part_narrow.begin() + skip + count, narrow.begin() + static_cast<std::ptrdiff_t>(nx * begin));
+      std::copy(part_neck.begin() + skip, part_neck.begin() + skip + count, neck_clear.begin() + static_cast<std::ptrdiff_t>(nx * begin));
+    }
+  };
   std::vector<double> tip(n);
   for (std::size_t k = 0; k < n; ++k) tip[k] = std::max({drop[k], wide[k], narrow[k], zone_floor[k]});
   // The raster covers the exposed surface grown by the cutter's radius and the margin. Nodes
@@ -322,9 +378,9 @@ FinishingResult plan_finishing(const FinishingMaps& maps, const std::vector<doub
   // the next nodes above the surface; another raster then goes over the nodes whose tip may now
   // come lower (by more than the scallop), until none may.
   for (int pass = 0; pass < options.finishing_rest_rasters; ++pass) {
-    lower_under_flutes(cut_material, visited, tip, grid, tool, options.simplify_tolerance);
+    const std::vector<char> lowered_rows = lower_under_flutes(cut_material, visited, tip, grid, tool, options.simplify_tolerance);
     for (std::size_t k = 0; k < n; ++k) result.visited[k] |= visited[k] ? 1 : 0;
-    neck_maps(cut_material, narrow, neck_clear);
+    update_neck_maps(cut_material, lowered_rows);
     std::vector<char> rest(n, 0);
     std::size_t count = 0;
     std::vector<double> lower = tip;

@@ -194,7 +194,10 @@ PreparedStep prepare_step(const FabricationStep& step, const Mesh& stock, const 
   const std::vector<HeldZone>& step_zones = step.kind == StepKind::side ? zones : no_zones;
 
   // Roughing with T1 on its grid; finishing with T2 on a grid of half its step-over (or finer).
-  prep.rough = make_grid(box, options.roughing_grid);
+  // The roughing's passes run on its grid's lines, a whole number of them a step-over apart: the
+  // grid's spacing divides the step-over (the largest such spacing up to roughing_grid).
+  const double step_over_rough = tools.roughing.cutting.step_over;
+  prep.rough = make_grid(box, step_over_rough / std::ceil(step_over_rough / options.roughing_grid - 1e-9));
   const double step_over = scallop_step_over(tools.finishing.radius(), options.scallop);
   prep.finest = std::min(options.finishing_grid, 0.5 * step_over);
   prep.fine = make_grid(box, prep.finest);

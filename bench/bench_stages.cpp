@@ -7,7 +7,10 @@
 // With --pipeline it also runs the whole plan (rotomill plan with default options) and prints the
 // median of every pipeline stage's time as "<model> <faces> plan:<stage> <seconds>", then the
 // fabrication stage's median with --exact-booleans (plans interleaved with the default ones) and
-// the ratio of the two ("plan:fabrication_exact_booleans", "plan:fabrication_vs_exact_booleans").
+// the ratio of the two ("plan:fabrication_exact_booleans", "plan:fabrication_vs_exact_booleans"),
+// and the time to write the plan's programs' text with every post it asks for ("plan:gcode",
+// without the disk) and its sum with the toolpaths stage ("plan:toolpaths_and_gcode", the median
+// of the runs' sums).
 //
 // With --fabrication it plans each model once up to the charts (--segment-only), then times the
 // fabrication stage alone --runs times on those charts, each run next to the visibility_120
@@ -25,14 +28,15 @@
 // <model> <faces> <working faces> <steps> <budget> <stage> <median seconds>", then the same as a
 // table (docs/scaling.md keeps one).
 // Usage: rotomill_bench [--runs N] [--brute-force] [--pipeline] [--paper-sizes] [--fabrication] [--scaling] [model.obj ...]   (default: ../shared/models)
-#include "rotomill/heap.h"
-#include "rotomill/axis.h"
 #include "bench_timing.h"
+#include "rotomill/axis.h"
 #include "rotomill/fabrication.h"
+#include "rotomill/heap.h"
 #include "rotomill/io.h"
 #include "rotomill/mesh.h"
 #include "rotomill/pipeline.h"
 #include "rotomill/placement.h"
+#include "rotomill/post.h"
 #include "rotomill/prefilter.h"
 #include "rotomill/visibility.h"
 
@@ -325,7 +329,7 @@ int main(int argc, char** argv) {
       // Each run also plans with the exact-coordinates stock chain (--exact-booleans), interleaved,
       // as the same-run baseline of the fabrication stage.
       std::vector<std::pair<std::string, std::vector<double>>> stages;
-      std::vector<double> exact_fabrication;
+      std::vector<double> exact_fabrication, gcode;
       const PlanOptions options = paper_sizes ? paper_options(name) : PlanOptions{};
       PlanOptions exact_options = options;
       exact_options.fabrication.exact_booleans = true;
@@ -336,6 +340,16 @@ int main(int argc, char** argv) {
           if (stages.size() <= k) stages.push_back({plan.timings[k].first, {}});
           stages[k].second.push_back(plan.timings[k].second);
         }
+        // The programs' text, as the write stage makes it (every post asked for), without the disk.
+        std::size_t bytes = 0;
+        gcode.push_back(seconds_of([&] {
+          for (const Dialect dialect : options.posts) {
+            PostOptions post = options.post;
+            post.dialect = dialect;
+            for (const SetupProgram& program : plan.programs) bytes += post_program(program, options.tools, options.machine, post).size();
+          }
+        }));
+        if (bytes == 0) gcode.pop_back();
         Progress quiet_exact(true);
         const PlanResult exact = run_plan(path, exact_options, quiet_exact);
         for (const auto& [stage, seconds] : exact.timings)
@@ -351,6 +365,15 @@ int main(int argc, char** argv) {
       for (const auto& [stage, seconds] : stages)
         if (stage == "toolpaths" && fabrication > 0.0)
           std::printf("%s %d plan:toolpaths_vs_fabrication %.3f\n", name.c_str(), faces, median(seconds) / fabrication);
+      if (!gcode.empty()) {
+        std::printf("%s %d plan:gcode %.4f\n", name.c_str(), faces, median(gcode));
+        for (const auto& [stage, seconds] : stages)
+          if (stage == "toolpaths") {
+            std::vector<double> both(seconds.size());
+            for (std::size_t r = 0; r < both.size() && r < gcode.size(); ++r) both[r] = seconds[r] + gcode[r];
+            std::printf("%s %d plan:toolpaths_and_gcode %.4f\n", name.c_str(), faces, median(both));
+          }
+      }
       if (!exact_fabrication.empty() && fabrication > 0.0) {
         std::printf("%s %d plan:fabrication_exact_booleans %.4f\n", name.c_str(), faces, median(exact_fabrication));
         std::printf("%s %d plan:fabrication_vs_exact_booleans %.3f\n", name.c_str(), faces, fabrication / median(exact_fabrication));

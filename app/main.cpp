@@ -150,6 +150,10 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
   plan.add_option("--max-orphan-fraction", o.charts.max_orphan_fraction,
                   "Keep a small chart when more than this fraction of it is seen by none of its neighbours' directions; 1 = always merge")
       ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  plan.add_option("--min-rescue-area", o.charts.min_rescue_area,
+                  "Surface the small-chart merges hid goes back to a direction that sees it, as a chart of its own when at least this "
+                  "fraction of the surface; 0 = no rescue [fraction]")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
   plan.add_flag("--no-redirected-merge", [&o](std::int64_t) { o.charts.redirect_merges = false; },
                 "Dissolve small charts by the flood only, even into neighbours that cannot see their faces");
   plan.add_option("--merge-max-turn", o.charts.merge_max_turn_deg,

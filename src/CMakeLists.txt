@@ -25,6 +25,7 @@ add_library(rotomill
   charts/chart_dissolve.cpp
   charts/chart_merge.cpp
   charts/chart_reaim.cpp
+  charts/chart_rescue.cpp
   charts/boundary_smoothing.cpp
   charts/boundary_field.cpp
   charts/boundary_cut.cpp

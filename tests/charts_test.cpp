@@ -313,6 +313,88 @@ TEST_F(HandLabelledBox, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
     }
 }
 
+// The rescue (issue 18): faces a merge handed to a direction that cannot see them go back to the
+// direction of a chart still standing that sees them; when none does, to as few new directions
+// as cover them; and a piece that would be a chart of its own below min_rescue_area stays.
+TEST_F(HandLabelledBox, RescueGivesHiddenFacesBackToASeeingDirection) {
+  std::vector<int> segmented = end_labels(box, ends);
+  for (int f = 0; f < box.num_faces(); ++f)
+    // (35 and 85 lean a little below the +Y and -Y sides: no label but 0's neighbours grazes +Z)
+    if (segmented[f] < 0) segmented[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  const double total = surface_area(box);
+  ChartOptions options;
+  options.min_chart_area = 0.02;
+  options.min_rescue_area = 1e-4;
+
+  // A strip of the +Z side on label 45 (135 deg: turned away from +Z): back to 0.
+  std::vector<int> labels = segmented;
+  int strip = 0;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (segmented[f] == 0 && centroids[f].y() > 0.75) labels[f] = 45, ++strip;
+  ASSERT_GT(strip, 0);
+  RescueResult rescue = rescue_hidden_faces(box, visibility, segmented, labels, options, kSides);
+  EXPECT_EQ(rescue.faces, strip);
+  EXPECT_TRUE(rescue.new_labels.empty());
+  EXPECT_TRUE(rescue.charts.empty());  // it joined the +Z chart again
+  EXPECT_EQ(labels, segmented);
+
+  // The whole +Z side on label 45: no standing chart sees it (45, 35, 60 and 85 all look below
+  // its plane); one new direction covers it all, the best aligned of those that see
+  // it (label 0, straight up).
+  labels = segmented;
+  double top_side = 0.0;
+  const std::vector<double> areas = face_areas(box);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (segmented[f] == 0) labels[f] = 45, top_side += areas[f];
+  rescue = rescue_hidden_faces(box, visibility, segmented, labels, options, kSides);
+  EXPECT_EQ(rescue.new_labels, std::vector<int>{0});
+  EXPECT_NEAR(rescue.area, top_side, 1e-9 * total);
+  EXPECT_EQ(labels, segmented);
+  for (int f = 0; f < box.num_faces(); ++f) EXPECT_TRUE(labels[f] > kSides - 1 || visibility[labels[f]].test(f)) << f;
+
+  // A rescue area above the +Z side's share: nothing comes back.
+  labels = segmented;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (segmented[f] == 0) labels[f] = 45;
+  const std::vector<int> merged = labels;
+  options.min_rescue_area = 1.5 * top_side / total;
+  rescue = rescue_hidden_faces(box, visibility, segmented, labels, options, kSides);
+  EXPECT_EQ(rescue.faces, 0);
+  EXPECT_EQ(labels, merged);
+  // No rescue at all when it is off.
+  options.min_rescue_area = 0.0;
+  rescue = rescue_hidden_faces(box, visibility, segmented, labels, options, kSides);
+  EXPECT_EQ(rescue.faces, 0);
+}
+
+// A piece of a side chart smaller than min_area joins the side neighbour it shares the most
+// boundary with; pieces above it and end charts stay.
+TEST_F(HandLabelledBox, FragmentsJoinTheirLongestBorderingNeighbour) {
+  std::vector<int> labels = end_labels(box, ends);
+  int fragment = 0;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (labels[f] >= 0) continue;
+    labels[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 30 : normals[f].z() < -0.5 ? 60 : 90;
+    // The two triangles of one quad of the +Z side on label 7.
+    if (normals[f].z() > 0.5 && centroids[f].x() > 0.0 && centroids[f].x() < 0.125 && centroids[f].y() > 0.0 &&
+        centroids[f].y() < 0.125)
+      labels[f] = 7, ++fragment;
+  }
+  ASSERT_EQ(fragment, 2);
+  const double total = surface_area(box);
+  std::vector<int> kept = labels;
+  EXPECT_EQ(merge_fragments(box, kept, kSides, 1e-6 * total), 0);  // nothing so small
+  EXPECT_EQ(kept, labels);
+  const int merged = merge_fragments(box, labels, kSides, 0.01 * total);
+  EXPECT_EQ(merged, 1);
+  for (int f = 0; f < box.num_faces(); ++f) {
+    EXPECT_NE(labels[f], 7);
+    if (kept[f] != 7) EXPECT_EQ(labels[f], kept[f]);
+  }
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (kept[f] == 7) EXPECT_EQ(labels[f], 0);
+}
+
 // The box [-1,1] x [-2,2] x [-0.5,0.5] (28 units of area: +-Z sides 8, +-Y sides 2, ends 4), 8 x 8
 // quads per side, with its end regions (the +-X sides) and side visibility.
 class FlatBox : public ::testing::Test {

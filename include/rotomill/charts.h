@@ -31,6 +31,7 @@ struct ChartOptions {
   double max_orphan_fraction = 1.0;  // a small chart is kept when more than this fraction of its area is seen by none of its side neighbours' directions (1 = always merge)
   bool redirect_merges = true;       // when the flood dissolve leaves faces unseen, merge the small chart whole into a neighbour turned to a direction that sees more (--no-redirected-merge)
   double merge_max_turn_deg = 180.0; // largest turn of that neighbour's direction, degrees in [0, 180] (180: any side direction; --merge-max-turn)
+  double min_rescue_area = 1e-4;     // fraction of the surface: surface the merges hid goes back to a direction that sees it, as a chart of its own when at least this large (0: no rescue; --min-rescue-area)
 };
 
 // Connected components of same-label faces over shared edges: one chart id per face, ids in
@@ -42,6 +43,12 @@ struct ChartOptions {
 // The charts of a labelling, indexed by the ids of chart_ids().
 [[nodiscard]] std::vector<Chart> charts_of(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
                                            const std::vector<int>& labels, int side_count);
+
+// Side charts smaller than `min_area` (mesh units squared) that have a side neighbour take the
+// label of the side neighbour they share the most boundary length with (ties: lowest label),
+// smallest first, until none is left: the pieces that boundary smoothing cuts off a thin chart.
+// Returns the number of charts so merged. `labels` is updated in place. Deterministic.
+int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, double min_area);
 
 struct CleanupResult {
   int charts_before = 0;                // charts of the input labelling
@@ -75,6 +82,25 @@ struct CleanupResult {
 // Error on size mismatches.
 CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
                                   std::vector<int>& labels, const ChartOptions& options, int side_count);
+
+struct RescueResult {
+  int faces = 0;                // faces given back to a direction that sees them
+  double area = 0.0;            // their area, mesh units squared
+  std::vector<int> new_labels;  // side labels no chart carried before (new steps)
+  std::vector<int> charts;      // ids (in charts_of the output) of the side charts below min_chart_area holding rescued faces
+};
+
+// The rescue after the small-chart removal and the re-aiming (issue 18: the surface the tools
+// reach comes first, then few charts): every face that its segmented side label (`segmented`)
+// sees and its current side label does not goes back to a side label that sees it, per connected
+// piece of such faces: the label of a chart still standing that sees most of the piece (the same
+// A index: no new step), again for the rest; what none of those sees, new labels chosen greedily
+// (the one seeing most of it, while that is at least min_rescue_area of the surface). A piece that
+// so becomes a chart of its own smaller than min_rescue_area keeps its labels. Nothing happens
+// when options.min_rescue_area is 0. `labels` is updated in place. Deterministic.
+RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
+                                 const std::vector<int>& segmented, std::vector<int>& labels, const ChartOptions& options,
+                                 int side_count);
 
 struct ReaimResult {
   int reaimed_charts = 0;      // side charts whose direction changed

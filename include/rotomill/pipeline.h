@@ -98,6 +98,8 @@ struct PlanResult {
   Segmentation segmentation;          // graph-cut labels on `working` (before chart clean-up)
   CleanupResult cleanup;              // small-chart removal
   ReaimResult reaim;                  // chart re-aiming after the clean-up
+  RescueResult rescue;                // surface the clean-up hid, given back after the re-aiming
+  int fragments_merged = 0;           // side pieces below the rescue area that boundary smoothing cut off, merged into a neighbour
 
   // The final segmentation: `working` refined along the smoothed chart boundaries (or `working`
   // itself without boundary smoothing), one label and one chart per face.

@@ -142,4 +142,5 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
   return result;
 }
 
+
 }  // namespace rotomill

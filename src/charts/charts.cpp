@@ -70,6 +70,50 @@ std::vector<Chart> charts_of(const Mesh& mesh, const std::vector<std::array<int,
   return charts;
 }
 
+int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, double min_area) {
+  const auto adjacency = face_adjacency(mesh);
+  int merged = 0;
+  // Each round merges at least one chart, so at most as many rounds as charts.
+  for (std::size_t guard = 0; guard <= labels.size(); ++guard) {
+    const std::vector<Chart> charts = charts_of(mesh, adjacency, labels, side_count);
+    const std::vector<int> ids = chart_ids(mesh, adjacency, labels);
+    std::vector<int> small;
+    for (const Chart& c : charts)
+      if (c.kind == ChartKind::side && c.area < min_area &&
+          std::any_of(c.neighbors.begin(), c.neighbors.end(), [&](int n) { return charts[n].kind == ChartKind::side; }))
+        small.push_back(c.id);
+    if (small.empty()) break;
+    std::stable_sort(small.begin(), small.end(), [&](int a, int b) { return charts[a].area < charts[b].area; });
+    std::vector<std::uint8_t> touched(charts.size(), 0);
+    for (const int c : small) {
+      const Chart& chart = charts[c];
+      if (touched[c]) continue;
+      // boundary length shared with each side neighbour
+      std::vector<std::pair<int, double>> shared;
+      for (const int f : chart.faces)
+        for (int k = 0; k < 3; ++k) {
+          const int g = adjacency[f][k];
+          if (g < 0 || ids[g] == c || charts[ids[g]].kind != ChartKind::side) continue;
+          const double length = (mesh.vertices[mesh.faces[f][k]] - mesh.vertices[mesh.faces[f][(k + 1) % 3]]).norm();
+          auto it = std::find_if(shared.begin(), shared.end(), [&](const auto& p) { return p.first == ids[g]; });
+          if (it == shared.end())
+            shared.emplace_back(ids[g], length);
+          else
+            it->second += length;
+        }
+      int best = -1;
+      double best_length = -1.0;
+      for (const auto& [n, length] : shared)
+        if (length > best_length || (length == best_length && charts[n].label < charts[best].label)) best = n, best_length = length;
+      if (best < 0 || touched[best]) continue;
+      for (const int f : chart.faces) labels[f] = charts[best].label;
+      touched[c] = touched[best] = 1;
+      ++merged;
+    }
+  }
+  return merged;
+}
+
 std::vector<double> chart_hidden_areas(const Mesh& mesh, const VisibilityScene& scene,
                                        const std::vector<Chart>& charts, int side_count,
                                        const VisibilityOptions& options) {

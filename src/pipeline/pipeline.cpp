@@ -119,6 +119,8 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
     if (options.reaim_charts)
       result.reaim = reaim_side_charts(result.working, result.segmentation.side_visibility, labels, side_count,
                                        options.reaim_max_turn_deg);
+    result.rescue = rescue_hidden_faces(result.working, result.segmentation.side_visibility, result.segmentation.labels,
+                                        labels, options.charts, side_count);
   });
   const auto adjacency = face_adjacency(result.working);
   const std::vector<int> chart_of_face = chart_ids(result.working, adjacency, labels);
@@ -155,6 +157,11 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
   for (int f = 0; f < result.working.num_faces(); ++f) chart_label[chart_of_face[f]] = labels[f];
   result.face_label.resize(result.charted.mesh.num_faces());
   for (int f = 0; f < result.charted.mesh.num_faces(); ++f) result.face_label[f] = chart_label[result.charted.face_chart[f]];
+  // Smoothing may cut pieces off a thin chart (the rescue's charts are often thin): a side piece
+  // smaller than a rescue chart may be joins its longest-bordering side neighbour.
+  if (options.charts.min_rescue_area > 0.0)
+    result.fragments_merged = merge_fragments(result.charted.mesh, result.face_label, side_count,
+                                              options.charts.min_rescue_area * surface_area(result.charted.mesh));
   const auto final_adjacency = face_adjacency(result.charted.mesh);
   result.charted.face_chart = chart_ids(result.charted.mesh, final_adjacency, result.face_label);
   result.charts = charts_of(result.charted.mesh, final_adjacency, result.face_label, side_count);

@@ -158,10 +158,16 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                           {"lost_visibility_faces", r.cleanup.lost_visibility_faces},
                           {"lost_visibility_area_mm2", r.cleanup.lost_visibility_area},
                           {"kept_small_charts", r.cleanup.kept_small_charts},
+
                           {"redirect_merges", o.charts.redirect_merges},
                           {"merge_max_turn_deg", o.charts.merge_max_turn_deg},
                           {"redirected_merges", r.cleanup.redirected_merges},
                           {"redirected_hidden_gain_mm2", r.cleanup.redirected_hidden_gain}};
+  doc["chart_rescue"] = {{"min_rescue_area_fraction", o.charts.min_rescue_area},
+                         {"rescued_faces", r.rescue.faces},
+                         {"rescued_area_mm2", r.rescue.area},
+                         {"rescue_charts", r.rescue.charts.size()},
+                         {"new_labels", r.rescue.new_labels}};
   doc["chart_reaim"] = {{"enabled", o.reaim_charts},
                         {"max_turn_deg", o.reaim_max_turn_deg},
                         {"reaimed_charts", r.reaim.reaimed_charts},
@@ -175,15 +181,21 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                                {"faces_relabelled", bs.faces_relabelled},
                                {"vertices_added", bs.vertices_added},
                                {"min_angle_new_deg", bs.min_angle_new_deg},
-                               {"fell_back", bs.fell_back}};
+                               {"fell_back", bs.fell_back},
+                               {"fragments_merged", r.fragments_merged}};
   ordered_json charts = ordered_json::array();
   double hidden_total = 0.0;
+  int rescue_count = 0;
   for (const Chart& c : r.charts) {
     const double hidden = c.id < static_cast<int>(r.chart_hidden_area.size()) ? r.chart_hidden_area[c.id] : 0.0;
     const double in_floor =
         c.id < static_cast<int>(r.hidden_floor.chart_hidden_in_floor.size()) ? r.hidden_floor.chart_hidden_in_floor[c.id] : 0.0;
     hidden_total += hidden;
     const double angle = label_angle_deg(c.label, side_count);
+    // After the clean-up only the rescue leaves side charts below its threshold (or a chart with
+    // no side neighbour to merge into: kept_small_charts).
+    const bool rescue = c.kind == ChartKind::side && c.area < r.cleanup.threshold_area && !r.rescue.charts.empty();
+    rescue_count += rescue ? 1 : 0;
     charts.push_back({{"id", c.id},
                       {"label", c.label},
                       {"kind", kind_name(c.kind)},
@@ -191,11 +203,13 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                       {"area_mm2", c.area},
                       {"faces", c.faces.size()},
                       {"hidden_area_mm2", hidden},
-                      {"hidden_in_floor_mm2", in_floor}});
+                      {"hidden_in_floor_mm2", in_floor},
+                      {"rescue", rescue}});
   }
   doc["charts"] = charts;
   const double final_area = surface_area(r.restored);
   doc["charts_summary"] = {{"count", r.charts.size()},
+                           {"rescue_charts", rescue_count},
                            {"segmented_faces", r.charted.mesh.num_faces()},
                            {"hidden_area_mm2", hidden_total},
                            {"hidden_area_fraction", final_area > 0 ? hidden_total / final_area : 0.0},

@@ -13,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 using namespace rotomill;
@@ -70,10 +71,17 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   }
   const double total_area = surface_area(segmented);
   std::set<int> kept(plan.cleanup.kept_small_charts.begin(), plan.cleanup.kept_small_charts.end());
+  // Small side charts are the clean-up's kept ones (no side neighbour) and the rescue's, and no
+  // chart with a side neighbour is smaller than a rescue chart may be (issue 18).
   int small = 0;
-  for (const Chart& c : plan.charts)
-    if (c.kind == ChartKind::side && c.area < options.charts.min_chart_area * total_area) ++small;
-  EXPECT_LE(small, static_cast<int>(kept.size()));
+  for (const Chart& c : plan.charts) {
+    if (c.kind != ChartKind::side || c.area >= options.charts.min_chart_area * total_area) continue;
+    ++small;
+    const bool side_neighbour = std::any_of(c.neighbors.begin(), c.neighbors.end(),
+                                            [&](int n) { return plan.charts[n].kind == ChartKind::side; });
+    if (side_neighbour) EXPECT_GE(c.area, 0.999 * options.charts.min_rescue_area * total_area) << "chart " << c.id;
+  }
+  EXPECT_LE(small, static_cast<int>(kept.size() + plan.rescue.charts.size()));
   double hidden = 0.0;
   for (double a : plan.chart_hidden_area) hidden += a;
   RecordProperty("charts", static_cast<int>(plan.charts.size()));

@@ -1,0 +1,203 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Rescue after the small-chart removal (issue 18: the surface the tools reach comes before few
+// charts): faces that their segmented direction saw and their merged chart's direction does not
+// go back to a direction that sees them, preferably one a kept chart already carries (the same
+// A index, no new step), else as few new directions as cover the rest. What the rescue keeps as
+// a chart of its own must hold at least min_rescue_area of the surface; smaller pieces stay
+// merged, their surface hidden.
+#include "cleanup_detail.h"
+#include "rotomill/errors.h"
+#include "rotomill/mesh.h"
+#include "rotomill/segmentation.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace rotomill::cleanup_detail {
+
+namespace {
+
+// The side label among `candidates` that sees the most area of `faces` (then the largest sum
+// a n.d, then the lowest label); -1 when none sees any of them.
+int best_seeing_label(const Context& context, const std::vector<int>& faces, const std::vector<int>& candidates) {
+  int best = -1;
+  double best_seen = 0.0, best_fidelity = -std::numeric_limits<double>::infinity();
+  for (const int label : candidates) {
+    double seen = 0.0, fidelity = 0.0;
+    for (const int f : faces)
+      if (context.visibility[label].test(f)) {
+        seen += context.areas[f];
+        fidelity += context.areas[f] * context.normals[f].dot(context.directions[label]);
+      }
+    if (seen > best_seen || (seen == best_seen && seen > 0.0 && fidelity > best_fidelity)) {
+      best = label;
+      best_seen = seen;
+      best_fidelity = fidelity;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+RescueResult rescue_lost_faces(const Context& context, const std::vector<int>& segmented, std::vector<int>& labels,
+                               double min_area) {
+  RescueResult result;
+  const int num = static_cast<int>(labels.size());
+  const int n = context.side_count;
+  const auto is_side = [&](int label) { return label >= 0 && label < n; };
+  // Lost: seen by its segmented side label, not by the side label it carries now.
+  std::vector<std::uint8_t> lost(num, 0);
+  bool any = false;
+  for (int f = 0; f < num; ++f)
+    if (is_side(segmented[f]) && is_side(labels[f]) && context.visibility[segmented[f]].test(f) &&
+        !context.visibility[labels[f]].test(f)) {
+      lost[f] = 1;
+      any = true;
+    }
+  if (!any) return result;
+  std::vector<std::uint8_t> kept_label(n, 0);
+  for (int f = 0; f < num; ++f)
+    if (is_side(labels[f])) kept_label[labels[f]] = 1;
+  std::vector<int> kept;
+  for (int l = 0; l < n; ++l)
+    if (kept_label[l]) kept.push_back(l);
+
+  // Each connected piece of lost faces, in order of its lowest face: the kept direction that sees
+  // most of it takes what it sees, again for what is left.
+  std::vector<int> rescued = labels;
+  std::vector<std::uint8_t> done(num, 0);
+  std::vector<int> piece, stack, unseen_by_kept;
+  const auto assign_from = [&](const std::vector<int>& faces, const std::vector<int>& candidates, std::vector<int>& rest) {
+    std::vector<int> left = faces;
+    for (int round = 0; round < n && !left.empty(); ++round) {
+      const int label = best_seeing_label(context, left, candidates);
+      if (label < 0) break;
+      std::vector<int> still;
+      for (const int f : left) {
+        if (context.visibility[label].test(f))
+          rescued[f] = label;
+        else
+          still.push_back(f);
+      }
+      left.swap(still);
+    }
+    rest.insert(rest.end(), left.begin(), left.end());
+  };
+  for (int start = 0; start < num; ++start) {
+    if (!lost[start] || done[start]) continue;
+    piece.clear();
+    stack.assign(1, start);
+    done[start] = 1;
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      piece.push_back(f);
+      for (const int g : context.adjacency[f])
+        if (g >= 0 && lost[g] && !done[g]) {
+          done[g] = 1;
+          stack.push_back(g);
+        }
+    }
+    std::sort(piece.begin(), piece.end());
+    assign_from(piece, kept, unseen_by_kept);
+  }
+  // What no kept direction sees: new directions, as few as may be (greedy cover: the direction
+  // that sees most of what is left, while that is at least min_area), each then taking what it
+  // sees piece by piece as above.
+  std::sort(unseen_by_kept.begin(), unseen_by_kept.end());
+  std::vector<int> all(n);
+  for (int l = 0; l < n; ++l) all[l] = l;
+  while (!unseen_by_kept.empty()) {
+    const int label = best_seeing_label(context, unseen_by_kept, all);
+    if (label < 0) break;
+    double seen = 0.0;
+    std::vector<int> still;
+    for (const int f : unseen_by_kept) {
+      if (context.visibility[label].test(f))
+        seen += context.areas[f];
+      else
+        still.push_back(f);
+    }
+    if (seen < min_area) break;
+    for (const int f : unseen_by_kept)
+      if (context.visibility[label].test(f)) rescued[f] = label;
+    unseen_by_kept.swap(still);
+  }
+
+  // The pieces the rescue makes charts of their own (no face of theirs kept its merged label):
+  // below min_area they go back.
+  std::vector<int> mark(num, 0);
+  int stamp = 0;
+  for (int start = 0; start < num; ++start) {
+    if (rescued[start] == labels[start] || mark[start]) continue;
+    // the chart of `start` under the rescued labels
+    ++stamp;
+    piece.clear();
+    stack.assign(1, start);
+    mark[start] = stamp;
+    bool own = true;
+    double area = 0.0;
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      piece.push_back(f);
+      area += context.areas[f];
+      own = own && rescued[f] != labels[f];
+      for (const int g : context.adjacency[f])
+        if (g >= 0 && mark[g] != stamp && rescued[g] == rescued[f]) {
+          mark[g] = stamp;
+          stack.push_back(g);
+        }
+    }
+    if (own && area < min_area)
+      for (const int f : piece) rescued[f] = labels[f];
+  }
+  for (int f = 0; f < num; ++f)
+    if (rescued[f] != labels[f]) {
+      ++result.faces;
+      result.area += context.areas[f];
+      if (!kept_label[rescued[f]]) result.new_labels.push_back(rescued[f]);
+    }
+  std::sort(result.new_labels.begin(), result.new_labels.end());
+  result.new_labels.erase(std::unique(result.new_labels.begin(), result.new_labels.end()), result.new_labels.end());
+  labels.swap(rescued);
+  return result;
+}
+
+}  // namespace rotomill::cleanup_detail
+
+namespace rotomill {
+
+RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
+                                 const std::vector<int>& segmented, std::vector<int>& labels, const ChartOptions& options,
+                                 int side_count) {
+  const int num = working.num_faces();
+  if (static_cast<int>(labels.size()) != num || static_cast<int>(segmented.size()) != num)
+    throw Error("rescue_hidden_faces: the labels do not match the mesh");
+  if (static_cast<int>(side_visibility.size()) != side_count)
+    throw Error("rescue_hidden_faces: the visibility sets do not match the side count");
+  RescueResult result;
+  if (!(options.min_rescue_area > 0.0)) return result;
+  const std::vector<std::array<int, 3>> adjacency = face_adjacency(working);
+  const std::vector<Vec3> normals = face_normals(working);
+  const std::vector<double> areas = face_areas(working);
+  const std::vector<Vec3> directions = label_directions(side_count);
+  std::vector<std::uint8_t> seen(num, 0);
+  for (const FaceBitset& set : side_visibility)
+    for (int f = 0; f < num; ++f) seen[f] |= static_cast<std::uint8_t>(set.test(f));
+  double total = 0.0;
+  for (double a : areas) total += a;
+  const cleanup_detail::Context context{adjacency, normals, areas, directions, side_visibility, seen, side_count};
+  const std::vector<int> before = labels;
+  result = cleanup_detail::rescue_lost_faces(context, segmented, labels, options.min_rescue_area * total);
+  if (result.faces == 0) return result;
+  const double threshold = options.min_chart_area * total;
+  for (const Chart& chart : charts_of(working, adjacency, labels, side_count))
+    if (chart.kind == ChartKind::side && chart.area < threshold &&
+        std::any_of(chart.faces.begin(), chart.faces.end(), [&](int f) { return labels[f] != before[f]; }))
+      result.charts.push_back(chart.id);
+  return result;
+}
+
+}  // namespace rotomill

@@ -176,4 +176,6 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   std::filesystem::remove_all(dir);
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedModels, RealModel, ::testing::Values("kitten", "moai", "3holes", "david", "BU"));
+// The paper's five, and two hard cases it does not have: spot (a quadruped: legs under a body) and
+// fandisk (a CAD part: sharp creases, flat walls).
+INSTANTIATE_TEST_SUITE_P(SharedModels, RealModel, ::testing::Values("kitten", "moai", "3holes", "david", "BU", "spot", "fandisk"));

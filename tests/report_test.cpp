@@ -221,10 +221,16 @@ TEST(Report, SegmentationPicturesShowEveryChartInItsColour) {
   std::vector<Image> views;
   for (const char* v : {"A0", "A90", "A180", "A270", "top", "bottom"})
     views.push_back(decode_png(read_text(dir / "images" / (std::string("segmentation_") + v + ".png")), v));
+  // A rescue chart (below the clean-up's threshold, issue 18) may be a few square millimetres:
+  // it shows, on fewer pixels.
+  std::set<int> rescue;
+  const json plan = plan_json(dir);
+  for (const json& c : plan["charts"])
+    if (c.value("rescue", false)) rescue.insert(c["id"].get<int>());
   for (const auto& [chart, colour] : colours) {
     long pixels = 0;
     for (const Image& image : views) pixels += pixels_of_color(image, colour);
-    EXPECT_GT(pixels, 100) << "chart " << chart << " (" << int(colour[0]) << "," << int(colour[1]) << "," << int(colour[2])
+    EXPECT_GT(pixels, rescue.count(chart) ? 10 : 100) << "chart " << chart << " (" << int(colour[0]) << "," << int(colour[1]) << "," << int(colour[2])
                            << ") does not show";
   }
   // The top region is seen from +X, blue; the bottom from -X, red (pipeline's palette).

@@ -99,6 +99,7 @@ struct PlanResult {
   CleanupResult cleanup;              // small-chart removal
   ReaimResult reaim;                  // chart re-aiming after the clean-up
   RescueResult rescue;                // surface the clean-up hid, given back after the re-aiming
+  int boundary_pieces_kept = 0;       // pieces of faces the smoothed boundary handed to a chart that cannot see them, kept on their face's label
   int fragments_merged = 0;           // side pieces below the rescue area that boundary smoothing cut off, merged into a neighbour
 
   // The final segmentation: `working` refined along the smoothed chart boundaries (or `working`

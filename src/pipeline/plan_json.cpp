@@ -182,6 +182,7 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                                {"vertices_added", bs.vertices_added},
                                {"min_angle_new_deg", bs.min_angle_new_deg},
                                {"fell_back", bs.fell_back},
+                               {"pieces_kept_on_their_face_label", r.boundary_pieces_kept},
                                {"fragments_merged", r.fragments_merged}};
   ordered_json charts = ordered_json::array();
   double hidden_total = 0.0;

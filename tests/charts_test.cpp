@@ -367,6 +367,31 @@ TEST_F(HandLabelledBox, RescueGivesHiddenFacesBackToASeeingDirection) {
   EXPECT_EQ(rescue.faces, 0);
 }
 
+// A piece the smoothed boundary handed to a chart that cannot see it goes back to its face's
+// label; a piece on a label that sees it stays.
+TEST_F(HandLabelledBox, PiecesGoBackToTheirFaceLabelWhereTheNewOneCannotSeeThem) {
+  std::vector<int> parent_labels = end_labels(box, ends);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (parent_labels[f] < 0) parent_labels[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  // Each face its own piece; on the +Z side, one piece on 45 (turned away from +Z), one on 10 (it sees +Z).
+  std::vector<int> parent_face(box.num_faces());
+  std::iota(parent_face.begin(), parent_face.end(), 0);
+  std::vector<int> labels = parent_labels;
+  int away = -1, seeing = -1;
+  for (int f = 0; f < box.num_faces() && (away < 0 || seeing < 0); ++f)
+    if (parent_labels[f] == 0) (away < 0 ? away : seeing) = f;
+  labels[away] = 45;
+  labels[seeing] = 10;
+  ASSERT_TRUE(visibility[10].test(seeing));
+  EXPECT_EQ(keep_pieces_where_seen(parent_face, parent_labels, visibility, labels, kSides), 1);
+  EXPECT_EQ(labels[away], 0);
+  EXPECT_EQ(labels[seeing], 10);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (f != seeing) {
+      EXPECT_EQ(labels[f], parent_labels[f]);
+    }
+}
+
 // A piece of a side chart smaller than min_area joins the side neighbour it shares the most
 // boundary with; pieces above it and end charts stay.
 TEST_F(HandLabelledBox, FragmentsJoinTheirLongestBorderingNeighbour) {
@@ -389,10 +414,14 @@ TEST_F(HandLabelledBox, FragmentsJoinTheirLongestBorderingNeighbour) {
   EXPECT_EQ(merged, 1);
   for (int f = 0; f < box.num_faces(); ++f) {
     EXPECT_NE(labels[f], 7);
-    if (kept[f] != 7) EXPECT_EQ(labels[f], kept[f]);
+    if (kept[f] != 7) {
+      EXPECT_EQ(labels[f], kept[f]);
+    }
   }
   for (int f = 0; f < box.num_faces(); ++f)
-    if (kept[f] == 7) EXPECT_EQ(labels[f], 0);
+    if (kept[f] == 7) {
+      EXPECT_EQ(labels[f], 0);
+    }
 }
 
 // The box [-1,1] x [-2,2] x [-0.5,0.5] (28 units of area: +-Z sides 8, +-Y sides 2, ends 4), 8 x 8

@@ -44,6 +44,14 @@ struct ChartOptions {
 [[nodiscard]] std::vector<Chart> charts_of(const Mesh& mesh, const std::vector<std::array<int, 3>>& adjacency,
                                            const std::vector<int>& labels, int side_count);
 
+// After boundary smoothing (`parent_face`: the input face each output face lies in): an output
+// face whose side label differs from its parent's (`parent_labels`) and whose parent that label's
+// direction does not see takes its parent's label back when that one sees the parent (a piece
+// lies in its parent's plane, so the parent's visibility is its own). `visibility`: the N side
+// sets of the parent mesh. Returns the number of faces so relabelled; `labels` in place.
+int keep_pieces_where_seen(const std::vector<int>& parent_face, const std::vector<int>& parent_labels,
+                           const std::vector<FaceBitset>& visibility, std::vector<int>& labels, int side_count);
+
 // Side charts smaller than `min_area` (mesh units squared) that have a side neighbour take the
 // label of the side neighbour they share the most boundary length with (ties: lowest label),
 // smallest first, until none is left: the pieces that boundary smoothing cuts off a thin chart.

@@ -60,16 +60,11 @@ CleanupResult remove_small_charts(const Mesh& working, const std::vector<FaceBit
                                   std::vector<int>& labels, const ChartOptions& options, int side_count) {
   check_input(working, side_visibility, labels, options, side_count);
   const int num = working.num_faces();
-  const std::vector<std::array<int, 3>> adjacency = face_adjacency(working);
-  const std::vector<Vec3> normals = face_normals(working);
-  const std::vector<double> areas = face_areas(working);
-  const std::vector<Vec3> directions = label_directions(side_count);
-  std::vector<std::uint8_t> seen(num, 0);
-  for (const FaceBitset& set : side_visibility)
-    for (int f = 0; f < num; ++f) seen[f] |= static_cast<std::uint8_t>(set.test(f));
-  double total = 0.0;
-  for (double a : areas) total += a;
-  const Context context{adjacency, normals, areas, directions, side_visibility, seen, side_count};
+  const cleanup_detail::FaceData data(working, side_visibility, side_count);
+  const Context context = data.context();
+  const std::vector<std::array<int, 3>>& adjacency = data.adjacency;
+  const std::vector<double>& areas = data.areas;
+  const double total = data.total_area;
   // Largest turn of a neighbour's direction in a redirected merge, in labels.
   const int max_turn = options.redirect_merges
                            ? static_cast<int>(std::floor(options.merge_max_turn_deg * side_count / 360.0 + 1e-9))

@@ -2,10 +2,24 @@
 // Small-chart clean-up, the flood dissolve (paper 3.3.3): a small chart's faces go to the adjacent
 // charts from its border inwards, preferring labels that see them.
 #include "cleanup_detail.h"
+#include "rotomill/mesh.h"
 
 #include "rotomill/segmentation.h"
 
 namespace rotomill::cleanup_detail {
+
+FaceData::FaceData(const Mesh& mesh, const std::vector<FaceBitset>& visibility, int side_count)
+    : adjacency(face_adjacency(mesh)),
+      normals(face_normals(mesh)),
+      areas(face_areas(mesh)),
+      directions(label_directions(side_count)),
+      visibility(visibility),
+      seen(mesh.num_faces(), 0),
+      side_count(side_count) {
+  for (const FaceBitset& set : visibility)
+    for (int f = 0; f < mesh.num_faces(); ++f) seen[f] |= static_cast<std::uint8_t>(set.test(f));
+  for (const double a : areas) total_area += a;
+}
 
 // Relabels every face of `chart` (all carrying chart.label in `labels`) from its border with other
 // side charts inwards; a face only ever takes the label of an adjacent face that already carries

@@ -179,16 +179,10 @@ RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBits
     throw Error("rescue_hidden_faces: the visibility sets do not match the side count");
   RescueResult result;
   if (!(options.min_rescue_area > 0.0)) return result;
-  const std::vector<std::array<int, 3>> adjacency = face_adjacency(working);
-  const std::vector<Vec3> normals = face_normals(working);
-  const std::vector<double> areas = face_areas(working);
-  const std::vector<Vec3> directions = label_directions(side_count);
-  std::vector<std::uint8_t> seen(num, 0);
-  for (const FaceBitset& set : side_visibility)
-    for (int f = 0; f < num; ++f) seen[f] |= static_cast<std::uint8_t>(set.test(f));
-  double total = 0.0;
-  for (double a : areas) total += a;
-  const cleanup_detail::Context context{adjacency, normals, areas, directions, side_visibility, seen, side_count};
+  const cleanup_detail::FaceData data(working, side_visibility, side_count);
+  const std::vector<std::array<int, 3>>& adjacency = data.adjacency;
+  const double total = data.total_area;
+  const cleanup_detail::Context context = data.context();
   const std::vector<int> before = labels;
   result = cleanup_detail::rescue_lost_faces(context, segmented, labels, options.min_rescue_area * total);
   if (result.faces == 0) return result;

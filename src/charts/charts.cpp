@@ -70,6 +70,24 @@ std::vector<Chart> charts_of(const Mesh& mesh, const std::vector<std::array<int,
   return charts;
 }
 
+int keep_pieces_where_seen(const std::vector<int>& parent_face, const std::vector<int>& parent_labels,
+                           const std::vector<FaceBitset>& visibility, std::vector<int>& labels, int side_count) {
+  if (parent_face.size() != labels.size()) throw Error("keep_pieces_where_seen: one parent per face is required");
+  if (static_cast<int>(visibility.size()) != side_count)
+    throw Error("keep_pieces_where_seen: the visibility sets do not match the side count");
+  int kept = 0;
+  for (std::size_t f = 0; f < labels.size(); ++f) {
+    const int parent = parent_face[f];
+    const int own = parent_labels.at(static_cast<std::size_t>(parent)), now = labels[f];
+    if (now == own || !is_side_label(own, side_count) || !is_side_label(now, side_count)) continue;
+    if (visibility[own].test(parent) && !visibility[now].test(parent)) {
+      labels[f] = own;
+      ++kept;
+    }
+  }
+  return kept;
+}
+
 int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, double min_area) {
   const auto adjacency = face_adjacency(mesh);
   int merged = 0;

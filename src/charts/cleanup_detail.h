@@ -4,6 +4,7 @@
 #pragma once
 
 #include "rotomill/charts.h"
+#include "rotomill/mesh.h"
 #include "rotomill/types.h"
 #include "rotomill/visibility.h"
 
@@ -22,6 +23,21 @@ struct Context {
   const std::vector<FaceBitset>& visibility;  // N side visibility sets
   const std::vector<std::uint8_t>& seen;      // 1 when some side direction sees the face
   int side_count;
+};
+
+// The per-face data a Context refers to, made once from the mesh and the N side visibility sets.
+struct FaceData {
+  FaceData(const Mesh& mesh, const std::vector<FaceBitset>& visibility, int side_count);
+  [[nodiscard]] Context context() const { return {adjacency, normals, areas, directions, visibility, seen, side_count}; }
+
+  std::vector<std::array<int, 3>> adjacency;
+  std::vector<Vec3> normals;
+  std::vector<double> areas;
+  std::vector<Vec3> directions;
+  const std::vector<FaceBitset>& visibility;
+  std::vector<std::uint8_t> seen;
+  int side_count;
+  double total_area = 0.0;  // mesh units squared
 };
 
 // How well one side label serves a set of faces: `hidden` = area of the faces that some side

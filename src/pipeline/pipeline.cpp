@@ -157,21 +157,10 @@ void segment_into_charts(PlanResult& result, const PlanOptions& options, Progres
   for (int f = 0; f < result.working.num_faces(); ++f) chart_label[chart_of_face[f]] = labels[f];
   result.face_label.resize(result.charted.mesh.num_faces());
   for (int f = 0; f < result.charted.mesh.num_faces(); ++f) result.face_label[f] = chart_label[result.charted.face_chart[f]];
-  // A smoothed boundary hands pieces of faces to the chart across it, whose direction may not
-  // see them (a crease the boundary left, or walls seen at grazing, as 3holes' holes): such a
-  // piece keeps its face's own label when that one sees the face (the pieces lie in their face's
-  // plane, so its visibility is theirs).
-  result.boundary_pieces_kept = 0;
-  for (int f = 0; f < result.charted.mesh.num_faces(); ++f) {
-    const int parent = result.charted.parent_face[f];
-    const int own = labels[parent], now = result.face_label[f];
-    if (now == own || !is_side_label(own, side_count) || !is_side_label(now, side_count)) continue;
-    const auto& visibility = result.segmentation.side_visibility;
-    if (visibility[own].test(parent) && !visibility[now].test(parent)) {
-      result.face_label[f] = own;
-      ++result.boundary_pieces_kept;
-    }
-  }
+  // Pieces the smoothed boundary handed to a chart that cannot see them go back to their face's
+  // label (3holes' grazing hole walls).
+  result.boundary_pieces_kept = keep_pieces_where_seen(result.charted.parent_face, labels,
+                                                      result.segmentation.side_visibility, result.face_label, side_count);
   // Smoothing may cut pieces off a thin chart (the rescue's charts are often thin): a side piece
   // smaller than a rescue chart may be joins its longest-bordering side neighbour.
   if (options.charts.min_rescue_area > 0.0)

@@ -193,9 +193,11 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
         c.id < static_cast<int>(r.hidden_floor.chart_hidden_in_floor.size()) ? r.hidden_floor.chart_hidden_in_floor[c.id] : 0.0;
     hidden_total += hidden;
     const double angle = label_angle_deg(c.label, side_count);
-    // After the clean-up only the rescue leaves side charts below its threshold (or a chart with
-    // no side neighbour to merge into: kept_small_charts).
-    const bool rescue = c.kind == ChartKind::side && c.area < r.cleanup.threshold_area && !r.rescue.charts.empty();
+    // After the clean-up, the rescue and the fragment merge, a side chart below the threshold
+    // with a side neighbour is a rescue chart (one with none is a kept_small_charts one).
+    const bool rescue = o.charts.min_rescue_area > 0.0 && c.kind == ChartKind::side && c.area < r.cleanup.threshold_area &&
+                        std::any_of(c.neighbors.begin(), c.neighbors.end(),
+                                    [&](int n) { return r.charts[n].kind == ChartKind::side; });
     rescue_count += rescue ? 1 : 0;
     charts.push_back({{"id", c.id},
                       {"label", c.label},

@@ -79,7 +79,9 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
     ++small;
     const bool side_neighbour = std::any_of(c.neighbors.begin(), c.neighbors.end(),
                                             [&](int n) { return plan.charts[n].kind == ChartKind::side; });
-    if (side_neighbour) EXPECT_GE(c.area, 0.999 * options.charts.min_rescue_area * total_area) << "chart " << c.id;
+    if (side_neighbour) {
+      EXPECT_GE(c.area, 0.999 * options.charts.min_rescue_area * total_area) << "chart " << c.id;
+    }
   }
   EXPECT_LE(small, static_cast<int>(kept.size() + plan.rescue.charts.size()));
   double hidden = 0.0;

@@ -114,6 +114,10 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
                   "Plan a finer input on a simplified copy of at most this many faces (the model itself still makes the "
                   "tool paths and the verification), 0 = never [count]")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
+  plan.add_option("--regular-edge", o.prefilter.regular_edge,
+                  "Plan an input with slivers or long edges on an isotropic remesh at this edge length, 0 = never "
+                  "[fraction of the bounding-box diagonal]")
+      ->capture_default_str()->check(CLI::Range(0.0, 0.5));
   plan.add_option("--max-memory", o.max_memory_mb,
                   "Refuse a mesh whose plan would need more memory than this, 0 = what is available [MB]")
       ->capture_default_str()->check(CLI::NonNegativeNumber);
@@ -127,6 +131,10 @@ void add_plan_options(CLI::App& plan, PlanOptions& o, std::string& input, std::s
   plan.add_option("--axis-rerank", o.axis.visibility_rerank,
                   "Re-rank this many diverse best axes by side visibility; 0 = paper's score only [count]")
       ->capture_default_str()->check(CLI::Range(0, 100));
+  plan.add_option("--axis-unseen-penalty", o.axis.unseen_penalty,
+                  "In that re-ranking, each unit of side surface no side direction sees costs this much score "
+                  "beyond its lost side term [score per area]")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0e6));
   plan.add_option("--end-min-angle", o.axis.end_min_angle_deg,
                   "End-region faces must lean at least this far from parallel to the axis [deg]")
       ->capture_default_str()->check(CLI::Range(0.0, 89.0));

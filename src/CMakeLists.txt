@@ -12,6 +12,7 @@ add_library(rotomill
   mesh/validate.cpp
   prefilter/taubin.cpp
   prefilter/simplify.cpp
+  prefilter/regularize.cpp
   visibility/visibility.cpp
   axis/axis_search.cpp
   axis/end_regions.cpp

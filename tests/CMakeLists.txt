@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-add_library(rotomill_test_support STATIC support/shapes.cpp support/models.cpp support/rs274.cpp support/cli.cpp)
+add_library(rotomill_test_support STATIC support/shapes.cpp support/hard_cases.cpp support/models.cpp support/rs274.cpp support/cli.cpp)
 target_include_directories(rotomill_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(rotomill_test_support PUBLIC rotomill::rotomill GTest::gtest nlohmann_json::nlohmann_json)
 target_compile_definitions(rotomill_test_support PUBLIC

@@ -424,6 +424,90 @@ TEST_F(HandLabelledBox, FragmentsJoinTheirLongestBorderingNeighbour) {
     }
 }
 
+// With a visibility scene, a fragment joins the neighbour whose direction sees it, even when
+// another neighbour shares more of its border: two quads at the +Y edge of the +Z side on label 7,
+// the rest of the +Z side on 45 (135 deg: it cannot see +Z faces), the +Y side on 20 (60 deg:
+// it sees the +Z side too).
+TEST_F(HandLabelledBox, FragmentsJoinTheNeighbourThatSeesThemWithAScene) {
+  std::vector<int> labels = end_labels(box, ends);
+  int fragment = 0;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (labels[f] >= 0) continue;
+    labels[f] = normals[f].z() > 0.5 ? 45 : normals[f].y() > 0.5 ? 20 : normals[f].z() < -0.5 ? 60 : 90;
+    if (normals[f].z() > 0.5 && centroids[f].x() > 0.0 && centroids[f].x() < 0.125 && centroids[f].y() > 0.75)
+      labels[f] = 7, ++fragment;
+  }
+  ASSERT_EQ(fragment, 4);
+  const double total = surface_area(box);
+  std::vector<int> by_border = labels;
+  EXPECT_EQ(merge_fragments(box, by_border, kSides, 0.01 * total), 1);
+  std::vector<int> by_sight = labels;
+  EXPECT_EQ(merge_fragments(box, by_sight, kSides, 0.01 * total, &scene), 1);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (labels[f] == 7) {
+      EXPECT_EQ(by_border[f], 45);  // 0.625 of border against 0.125
+      EXPECT_EQ(by_sight[f], 20);
+      EXPECT_TRUE(visibility[20].test(f));
+    } else {
+      EXPECT_EQ(by_border[f], labels[f]);
+      EXPECT_EQ(by_sight[f], labels[f]);
+    }
+}
+
+// The rescue on the final geometry finds the hidden faces itself (no segmented labelling): a
+// strip of the +Z side on 45 joins the +Z chart around it; the whole +Z side on 45 takes one new
+// label, the best aligned; above the side's share, or off, nothing changes.
+TEST_F(HandLabelledBox, FinalRescueFindsHiddenFacesAndGivesThemASeeingLabel) {
+  std::vector<int> sides = end_labels(box, ends);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (sides[f] < 0) sides[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  const double total = surface_area(box);
+  const std::vector<double> areas = face_areas(box);
+  ChartOptions options;
+  options.min_chart_area = 0.02;
+  options.min_rescue_area = 1e-4;
+  // Nothing hidden: nothing to do.
+  std::vector<int> labels = sides;
+  EXPECT_EQ(rescue_hidden_on_final(box, scene, labels, options, kSides).faces, 0);
+  EXPECT_EQ(labels, sides);
+
+  int strip = 0;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (sides[f] == 0 && centroids[f].y() > 0.75) labels[f] = 45, ++strip;
+  ASSERT_GT(strip, 0);
+  RescueResult rescue = rescue_hidden_on_final(box, scene, labels, options, kSides);
+  EXPECT_EQ(rescue.faces, strip);
+  EXPECT_TRUE(rescue.new_labels.empty());
+  EXPECT_EQ(labels, sides);
+  // The +Z side split between 10 (x < 0; 30 deg, it sees +Z) and 0: the strip joins the chart
+  // each of its faces grows in from, not the better-aligned 0 throughout.
+  std::vector<int> split = sides;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (sides[f] == 0 && centroids[f].x() < 0.0) split[f] = 10;
+  labels = split;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (sides[f] == 0 && centroids[f].y() > 0.75) labels[f] = 45;
+  EXPECT_EQ(rescue_hidden_on_final(box, scene, labels, options, kSides).faces, strip);
+  EXPECT_EQ(labels, split);
+
+  double top_side = 0.0;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (sides[f] == 0) labels[f] = 45, top_side += areas[f];
+  const std::vector<int> merged = labels;
+  rescue = rescue_hidden_on_final(box, scene, labels, options, kSides);
+  EXPECT_EQ(rescue.new_labels, std::vector<int>{0});
+  EXPECT_NEAR(rescue.area, top_side, 1e-9 * total);
+  EXPECT_EQ(labels, sides);
+
+  labels = merged;
+  options.min_rescue_area = 1.5 * top_side / total;
+  EXPECT_EQ(rescue_hidden_on_final(box, scene, labels, options, kSides).faces, 0);
+  EXPECT_EQ(labels, merged);
+  options.min_rescue_area = 0.0;
+  EXPECT_EQ(rescue_hidden_on_final(box, scene, labels, options, kSides).faces, 0);
+  EXPECT_EQ(labels, merged);
+}
+
 // The box [-1,1] x [-2,2] x [-0.5,0.5] (28 units of area: +-Z sides 8, +-Y sides 2, ends 4), 8 x 8
 // quads per side, with its end regions (the +-X sides) and side visibility.
 class FlatBox : public ::testing::Test {

@@ -111,3 +111,61 @@ TEST(SimplifyForPlanning, AnErrorBoundTooTightForTheBudgetKeepsTheInput) {
   EXPECT_FALSE(same.simplified);
   EXPECT_EQ(same.mesh.num_faces(), sphere.num_faces());
 }
+
+// The statistics on shapes whose answer is known: a subdivided box is all right isosceles
+// triangles (aspect sqrt(3): hypotenuse squared over the equilateral's for the same area).
+TEST(RegularizeForPlanning, TessellationStatsOfABoxAreExact) {
+  const Mesh box = rotomill::test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 8);
+  const TessellationStats stats = tessellation_stats(box);
+  EXPECT_NEAR(stats.diagonal, 2.0 * std::sqrt(3.0), 1e-12);
+  EXPECT_NEAR(stats.sliver_p99, std::sqrt(3.0), 1e-9);
+  // A third of the edges are hypotenuses (0.25 sqrt 2), the 95th percentile among them.
+  EXPECT_NEAR(stats.edge_p95, 0.25 * std::sqrt(2.0) / stats.diagonal, 1e-12);
+}
+
+// A regular mesh is planned as it is; a cylinder of long slivers (one ring of faces along its
+// length, 30 of them around) on a regular remesh of the same solid, whose faces each name the
+// input face nearest to them.
+TEST(RegularizeForPlanning, OnlySliversOrLongEdgesAreRemeshed) {
+  const PrefilterOptions options;
+  const Mesh regular = rotomill::test::make_subdivided_box(Vec3::Constant(-1), Vec3::Constant(1), 16);
+  const SimplifiedMesh same = regularize_for_planning(regular, options);
+  EXPECT_FALSE(same.remeshed);
+  EXPECT_FALSE(same.simplified);
+  EXPECT_EQ(same.mesh.vertices, regular.vertices);
+
+  const Mesh slivers = rotomill::test::make_cylinder(Vec3::Zero(), Vec3::UnitX(), 1.0, 20.0, 30, 1);
+  const TessellationStats stats = tessellation_stats(slivers);
+  ASSERT_GT(stats.sliver_p99, options.max_sliver_aspect);
+  const SimplifiedMesh copy = regularize_for_planning(slivers, options);
+  ASSERT_TRUE(copy.remeshed);
+  EXPECT_TRUE(copy.simplified);
+  const MeshReport report = inspect_mesh(copy.mesh);
+  EXPECT_TRUE(report.closed() && report.manifold() && report.oriented());
+  EXPECT_EQ(report.components, 1);
+  EXPECT_EQ(count_self_intersections(copy.mesh), 0);
+  EXPECT_NEAR(signed_volume(copy.mesh), signed_volume(slivers), 0.02 * signed_volume(slivers));
+  const TessellationStats after = tessellation_stats(copy.mesh);
+  EXPECT_LT(after.sliver_p99, options.max_sliver_aspect);
+  EXPECT_LT(after.edge_p95, 2.0 * options.regular_edge);
+  EXPECT_GT(copy.mesh.num_faces(), 10 * slivers.num_faces());
+  // Each face names the input face nearest to its centroid: on an end, a face of that end; on
+  // the side, the sliver around its own angle.
+  EXPECT_TRUE(copy.input_vertex.empty());
+  ASSERT_EQ(copy.input_face.size(), copy.mesh.faces.size());
+  const std::vector<Vec3> input_normals = face_normals(slivers), normals = face_normals(copy.mesh);
+  for (int f = 0; f < copy.mesh.num_faces(); ++f) {
+    const int g = copy.input_face[f];
+    ASSERT_GE(g, 0);
+    ASSERT_LT(g, slivers.num_faces());
+    if (std::abs(normals[f].x()) > 0.99) {
+      EXPECT_GT(input_normals[g].dot(normals[f]), 0.99) << f;
+    } else if (std::abs(normals[f].x()) < 0.01) {
+      EXPECT_GT(input_normals[g].dot(normals[f]), std::cos(0.2)) << f;  // a sliver spans 0.21 rad
+    }
+  }
+  // Off: the input itself.
+  PrefilterOptions off = options;
+  off.regular_edge = 0.0;
+  EXPECT_FALSE(regularize_for_planning(slivers, off).remeshed);
+}

@@ -51,7 +51,7 @@ struct AxisOptions {
   int visibility_rerank = 6;          // --axis-rerank
   int rerank_side_directions = 16;    // side directions sampled per re-ranked axis
   double rerank_separation_deg = 15.0;  // minimum angle between re-ranked candidates, degrees
-  double unseen_penalty = 1.0;        // extra cost per unit area of unseen side faces, in score units
+  double unseen_penalty = 40.0;       // extra cost per unit area of unseen side faces, in score units (--axis-unseen-penalty; issue 18: the reachable surface first)
   bool polish = false;             // pattern-search the best candidate off the sample grid (--axis-polish)
   double polish_min_step_deg = 0.1;   // pattern search stops below this step, degrees
   int polish_max_steps = 16;       // pattern search gives up after this many rounds of 8 evaluations

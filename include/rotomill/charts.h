@@ -53,10 +53,13 @@ int keep_pieces_where_seen(const std::vector<int>& parent_face, const std::vecto
                            const std::vector<FaceBitset>& visibility, std::vector<int>& labels, int side_count);
 
 // Side charts smaller than `min_area` (mesh units squared) that have a side neighbour take the
-// label of the side neighbour they share the most boundary length with (ties: lowest label),
-// smallest first, until none is left: the pieces that boundary smoothing cuts off a thin chart.
+// label of a side neighbour, smallest first, until none is left: the pieces that boundary
+// smoothing or the final rescue cuts off a thin chart. With a `scene` (built over `mesh`), the
+// neighbour whose direction sees the most of the piece (ray test from the centroids with
+// `visibility`) wins; then the one sharing the most boundary length; ties: lowest label.
 // Returns the number of charts so merged. `labels` is updated in place. Deterministic.
-int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, double min_area);
+int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, double min_area,
+                    const VisibilityScene* scene = nullptr, const VisibilityOptions& visibility = {});
 
 struct CleanupResult {
   int charts_before = 0;                // charts of the input labelling
@@ -100,8 +103,9 @@ struct RescueResult {
 
 // The rescue after the small-chart removal and the re-aiming (issue 18: the surface the tools
 // reach comes first, then few charts): every face that its segmented side label (`segmented`)
-// sees and its current side label does not goes back to a side label that sees it, per connected
-// piece of such faces: the label of a chart still standing that sees most of the piece (the same
+// sees and its current side label does not goes back to a side label that sees it: first the
+// bordering side charts whose direction sees it, grown in from their borders; then per connected
+// piece of what is left, the label of a chart still standing that sees most of the piece (the same
 // A index: no new step), again for the rest; what none of those sees, new labels chosen greedily
 // (the one seeing most of it, while that is at least min_rescue_area of the surface). A piece that
 // so becomes a chart of its own smaller than min_rescue_area keeps its labels. Nothing happens
@@ -109,6 +113,16 @@ struct RescueResult {
 RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBitset>& side_visibility,
                                  const std::vector<int>& segmented, std::vector<int>& labels, const ChartOptions& options,
                                  int side_count);
+
+// The same rescue on the final geometry (after boundary smoothing and detail recovery, which
+// move faces and so what each direction sees): every side face that its own label's direction
+// does not see (ray test from its centroid with `visibility`, on `scene` built over `mesh`) and
+// some side direction does goes back to a side label that sees it, as rescue_hidden_faces does:
+// the bordering charts first, then a standing chart's direction, then new ones, each new chart at
+// least min_rescue_area of the surface. Nothing happens when options.min_rescue_area is 0.
+// `labels` is updated in place. Deterministic, whatever the thread count.
+RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& scene, std::vector<int>& labels,
+                                    const ChartOptions& options, int side_count, const VisibilityOptions& visibility = {});
 
 struct ReaimResult {
   int reaimed_charts = 0;      // side charts whose direction changed

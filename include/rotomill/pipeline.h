@@ -76,7 +76,8 @@ struct PlanResult {
   int input_faces = 0;
   int planning_faces = 0;      // faces of the copy the decisions were taken on (the input's when not simplified)
   double planning_error = 0.0; // how far that copy's surface lies from the input's at most, input units (0: the input itself)
-  bool planning_simplified = false;  // the decisions were taken on a simplified copy (--max-working-faces)
+  bool planning_simplified = false;  // the decisions were taken on a copy (simplified, --max-working-faces, or remeshed)
+  bool planning_remeshed = false;    // that copy is a regular remesh of an input with slivers or long edges (--regular-edge)
   std::vector<std::string> warnings;
 
   Mesh model;    // validated input, scaled into the machine frame (mm)
@@ -99,6 +100,7 @@ struct PlanResult {
   CleanupResult cleanup;              // small-chart removal
   ReaimResult reaim;                  // chart re-aiming after the clean-up
   RescueResult rescue;                // surface the clean-up hid, given back after the re-aiming
+  RescueResult final_rescue;          // the same on the final geometry (after boundary smoothing and detail recovery); its charts index `charts`
   int boundary_pieces_kept = 0;       // pieces of faces the smoothed boundary handed to a chart that cannot see them, kept on their face's label
   int fragments_merged = 0;           // side pieces below the rescue area that boundary smoothing cut off, merged into a neighbour
 

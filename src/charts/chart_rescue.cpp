@@ -10,6 +10,8 @@
 #include "rotomill/mesh.h"
 #include "rotomill/segmentation.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <limits>
 
@@ -40,32 +42,61 @@ int best_seeing_label(const Context& context, const std::vector<int>& faces, con
 
 }  // namespace
 
-RescueResult rescue_lost_faces(const Context& context, const std::vector<int>& segmented, std::vector<int>& labels,
+std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<int>& segmented,
+                                     const std::vector<int>& labels) {
+  const int num = static_cast<int>(labels.size());
+  const int n = context.side_count;
+  std::vector<std::uint8_t> lost(num, 0);
+  for (int f = 0; f < num; ++f)
+    lost[f] = is_side_label(segmented[f], n) && is_side_label(labels[f], n) &&
+              context.visibility[segmented[f]].test(f) && !context.visibility[labels[f]].test(f);
+  return lost;
+}
+
+RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels,
                                double min_area) {
   RescueResult result;
   const int num = static_cast<int>(labels.size());
   const int n = context.side_count;
-  const auto is_side = [&](int label) { return label >= 0 && label < n; };
-  // Lost: seen by its segmented side label, not by the side label it carries now.
-  std::vector<std::uint8_t> lost(num, 0);
-  bool any = false;
-  for (int f = 0; f < num; ++f)
-    if (is_side(segmented[f]) && is_side(labels[f]) && context.visibility[segmented[f]].test(f) &&
-        !context.visibility[labels[f]].test(f)) {
-      lost[f] = 1;
-      any = true;
+  if (std::find(lost.begin(), lost.end(), 1) == lost.end()) return result;
+  // First the charts around: a lost face next to a side chart whose direction sees it joins that
+  // chart (no new chart, no new step), breadth-first in rounds, each round decided on the labels
+  // of the round before (the largest n . d among the seeing labels offered, then the lowest).
+  std::vector<int> rescued = labels;
+  std::vector<std::array<int, 2>> taken;
+  for (;;) {
+    taken.clear();
+    for (int f = 0; f < num; ++f) {
+      if (!lost[f]) continue;
+      int best = -1;
+      double best_dot = -std::numeric_limits<double>::infinity();
+      for (const int g : context.adjacency[f]) {
+        if (g < 0 || lost[g]) continue;
+        const int l = rescued[g];
+        if (!is_side_label(l, n) || !context.visibility[l].test(f)) continue;
+        const double dot = context.normals[f].dot(context.directions[l]);
+        if (dot > best_dot || (dot == best_dot && l < best)) {
+          best = l;
+          best_dot = dot;
+        }
+      }
+      if (best >= 0) taken.push_back({f, best});
     }
-  if (!any) return result;
+    if (taken.empty()) break;
+    for (const auto& [f, l] : taken) {
+      rescued[f] = l;
+      lost[f] = 0;
+    }
+  }
   std::vector<std::uint8_t> kept_label(n, 0);
   for (int f = 0; f < num; ++f)
-    if (is_side(labels[f])) kept_label[labels[f]] = 1;
+    if (is_side_label(labels[f], n)) kept_label[labels[f]] = 1;
   std::vector<int> kept;
   for (int l = 0; l < n; ++l)
     if (kept_label[l]) kept.push_back(l);
 
   // Each connected piece of lost faces, in order of its lowest face: the kept direction that sees
   // most of it takes what it sees, again for what is left.
-  std::vector<int> rescued = labels;
   std::vector<std::uint8_t> done(num, 0);
   std::vector<int> piece, stack, unseen_by_kept;
   const auto assign_from = [&](const std::vector<int>& faces, const std::vector<int>& candidates, std::vector<int>& rest) {
@@ -184,10 +215,76 @@ RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBits
   const double total = data.total_area;
   const cleanup_detail::Context context = data.context();
   const std::vector<int> before = labels;
-  result = cleanup_detail::rescue_lost_faces(context, segmented, labels, options.min_rescue_area * total);
+  result = cleanup_detail::rescue_lost_faces(context, cleanup_detail::lost_faces(context, segmented, labels), labels,
+                                             options.min_rescue_area * total);
   if (result.faces == 0) return result;
   const double threshold = options.min_chart_area * total;
   for (const Chart& chart : charts_of(working, adjacency, labels, side_count))
+    if (chart.kind == ChartKind::side && chart.area < threshold &&
+        std::any_of(chart.faces.begin(), chart.faces.end(), [&](int f) { return labels[f] != before[f]; }))
+      result.charts.push_back(chart.id);
+  return result;
+}
+
+RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& scene, std::vector<int>& labels,
+                                    const ChartOptions& options, int side_count, const VisibilityOptions& visibility) {
+  const int num = mesh.num_faces();
+  if (static_cast<int>(labels.size()) != num || scene.num_faces() != num)
+    throw Error("rescue_hidden_on_final: the labels or the scene do not match the mesh");
+  RescueResult result;
+  if (!(options.min_rescue_area > 0.0)) return result;
+  const std::vector<Vec3> directions = label_directions(side_count);
+  // The faces their own side direction does not see: one ray per face, grouped by label.
+  std::vector<std::vector<int>> by_label(side_count);
+  for (int f = 0; f < num; ++f)
+    if (is_side_label(labels[f], side_count)) by_label[labels[f]].push_back(f);
+  std::vector<std::vector<int>> hidden_of(side_count);
+  tbb::parallel_for(0, side_count, [&](int l) {
+    if (by_label[l].empty()) return;
+    std::vector<std::uint8_t> free;
+    scene.unoccluded(directions[l], by_label[l], visibility, free);
+    for (std::size_t i = 0; i < by_label[l].size(); ++i) {
+      const int f = by_label[l][i];
+      if (!(free[i] && scene.faces_towards(f, directions[l], visibility))) hidden_of[l].push_back(f);
+    }
+  });
+  std::vector<int> hidden;
+  for (const std::vector<int>& faces : hidden_of) hidden.insert(hidden.end(), faces.begin(), faces.end());
+  if (hidden.empty()) return result;
+  std::sort(hidden.begin(), hidden.end());
+  // Every side direction, for those faces only: the rescue reads no other face's bits.
+  std::vector<FaceBitset> sets(side_count, FaceBitset(num));
+  tbb::parallel_for(0, side_count, [&](int l) {
+    std::vector<std::uint8_t> out;
+    scene.unoccluded(directions[l], hidden, visibility, out);
+    for (std::size_t i = 0; i < hidden.size(); ++i)
+      if (out[i] && scene.faces_towards(hidden[i], directions[l], visibility)) sets[l].set(hidden[i]);
+  });
+  const cleanup_detail::FaceData data(mesh, sets, side_count);
+  const cleanup_detail::Context context = data.context();
+  std::vector<std::uint8_t> lost(num, 0);
+  for (const int f : hidden) lost[f] = data.seen[f];  // outside the floor
+  const std::vector<int> before = labels;
+  result = cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, options.min_rescue_area * data.total_area);
+  if (result.faces == 0) return result;
+  // Faces that joined a bordering chart may have cut a thin chart apart: its small pieces join the
+  // neighbour that sees them best.
+  merge_fragments(mesh, labels, side_count, options.min_rescue_area * data.total_area, &scene, visibility);
+  // What the rescue and the merge changed together.
+  std::vector<std::uint8_t> carried(side_count + 2, 0);
+  for (const int l : before) carried[l] = 1;
+  result = RescueResult{};
+  for (int f = 0; f < num; ++f)
+    if (labels[f] != before[f]) {
+      ++result.faces;
+      result.area += data.areas[f];
+      if (!carried[labels[f]]) result.new_labels.push_back(labels[f]);
+    }
+  std::sort(result.new_labels.begin(), result.new_labels.end());
+  result.new_labels.erase(std::unique(result.new_labels.begin(), result.new_labels.end()), result.new_labels.end());
+  if (result.faces == 0) return result;
+  const double threshold = options.min_chart_area * data.total_area;
+  for (const Chart& chart : charts_of(mesh, data.adjacency, labels, side_count))
     if (chart.kind == ChartKind::side && chart.area < threshold &&
         std::any_of(chart.faces.begin(), chart.faces.end(), [&](int f) { return labels[f] != before[f]; }))
       result.charts.push_back(chart.id);

@@ -88,8 +88,23 @@ int keep_pieces_where_seen(const std::vector<int>& parent_face, const std::vecto
   return kept;
 }
 
-int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, double min_area) {
+int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, double min_area,
+                    const VisibilityScene* scene, const VisibilityOptions& visibility) {
+  if (scene && scene->num_faces() != mesh.num_faces())
+    throw Error("merge_fragments: the visibility scene does not match the mesh");
   const auto adjacency = face_adjacency(mesh);
+  const std::vector<double> areas = scene ? face_areas(mesh) : std::vector<double>{};
+  const std::vector<Vec3> directions = scene ? label_directions(side_count) : std::vector<Vec3>{};
+  // The area of `faces` that the direction of `label` sees (0 without a scene).
+  std::vector<std::uint8_t> free;
+  const auto seen_area = [&](int label, const std::vector<int>& faces) {
+    if (!scene) return 0.0;
+    scene->unoccluded(directions[label], faces, visibility, free);
+    double area = 0.0;
+    for (std::size_t i = 0; i < faces.size(); ++i)
+      if (free[i] && scene->faces_towards(faces[i], directions[label], visibility)) area += areas[faces[i]];
+    return area;
+  };
   int merged = 0;
   // Each round merges at least one chart, so at most as many rounds as charts.
   for (std::size_t guard = 0; guard <= labels.size(); ++guard) {
@@ -119,10 +134,16 @@ int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, 
           else
             it->second += length;
         }
+      // The neighbour whose direction sees most of the piece, then the longest shared border,
+      // then the lowest label.
       int best = -1;
-      double best_length = -1.0;
-      for (const auto& [n, length] : shared)
-        if (length > best_length || (length == best_length && charts[n].label < charts[best].label)) best = n, best_length = length;
+      double best_seen = -1.0, best_length = -1.0;
+      for (const auto& [n, length] : shared) {
+        const double seen = seen_area(charts[n].label, chart.faces);
+        if (seen > best_seen || (seen == best_seen && length > best_length) ||
+            (seen == best_seen && length == best_length && charts[n].label < charts[best].label))
+          best = n, best_seen = seen, best_length = length;
+      }
       if (best < 0 || touched[best]) continue;
       for (const int f : chart.faces) labels[f] = charts[best].label;
       touched[c] = touched[best] = 1;

@@ -102,13 +102,19 @@ class ScoreCache {
                                                     double min_area, ScoreCache& cache, std::vector<int>& labels,
                                                     Marks& marks);
 
-// After the removal: every face that its segmented side label (`segmented`) sees and its
-// current side label does not takes a label that sees it, per connected piece of such faces:
-// the direction of a chart still standing that sees most of the piece, again for the rest; what
-// none of those sees, new directions chosen greedily (the one seeing most of it, while that is
-// at least `min_area`). A piece that so becomes a chart of its own below `min_area` (mesh
-// units squared) keeps its merged labels. `labels` is updated in place. Deterministic.
-[[nodiscard]] RescueResult rescue_lost_faces(const Context& context, const std::vector<int>& segmented,
+// The faces that their segmented side label (`segmented`) sees and their current side label
+// (`labels`) does not: the surface the clean-up hid (1 per such face).
+[[nodiscard]] std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<int>& segmented,
+                                                   const std::vector<int>& labels);
+
+// Gives the `lost` faces (each seen by some side direction, not by its label's) a label that
+// sees them: first the side charts around them whose direction sees them, grown in from their
+// borders; then, per connected piece of what is left, the direction of a chart still standing
+// that sees most of the piece, again for the rest; what none of those sees, new directions chosen
+// greedily (the one seeing most of it, while that is at least `min_area`). A piece that so becomes
+// a chart of its own below `min_area` (mesh units squared) keeps its labels. Only the lost faces'
+// bits of context.visibility are read. `labels` is updated in place. Deterministic.
+[[nodiscard]] RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost,
                                              std::vector<int>& labels, double min_area);
 
 }  // namespace rotomill::cleanup_detail

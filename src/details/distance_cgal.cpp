@@ -25,13 +25,19 @@ using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 Point point(const Vec3& p) { return Point(p.x(), p.y(), p.z()); }
 
 // Each point's query on the tree of the mesh's faces, side by side; nothing when it has none.
+// `face_of` (when given) receives the mesh face of each of the tree's triangles, in order.
 template <typename Query>
-void for_each_nearest(const Mesh& mesh, std::size_t count, Query&& query) {
-  std::vector<Triangle> triangles;
+void for_each_nearest(const Mesh& mesh, std::size_t count, Query&& query, std::vector<int>* face_of = nullptr,
+                      std::vector<Triangle>* kept = nullptr) {
+  std::vector<Triangle> own;
+  std::vector<Triangle>& triangles = kept ? *kept : own;
   triangles.reserve(mesh.faces.size());
-  for (const Face& f : mesh.faces) {
+  for (int i = 0; i < mesh.num_faces(); ++i) {
+    const Face& f = mesh.faces[i];
     const Triangle t(point(mesh.vertices[f[0]]), point(mesh.vertices[f[1]]), point(mesh.vertices[f[2]]));
-    if (!t.is_degenerate()) triangles.push_back(t);
+    if (t.is_degenerate()) continue;
+    triangles.push_back(t);
+    if (face_of) face_of->push_back(i);
   }
   if (triangles.empty()) return;
   Tree tree(triangles.cbegin(), triangles.cend());
@@ -58,6 +64,19 @@ std::vector<Vec3> nearest_points(const Mesh& mesh, const std::vector<Vec3>& poin
     const Point q = tree.closest_point(point(points[i]));
     out[i] = Vec3(q.x(), q.y(), q.z());
   });
+  return out;
+}
+
+std::vector<int> nearest_faces(const Mesh& mesh, const std::vector<Vec3>& points) {
+  std::vector<int> out(points.size(), -1), face_of;
+  std::vector<Triangle> triangles;
+  for_each_nearest(
+      mesh, points.size(),
+      [&](const Tree& tree, std::size_t i) {
+        const auto nearest = tree.closest_point_and_primitive(point(points[i]));
+        out[i] = face_of[static_cast<std::size_t>(nearest.second - triangles.cbegin())];
+      },
+      &face_of, &triangles);
   return out;
 }
 

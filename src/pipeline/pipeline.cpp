@@ -56,7 +56,12 @@ std::vector<double> compute_face_saliency(const Mesh& validated_input, const Sim
   const UserSaliency user = read_user_saliency(options.user_saliency, validated_input.num_vertices(), validated_input.num_faces());
   result.user_saliency_used = true;
   std::vector<double> user_faces = user_saliency_per_face(validated_input, user);
-  if (planning.simplified) {
+  if (planning.remeshed) {
+    // A regular remesh: each of its faces takes the value of the input face nearest to it.
+    std::vector<double> copy_faces(planning.mesh.faces.size(), 0.0);
+    for (std::size_t f = 0; f < planning.mesh.faces.size(); ++f) copy_faces[f] = user_faces[planning.input_face[f]];
+    user_faces = std::move(copy_faces);
+  } else if (planning.simplified) {
     // The copy's vertices are the input's: each of its faces takes the most any input face
     // around one of its corners was given (a painted spot is protected, however coarse the copy).
     std::vector<double> at_vertex(validated_input.vertices.size(), 0.0);
@@ -256,17 +261,24 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
   // still makes the fit, the distances, the verification and the tool paths.
   SimplifiedMesh planning;
   timed("simplify", [&] {
-    planning = options.prefilter.remesh_edge > 0.0
-                   ? simplify_for_planning(mesh, 0, 0.0)  // the remeshing makes the working mesh
-                   : simplify_for_planning(mesh, options.prefilter.max_faces, options.prefilter.max_error);
+    if (options.prefilter.remesh_edge > 0.0) {
+      planning = simplify_for_planning(mesh, 0, 0.0);  // the remeshing makes the working mesh
+      return;
+    }
+    // Slivers and long edges would steer the smoothing: such an input is planned on a regular copy.
+    planning = regularize_for_planning(mesh, options.prefilter);
+    if (!planning.remeshed)
+      planning = simplify_for_planning(mesh, options.prefilter.max_faces, options.prefilter.max_error);
   });
   result.planning_faces = planning.mesh.num_faces();
   result.planning_error = planning.error;
   result.planning_simplified = planning.simplified;
+  result.planning_remeshed = planning.remeshed;
   if (planning.simplified) {
     std::ostringstream line;
     line.precision(3);
-    line << "planning on a copy of " << planning.mesh.num_faces() << " faces (of " << mesh.num_faces()
+    line << "planning on " << (planning.remeshed ? "a regular remesh" : "a copy") << " of " << planning.mesh.num_faces()
+         << " faces (of " << mesh.num_faces() << (planning.remeshed ? ", whose slivers or long edges would steer the smoothing" : "")
          << "), the surface within " << planning.error << " input units";
     progress.message(line.str());
   }
@@ -351,12 +363,21 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
   });
   // Charts measured on the final geometry: areas, and the area each chart's direction cannot see.
   timed("chart check", [&] {
+    const VisibilityScene final_scene(result.restored);
+    // What each direction sees moved with the smoothed boundaries and the recovered detail: the
+    // rescue once more, on the final geometry.
+    result.final_rescue = rescue_hidden_on_final(result.restored, final_scene, result.face_label, options.charts,
+                                                 options.segmentation.side_directions, options.segmentation.visibility);
+    if (result.final_rescue.faces > 0) {
+      const auto final_adjacency = face_adjacency(result.restored);
+      result.charted.face_chart = chart_ids(result.restored, final_adjacency, result.face_label);
+      result.charts = charts_of(result.restored, final_adjacency, result.face_label, options.segmentation.side_directions);
+    }
     const std::vector<double> areas = face_areas(result.restored);
     for (Chart& chart : result.charts) {
       chart.area = 0.0;
       for (int f : chart.faces) chart.area += areas[f];
     }
-    const VisibilityScene final_scene(result.restored);
     result.chart_hidden_area = chart_hidden_areas(result.restored, final_scene, result.charts,
                                                   options.segmentation.side_directions, options.segmentation.visibility);
     result.hidden_floor = hidden_floor(result.restored, final_scene, result.charts, options.segmentation.side_directions,

@@ -82,6 +82,7 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
   doc["working_mesh"] = {{"vertices", r.working.num_vertices()},
                          {"faces", r.working.num_faces()},
                          {"simplified", r.planning_simplified},
+                         {"remeshed", r.planning_remeshed},
                          {"simplification_error_mm", r.planning_error * r.placement.scale},
                          {"max_faces", o.prefilter.max_faces}};
   doc["warnings"] = r.warnings;
@@ -167,7 +168,12 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                          {"rescued_faces", r.rescue.faces},
                          {"rescued_area_mm2", r.rescue.area},
                          {"rescue_charts", r.rescue.charts.size()},
-                         {"new_labels", r.rescue.new_labels}};
+                         {"new_labels", r.rescue.new_labels},
+                         {"on_final_geometry",
+                          {{"rescued_faces", r.final_rescue.faces},
+                           {"rescued_area_mm2", r.final_rescue.area},
+                           {"rescue_charts", r.final_rescue.charts.size()},
+                           {"new_labels", r.final_rescue.new_labels}}}};
   doc["chart_reaim"] = {{"enabled", o.reaim_charts},
                         {"max_turn_deg", o.reaim_max_turn_deg},
                         {"reaimed_charts", r.reaim.reaimed_charts},

@@ -8,6 +8,7 @@
 #include "rotomill/visibility.h"
 #include "rotomill/post.h"
 #include "rotomill/simulation.h"
+#include "support/hard_cases.h"
 #include "support/models.h"
 #include "support/rs274.h"
 
@@ -18,12 +19,10 @@
 
 using namespace rotomill;
 
-class RealModel : public ::testing::TestWithParam<std::string> {};
+namespace {
 
-TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
-  ROTOMILL_REQUIRE_SHARED_MODELS();
-  const auto path = rotomill::test::shared_models_dir() / (GetParam() + ".obj");
-  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " missing";
+// The whole plan of `path` with default options, its invariants, files and programs checked.
+void check_plan(const std::filesystem::path& path, const std::string& name) {
   PlanOptions options;
   Progress quiet(true);
   const PlanResult plan = run_plan(path, options, quiet);
@@ -84,10 +83,14 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
     }
   }
   EXPECT_LE(small, static_cast<int>(kept.size() + plan.rescue.charts.size()));
-  double hidden = 0.0;
+  double hidden = 0.0, in_floor = 0.0;
   for (double a : plan.chart_hidden_area) hidden += a;
-  RecordProperty("charts", static_cast<int>(plan.charts.size()));
-  RecordProperty("hidden_percent", std::to_string(100.0 * hidden / total_area));
+  for (double a : plan.hidden_floor.chart_hidden_in_floor) in_floor += a;
+  // The surface the tools reach first (issue 18): what is hidden from its chart's direction lies
+  // in the floor (seen from no direction the chart may take), up to 0.1% of the surface.
+  EXPECT_LE(hidden - in_floor, 1e-3 * surface_area(plan.restored));
+  ::testing::Test::RecordProperty("charts", static_cast<int>(plan.charts.size()));
+  ::testing::Test::RecordProperty("hidden_percent", std::to_string(100.0 * hidden / total_area));
   // Fabrication (paper 3.5): every step's solids are valid, each step only removes stock, one
   // step's target is the next step's stock, the part is never cut, little stock is left on it.
   ASSERT_TRUE(plan.fabricated);
@@ -112,10 +115,10 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
   }
   EXPECT_LE(fab.waste_volume, 0.05 * fab.model_volume) << "stock left on the part";
   EXPECT_GE(fab.waste_volume, -1e-6 * fab.model_volume);
-  RecordProperty("wrong_direction_percent", std::to_string(100.0 * fab.wrong_direction_area / fab.surface_area));
-  RecordProperty("waste_percent", std::to_string(100.0 * fab.waste_volume / fab.model_volume));
+  ::testing::Test::RecordProperty("wrong_direction_percent", std::to_string(100.0 * fab.wrong_direction_area / fab.surface_area));
+  ::testing::Test::RecordProperty("waste_percent", std::to_string(100.0 * fab.waste_volume / fab.model_volume));
   // Outputs are written and readable.
-  const auto dir = rotomill::test::fresh_temp_dir("regression-" + GetParam());
+  const auto dir = rotomill::test::fresh_temp_dir("regression-" + name);
   write_plan(plan, options, dir);
   EXPECT_EQ(read_ply_face_int_property(dir / "segmentation.ply", "label"), plan.face_label);
   // The files themselves, in their floats: valid solids too (round_to_float_solid).
@@ -162,7 +165,7 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
         ASSERT_LT((m.xyz - read.moves[i].to).cwiseAbs().maxCoeff(), 1e-4) << "line " << read.moves[i].line;
         ASSERT_NEAR(m.a, read.moves[i].a, 1e-4) << "line " << read.moves[i].line;
       }
-      RecordProperty(program.name + "_rs274_moves", std::to_string(run.moves.size()));
+      ::testing::Test::RecordProperty(program.name + "_rs274_moves", std::to_string(run.moves.size()));
     }
   }
   // The programs themselves, simulated with the plan's assemblies at 0.1 mm: only the flutes meet
@@ -172,12 +175,37 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
     EXPECT_EQ(programs.collisions(), 0);
     EXPECT_EQ(programs.zone_entries(), 0);
     EXPECT_GT(programs.deviation.within_tolerance_mm2, 0.8 * programs.deviation.area_mm2);
-    RecordProperty("gcode_within_0.1_percent",
+    ::testing::Test::RecordProperty("gcode_within_0.1_percent",
                    std::to_string(100.0 * programs.deviation.within_tolerance_mm2 / programs.deviation.area_mm2));
   }
   std::filesystem::remove_all(dir);
 }
 
+}  // namespace
+
+class RealModel : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
+  ROTOMILL_REQUIRE_SHARED_MODELS();
+  const auto path = rotomill::test::shared_models_dir() / (GetParam() + ".obj");
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " missing";
+  check_plan(path, GetParam());
+}
+
 // The paper's five, and two hard cases it does not have: spot (a quadruped: legs under a body) and
 // fandisk (a CAD part: sharp creases, flat walls).
 INSTANTIATE_TEST_SUITE_P(SharedModels, RealModel, ::testing::Values("kitten", "moai", "3holes", "david", "BU", "spot", "fandisk"));
+
+// Hard cases made from primitives (issue 18): legs under a body, an arm across a chest, a deep
+// fold, planned like a user's model (their tessellation is a Boolean's: slivers along every seam).
+class HardCase : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(HardCase, PlanRespectsStockRegionsAndVisibility) {
+  const auto dir = rotomill::test::fresh_temp_dir("hard-case-" + GetParam());
+  const auto path = dir / (GetParam() + ".obj");
+  write_obj(path, rotomill::test::make_hard_case(GetParam()));
+  check_plan(path, GetParam());
+  std::filesystem::remove_all(dir);
+}
+
+INSTANTIATE_TEST_SUITE_P(Primitives, HardCase, ::testing::ValuesIn(rotomill::test::hard_case_names()));

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 
 namespace rotomill {
@@ -290,6 +291,33 @@ TEST(RemovalHeights, CoverKeepsOtherChartsUnderStock) {
     EXPECT_LT(open.height(x, 1.0), surface - 0.5) << "walls alone expose the steep face at x = " << x;
     EXPECT_NEAR(covered.height(x, 1.0), surface + options.protect_offset, 1e-6) << x;
   }
+}
+
+// A steep protected face between the grid points (unit spacing): its cover reaches the points
+// within a cell of its footprint, each raised to what the face reaches over the four cells around
+// it (its top, 5, where the plane bound 25 (y - 1) + 25 allows; 0 at y = 0); not the points
+// within a cell of the step's own faces, nor any point farther away.
+TEST(RemovalHeights, CoverBetweenGridPointsRaisesThePointsAroundASteepFace) {
+  Mesh part;
+  part.vertices = {{1.4, 1.0, 0.0}, {1.6, 1.0, 0.0}, {1.5, 1.2, 5.0}, {2.5, 2.5, 0.0}, {3.0, 2.5, 0.0}, {2.5, 3.0, 0.0}};
+  part.faces = {{0, 1, 2}, {3, 4, 5}};
+  RemovalField field;
+  field.walls = HeightGrid{0.0, 0.0, 1.0, 5, 5, std::vector<double>(25, 0.0), {}, {}};
+  const double none = -std::numeric_limits<double>::infinity();
+  field.cover.assign(25, none);
+  field.floor.assign(25, none);
+  cover_between_grid_points(field, part, {1}, {0});
+  for (int j = 0; j < 5; ++j)
+    for (int i = 0; i < 5; ++i) {
+      const double z = field.cover[i + 5 * j];
+      const bool around = (i == 1 || i == 2) && j <= 2;
+      const bool own = i >= 2 && j >= 2;
+      if (!around || own) {
+        EXPECT_EQ(z, none) << i << ", " << j;
+      } else {
+        EXPECT_NEAR(z, j == 0 ? 0.0 : 5.0, 1e-9) << i << ", " << j;
+      }
+    }
 }
 
 TEST(ConflictOrder, FollowsEquationEightAndItsTieBreak) {

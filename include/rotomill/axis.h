@@ -48,7 +48,7 @@ struct AxisOptions {
   // faces that none of `rerank_side_directions` directions around the axis can see, minus
   // `unseen_penalty` times their area (an axis through a part's holes leaves their walls
   // unmillable). 0 keeps the paper's score alone.
-  int visibility_rerank = 6;          // --axis-rerank
+  int visibility_rerank = 12;         // --axis-rerank
   int rerank_side_directions = 16;    // side directions sampled per re-ranked axis
   double rerank_separation_deg = 15.0;  // minimum angle between re-ranked candidates, degrees
   double unseen_penalty = 40.0;       // extra cost per unit area of unseen side faces, in score units (--axis-unseen-penalty; issue 18: the reachable surface first)

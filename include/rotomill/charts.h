@@ -32,6 +32,7 @@ struct ChartOptions {
   bool redirect_merges = true;       // when the flood dissolve leaves faces unseen, merge the small chart whole into a neighbour turned to a direction that sees more (--no-redirected-merge)
   double merge_max_turn_deg = 180.0; // largest turn of that neighbour's direction, degrees in [0, 180] (180: any side direction; --merge-max-turn)
   double min_rescue_area = 1e-4;     // fraction of the surface: surface the merges hid goes back to a direction that sees it, as a chart of its own when at least this large (0: no rescue; --min-rescue-area)
+  double rescue_corridor = 0.10;     // fraction of the bounding-box diagonal: a rescued piece joins a standing chart of a direction that sees it through a corridor of faces that direction sees, up to this long (0: no corridors)
 };
 
 // Connected components of same-label faces over shared edges: one chart id per face, ids in
@@ -105,7 +106,9 @@ struct RescueResult {
 // reach comes first, then few charts): every face that its segmented side label (`segmented`)
 // sees and its current side label does not goes back to a side label that sees it: first the
 // bordering side charts whose direction sees it, grown in from their borders; then per connected
-// piece of what is left, the label of a chart still standing that sees most of the piece (the same
+// piece of what is left, the label of a chart still standing (joined to that chart through a
+// corridor of faces its direction sees, up to options.rescue_corridor of the diagonal long, or
+// else as a chart of its own) that sees most of the piece (the same
 // A index: no new step), again for the rest; what none of those sees, new labels chosen greedily
 // (the one seeing most of it, while that is at least min_rescue_area of the surface). A piece that
 // so becomes a chart of its own smaller than min_rescue_area keeps its labels. Nothing happens

@@ -105,6 +105,14 @@ struct RemovalField {
 [[nodiscard]] RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces,
                                          const std::vector<int>& protected_faces, const RemovalDomain& domain,
                                          const FabricationOptions& options, const Mesh* stock = nullptr);
+// The cover of `faces` (protected faces of `part`, in the step frame of `field`) between the grid
+// points too: H is interpolated between them, so the cover at the points alone lets it cut
+// through a steep protected face whose footprint holds no grid point, and the step mills a face
+// that its own step mills later. Each grid point within a cell of such a face's footprint and
+// not within a cell of the step's own faces (`own_faces`, whose reach must not shrink) is raised
+// to the most the face reaches over the four cells around it. Changes field.cover only.
+void cover_between_grid_points(RemovalField& field, const Mesh& part, const std::vector<int>& own_faces,
+                               const std::vector<int>& faces);
 // H for a step: the field and the clearance envelope of the whole part (options.clearance plus
 // domain.clearance_extra). The bands say how far a surface may stray from H: `surface_tolerance`
 // where walls and floors decide, `clearance_tolerance` where clearance or cover do, `floor_sink`

@@ -11,6 +11,7 @@ namespace rotomill::cleanup_detail {
 FaceData::FaceData(const Mesh& mesh, const std::vector<FaceBitset>& visibility, int side_count)
     : adjacency(face_adjacency(mesh)),
       normals(face_normals(mesh)),
+      centroids(face_centroids(mesh)),
       areas(face_areas(mesh)),
       directions(label_directions(side_count)),
       visibility(visibility),

@@ -13,7 +13,9 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <functional>
 #include <limits>
+#include <queue>
 
 namespace rotomill::cleanup_detail {
 
@@ -54,7 +56,7 @@ std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<i
 }
 
 RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels,
-                               double min_area) {
+                               double min_area, double max_corridor) {
   RescueResult result;
   const int num = static_cast<int>(labels.size());
   const int n = context.side_count;
@@ -115,6 +117,65 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
     }
     rest.insert(rest.end(), left.begin(), left.end());
   };
+  // A piece that a standing direction sees but no chart of it borders: the shortest path (along
+  // face centroids, through faces that direction sees, within max_corridor) from the faces of the
+  // piece it sees to a face carrying it. The corridor and those faces take the label (the
+  // direction that sees most of the piece first, then the next for what is left); the piece's
+  // faces left stay in `piece`.
+  std::vector<double> distance(num, std::numeric_limits<double>::infinity());
+  std::vector<int> parent(num, -1), reached;
+  const auto join_through_corridors = [&](std::vector<int>& faces) {
+    std::vector<int> candidates = kept;
+    while (!faces.empty() && !candidates.empty()) {
+      const int label = best_seeing_label(context, faces, candidates);
+      if (label < 0) return;
+      candidates.erase(std::find(candidates.begin(), candidates.end(), label));
+      // Dijkstra from the faces `label` sees, ordered by (distance, face).
+      using Entry = std::pair<double, int>;
+      std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+      for (const int f : faces)
+        if (context.visibility[label].test(f)) {
+          distance[f] = 0.0;
+          parent[f] = -1;
+          reached.push_back(f);
+          queue.emplace(0.0, f);
+        }
+      int found = -1;
+      while (!queue.empty()) {
+        const auto [d, f] = queue.top();
+        queue.pop();
+        if (d > distance[f]) continue;
+        if (!lost[f] && rescued[f] == label) {
+          found = f;
+          break;
+        }
+        for (const int g : context.adjacency[f]) {
+          if (g < 0 || !is_side_label(rescued[g], n) || !context.visibility[label].test(g)) continue;
+          const double e = d + (context.centroids[g] - context.centroids[f]).norm();
+          if (e > max_corridor || e >= distance[g]) continue;
+          if (distance[g] == std::numeric_limits<double>::infinity()) reached.push_back(g);
+          distance[g] = e;
+          parent[g] = f;
+          queue.emplace(e, g);
+        }
+      }
+      if (found >= 0) {
+        for (int f = parent[found]; f >= 0; f = parent[f]) rescued[f] = label, lost[f] = 0;
+        std::vector<int> still;
+        for (const int f : faces) {
+          if (context.visibility[label].test(f)) {
+            rescued[f] = label;
+            lost[f] = 0;
+          } else {
+            still.push_back(f);
+          }
+        }
+        faces.swap(still);
+      }
+      for (const int f : reached) distance[f] = std::numeric_limits<double>::infinity(), parent[f] = -1;
+      reached.clear();
+    }
+  };
   for (int start = 0; start < num; ++start) {
     if (!lost[start] || done[start]) continue;
     piece.clear();
@@ -131,6 +192,7 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
         }
     }
     std::sort(piece.begin(), piece.end());
+    if (max_corridor > 0.0) join_through_corridors(piece);
     assign_from(piece, kept, unseen_by_kept);
   }
   // What no kept direction sees: new directions, as few as may be (greedy cover: the direction
@@ -216,7 +278,8 @@ RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBits
   const cleanup_detail::Context context = data.context();
   const std::vector<int> before = labels;
   result = cleanup_detail::rescue_lost_faces(context, cleanup_detail::lost_faces(context, segmented, labels), labels,
-                                             options.min_rescue_area * total);
+                                             options.min_rescue_area * total,
+                                             options.rescue_corridor * bounding_box(working).diagonal());
   if (result.faces == 0) return result;
   const double threshold = options.min_chart_area * total;
   for (const Chart& chart : charts_of(working, adjacency, labels, side_count))
@@ -260,12 +323,28 @@ RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& sce
     for (std::size_t i = 0; i < hidden.size(); ++i)
       if (out[i] && scene.faces_towards(hidden[i], directions[l], visibility)) sets[l].set(hidden[i]);
   });
+  std::vector<std::uint8_t> seen(num, 0);
+  for (const FaceBitset& set : sets)
+    for (const int f : hidden) seen[f] |= static_cast<std::uint8_t>(set.test(f));
+  // The corridors run through the faces the standing charts' directions see: those directions'
+  // sets in full.
+  if (options.rescue_corridor > 0.0) {
+    std::vector<int> standing;
+    for (int l = 0; l < side_count; ++l)
+      if (!by_label[l].empty()) standing.push_back(l);
+    tbb::parallel_for(std::size_t{0}, standing.size(), [&](std::size_t k) {
+      const int l = standing[k];
+      const FaceBitset all = scene.visible_faces(directions[l], visibility);
+      for (std::size_t w = 0; w < all.words().size(); ++w) sets[l].words()[w] |= all.words()[w];
+    });
+  }
   const cleanup_detail::FaceData data(mesh, sets, side_count);
   const cleanup_detail::Context context = data.context();
   std::vector<std::uint8_t> lost(num, 0);
-  for (const int f : hidden) lost[f] = data.seen[f];  // outside the floor
+  for (const int f : hidden) lost[f] = seen[f];  // outside the floor
   const std::vector<int> before = labels;
-  result = cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, options.min_rescue_area * data.total_area);
+  result = cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, options.min_rescue_area * data.total_area,
+                                             options.rescue_corridor * bounding_box(mesh).diagonal());
   if (result.faces == 0) return result;
   // Faces that joined a bordering chart may have cut a thin chart apart: its small pieces join the
   // neighbour that sees them best.

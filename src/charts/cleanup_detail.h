@@ -18,6 +18,7 @@ namespace rotomill::cleanup_detail {
 struct Context {
   const std::vector<std::array<int, 3>>& adjacency;
   const std::vector<Vec3>& normals;
+  const std::vector<Vec3>& centroids;
   const std::vector<double>& areas;
   const std::vector<Vec3>& directions;       // N + 2 label directions
   const std::vector<FaceBitset>& visibility;  // N side visibility sets
@@ -28,10 +29,13 @@ struct Context {
 // The per-face data a Context refers to, made once from the mesh and the N side visibility sets.
 struct FaceData {
   FaceData(const Mesh& mesh, const std::vector<FaceBitset>& visibility, int side_count);
-  [[nodiscard]] Context context() const { return {adjacency, normals, areas, directions, visibility, seen, side_count}; }
+  [[nodiscard]] Context context() const {
+    return {adjacency, normals, centroids, areas, directions, visibility, seen, side_count};
+  }
 
   std::vector<std::array<int, 3>> adjacency;
   std::vector<Vec3> normals;
+  std::vector<Vec3> centroids;
   std::vector<double> areas;
   std::vector<Vec3> directions;
   const std::vector<FaceBitset>& visibility;
@@ -109,12 +113,15 @@ class ScoreCache {
 
 // Gives the `lost` faces (each seen by some side direction, not by its label's) a label that
 // sees them: first the side charts around them whose direction sees them, grown in from their
-// borders; then, per connected piece of what is left, the direction of a chart still standing
-// that sees most of the piece, again for the rest; what none of those sees, new directions chosen
-// greedily (the one seeing most of it, while that is at least `min_area`). A piece that so becomes
-// a chart of its own below `min_area` (mesh units squared) keeps its labels. Only the lost faces'
-// bits of context.visibility are read. `labels` is updated in place. Deterministic.
+// borders; then, per connected piece of what is left, the direction of a chart still standing:
+// through a corridor of faces that direction sees to the nearest face carrying it, when one lies
+// within `max_corridor` (mesh units, along the face centroids), else as a chart of its own, again
+// for the rest; what none of those sees, new directions chosen greedily (the one seeing most of
+// it, while that is at least `min_area`). A piece that so becomes a chart of its own below
+// `min_area` (mesh units squared) keeps its labels. Only the lost faces' bits of
+// context.visibility are read, and the standing labels' bits of every face when `max_corridor`
+// > 0. `labels` is updated in place. Deterministic.
 [[nodiscard]] RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost,
-                                             std::vector<int>& labels, double min_area);
+                                             std::vector<int>& labels, double min_area, double max_corridor = 0.0);
 
 }  // namespace rotomill::cleanup_detail

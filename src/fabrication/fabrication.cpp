@@ -383,6 +383,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   if (second_group >= 0) sequence.push_back(second_group);
   auto position_of = [&](int k) { return static_cast<std::size_t>(std::find(sequence.begin(), sequence.end(), k) - sequence.begin()); };
   ClearingStagger stagger;  // once the sides' walls are known (clearing_stagger)
+  std::vector<char> reached_by_own_walls(part.num_faces(), 0);  // a side face its own step's walls reach (then too)
 
   // The removal solids, by position in the order. Nested clearances: each step keeps
   // clearance_step more clearance than the one before, so that the clearance surfaces of two
@@ -396,8 +397,17 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
       g.domain.clear_x_min += static_cast<double>(i) * stagger.bottom;
       g.domain.clear_x_max -= static_cast<double>(i) * stagger.top;
     }
-    const HeightSolid kept = height_grid_solid(removal_heights(g.field, transformed(part, g.to_step), g.domain, options),
-                                               g.domain.z_bottom);
+    const Mesh step_part = transformed(part, g.to_step);
+    // A side step also covers, between its grid points, the faces of other charts that their own
+    // step reaches (the ends' solids are built before that is known): else it mills their steep
+    // faces first. Faces their own step does not reach stay open to it.
+    if (g.kind == StepKind::side) {
+      std::vector<int> reached_elsewhere;
+      for (int f = 0; f < part.num_faces(); ++f)
+        if (face_label[f] != g.label && seen_by_own[f] && reached_by_own_walls[f]) reached_elsewhere.push_back(f);
+      cover_between_grid_points(g.field, step_part, g.faces, reached_elsewhere);
+    }
+    const HeightSolid kept = height_grid_solid(removal_heights(g.field, step_part, g.domain, options), g.domain.z_bottom);
     g.field = {};
     g.heights = kept.surface;
     g.solid = transformed(kept.solid, g.to_step.inverse());
@@ -437,6 +447,8 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   // Which faces each side reaches, for the order: the clearance keeps every step away from the
   // faces it does not mill, so the walls, floors and cover alone decide.
   for (int k : side_groups) groups[k].reached = reached_faces(groups[k], groups[k].field.walls, visible[k]);
+  for (int k : side_groups)
+    for (int f : groups[k].faces) reached_by_own_walls[f] = groups[k].reached[f];
 
   plan.surface_area = 0.0;
   for (double a : areas) plan.surface_area += a;

@@ -62,6 +62,52 @@ std::vector<double> floor_envelope(const Mesh& part, const std::vector<int>& flo
   return top;
 }
 
+// The grid points within a cell of some face's footprint (bounding box), 1 each.
+std::vector<std::uint8_t> near_faces(const Mesh& part, const std::vector<int>& faces, const Grid& grid) {
+  std::vector<std::uint8_t> near(static_cast<std::size_t>(grid.nx) * grid.ny, 0);
+  const double h = grid.h;
+  for (int f : faces) {
+    const Vec3& a = part.vertices[part.faces[f][0]];
+    const Vec3& b = part.vertices[part.faces[f][1]];
+    const Vec3& c = part.vertices[part.faces[f][2]];
+    const auto [i0, i1] = grid.range_x(std::min({a.x(), b.x(), c.x()}) - h, std::max({a.x(), b.x(), c.x()}) + h);
+    const auto [j0, j1] = grid.range_y(std::min({a.y(), b.y(), c.y()}) - h, std::max({a.y(), b.y(), c.y()}) + h);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) near[grid.index(i, j)] = 1;
+  }
+  return near;
+}
+
+// The removal surface is interpolated between grid points, so the cover at the points alone
+// lets it cut through a steep protected face whose footprint holds no grid point. Each grid
+// point within a cell of a protected face's footprint, and not within a cell of the step's own
+// faces (whose reach must not shrink), is raised to the most the face reaches over the four cells
+// around the point: at most its highest corner, at most its plane's highest value over those cells.
+void cover_between_points(const Mesh& part, const std::vector<int>& protected_faces, const Grid& grid,
+                          const std::vector<std::uint8_t>& near_own, std::vector<double>& cover) {
+  const double h = grid.h;
+  for (int f : protected_faces) {
+    const Vec3& a = part.vertices[part.faces[f][0]];
+    const Vec3& b = part.vertices[part.faces[f][1]];
+    const Vec3& c = part.vertices[part.faces[f][2]];
+    const Vec3 n = (b - a).cross(c - a);
+    const double top = std::max({a.z(), b.z(), c.z()});
+    // The plane z = z0 + gx x + gy y, where it is one (a face seen edge-on has none).
+    const bool plane = std::abs(n.z()) > 1e-12 * n.norm();
+    const double gx = plane ? -n.x() / n.z() : 0.0, gy = plane ? -n.y() / n.z() : 0.0;
+    const auto [i0, i1] = grid.range_x(std::min({a.x(), b.x(), c.x()}) - h, std::max({a.x(), b.x(), c.x()}) + h);
+    const auto [j0, j1] = grid.range_y(std::min({a.y(), b.y(), c.y()}) - h, std::max({a.y(), b.y(), c.y()}) + h);
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) {
+        const std::size_t p = grid.index(i, j);
+        if (near_own[p]) continue;
+        double z = top;
+        if (plane) z = std::min(z, a.z() + gx * (grid.x(i) - a.x()) + gy * (grid.y(j) - a.y()) + (std::abs(gx) + std::abs(gy)) * h);
+        cover[p] = std::max(cover[p], z);
+      }
+  }
+}
+
 // Edges of the floor faces that no other floor face shares: the chart borders, in ascending order.
 std::vector<std::pair<int, int>> floor_border(const Mesh& part, const std::vector<int>& floor_faces) {
   std::vector<std::pair<int, int>> edges;
@@ -296,6 +342,13 @@ RemovalField removal_field(const Mesh& part, const std::vector<int>& floor_faces
   field.floor = std::move(floor);
   field.border_distance = std::move(border);
   return field;
+}
+
+void cover_between_grid_points(RemovalField& field, const Mesh& part, const std::vector<int>& own_faces,
+                               const std::vector<int>& faces) {
+  const HeightGrid& w = field.walls;
+  const Grid grid{w.x0, w.y0, w.spacing, w.nx, w.ny};
+  cover_between_points(part, faces, grid, near_faces(part, own_faces, grid), field.cover);
 }
 
 HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const RemovalDomain& domain,

@@ -82,7 +82,7 @@ void check_plan(const std::filesystem::path& path, const std::string& name) {
       EXPECT_GE(c.area, 0.999 * options.charts.min_rescue_area * total_area) << "chart " << c.id;
     }
   }
-  EXPECT_LE(small, static_cast<int>(kept.size() + plan.rescue.charts.size()));
+  EXPECT_LE(small, static_cast<int>(kept.size() + plan.rescue.charts.size() + plan.final_rescue.charts.size()));
   double hidden = 0.0, in_floor = 0.0;
   for (double a : plan.chart_hidden_area) hidden += a;
   for (double a : plan.hidden_floor.chart_hidden_in_floor) in_floor += a;

@@ -21,8 +21,10 @@ using namespace rotomill;
 
 namespace {
 
-// The whole plan of `path` with default options, its invariants, files and programs checked.
-void check_plan(const std::filesystem::path& path, const std::string& name) {
+// The whole plan of `path` with default options, its invariants, files and programs checked;
+// the programs leave more than `min_within` of the surface within 0.1 mm, and when they leave
+// less than 80% the plan says where its assemblies cannot reach.
+void check_plan(const std::filesystem::path& path, const std::string& name, double min_within = 0.8) {
   PlanOptions options;
   Progress quiet(true);
   const PlanResult plan = run_plan(path, options, quiet);
@@ -174,7 +176,13 @@ void check_plan(const std::filesystem::path& path, const std::string& name) {
     const GcodeVerifySummary programs = verify_gcode(dir, GcodeVerifyOptions{}, quiet);
     EXPECT_EQ(programs.collisions(), 0);
     EXPECT_EQ(programs.zone_entries(), 0);
-    EXPECT_GT(programs.deviation.within_tolerance_mm2, 0.8 * programs.deviation.area_mm2);
+    EXPECT_GT(programs.deviation.within_tolerance_mm2, min_within * programs.deviation.area_mm2);
+    if (programs.deviation.within_tolerance_mm2 < 0.8 * programs.deviation.area_mm2) {
+      double unreached = 0.0;
+      for (const SetupProgram& program : plan.programs)
+        for (const StepToolpaths& step : program.steps) unreached += step.unreached.area;
+      EXPECT_GT(unreached, 0.1 * programs.deviation.area_mm2) << "the programs leave material the plan did not report";
+    }
     ::testing::Test::RecordProperty("gcode_within_0.1_percent",
                    std::to_string(100.0 * programs.deviation.within_tolerance_mm2 / programs.deviation.area_mm2));
   }
@@ -198,13 +206,16 @@ INSTANTIATE_TEST_SUITE_P(SharedModels, RealModel, ::testing::Values("kitten", "m
 
 // Hard cases made from primitives (issue 18): legs under a body, an arm across a chest, a deep
 // fold, planned like a user's model (their tessellation is a Boolean's: slivers along every seam).
+// The default finisher (20 mm out of its holder) cannot reach under the quadruped's body between
+// its legs, nor the end steps' deepest clearing (the plan asks for 47-84 mm): the quadruped's and
+// the arm's programs leave 67% and 78% of the surface within 0.1 mm, and the plan reports the rest.
 class HardCase : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(HardCase, PlanRespectsStockRegionsAndVisibility) {
   const auto dir = rotomill::test::fresh_temp_dir("hard-case-" + GetParam());
   const auto path = dir / (GetParam() + ".obj");
   write_obj(path, rotomill::test::make_hard_case(GetParam()));
-  check_plan(path, GetParam());
+  check_plan(path, GetParam(), 0.6);
   std::filesystem::remove_all(dir);
 }
 

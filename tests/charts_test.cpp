@@ -367,6 +367,58 @@ TEST_F(HandLabelledBox, RescueGivesHiddenFacesBackToASeeingDirection) {
   EXPECT_EQ(rescue.faces, 0);
 }
 
+// A lost piece that no bordering chart's direction sees joins a standing chart of a direction
+// that sees it through a corridor of faces that direction sees, instead of becoming an island: on
+// the +Z side, a quad (x, y in [0.5, 0.625] x [0, 0.125]) on 45 (it cannot see +Z) inside a chart
+// on 45, one quad away from a strip (x > 0.75) on 0.
+TEST_F(HandLabelledBox, RescueJoinsAStandingChartThroughACorridor) {
+  std::vector<int> labels = end_labels(box, ends);
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (labels[f] < 0) labels[f] = normals[f].z() > 0.5 ? 45 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  std::vector<int> segmented = labels;
+  std::vector<int> island;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (normals[f].z() < 0.5) continue;
+    const Vec3& c = centroids[f];
+    if (c.x() > 0.75) labels[f] = segmented[f] = 0;
+    if (c.x() > 0.5 && c.x() < 0.625 && c.y() > 0.0 && c.y() < 0.125) segmented[f] = 0, island.push_back(f);
+  }
+  ASSERT_EQ(island.size(), 2u);
+  int strip_face = -1;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (normals[f].z() > 0.5 && centroids[f].x() > 0.75) strip_face = f;
+  ChartOptions options;
+  options.min_chart_area = 0.02;
+  options.min_rescue_area = 1e-4;
+  const auto adjacency = face_adjacency(box);
+  std::vector<int> alone = labels;
+  options.rescue_corridor = 0.0;
+  RescueResult rescue = rescue_hidden_faces(box, visibility, segmented, alone, options, kSides);
+  EXPECT_EQ(rescue.faces, 2);
+  const std::vector<int> ids_alone = chart_ids(box, adjacency, alone);
+  EXPECT_EQ(alone[island[0]], 0);
+  EXPECT_NE(ids_alone[island[0]], ids_alone[strip_face]);  // an island
+
+  options.rescue_corridor = 0.1;
+  rescue = rescue_hidden_faces(box, visibility, segmented, labels, options, kSides);
+  EXPECT_EQ(rescue.faces, 4);  // the island and the quad between it and the strip
+  EXPECT_TRUE(rescue.new_labels.empty());
+  const std::vector<int> ids = chart_ids(box, adjacency, labels);
+  for (const int f : island) {
+    EXPECT_EQ(labels[f], 0);
+    EXPECT_EQ(ids[f], ids[strip_face]);  // one chart with the strip
+  }
+  // Every face that changed is seen by its new label; the chart on 45 is still one chart.
+  std::set<int> on_45;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (labels[f] != alone[f] || labels[f] != segmented[f]) {
+      if (labels[f] < kSides) EXPECT_TRUE(visibility[labels[f]].test(f)) << f;
+    }
+    if (labels[f] == 45) on_45.insert(ids[f]);
+  }
+  EXPECT_EQ(on_45.size(), 1u);
+}
+
 // A piece the smoothed boundary handed to a chart that cannot see it goes back to its face's
 // label; a piece on a label that sees it stays.
 TEST_F(HandLabelledBox, PiecesGoBackToTheirFaceLabelWhereTheNewOneCannotSeeThem) {

@@ -122,6 +122,37 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
   // piece it sees to a face carrying it. The corridor and those faces take the label (the
   // direction that sees most of the piece first, then the next for what is left); the piece's
   // faces left stay in `piece`.
+  // Would relabelling `corridor` cut a chart it crosses in two? Per label it takes faces from:
+  // all the faces of that label around the corridor must stay connected without it.
+  std::vector<int> crossing(num, 0), seen_mark(num, 0);
+  int crossing_stamp = 0, seen_stamp = 0;
+  const auto splits_a_chart = [&](const std::vector<int>& corridor) {
+    ++crossing_stamp;
+    for (const int f : corridor) crossing[f] = crossing_stamp;
+    std::vector<int> labels_crossed;
+    for (const int f : corridor)
+      if (!lost[f] && std::find(labels_crossed.begin(), labels_crossed.end(), rescued[f]) == labels_crossed.end())
+        labels_crossed.push_back(rescued[f]);
+    for (const int old : labels_crossed) {
+      std::vector<int> around;
+      for (const int f : corridor)
+        for (const int g : context.adjacency[f])
+          if (g >= 0 && crossing[g] != crossing_stamp && rescued[g] == old) around.push_back(g);
+      if (around.empty()) continue;
+      ++seen_stamp;
+      std::vector<int> queue{around.front()};
+      seen_mark[around.front()] = seen_stamp;
+      for (std::size_t head = 0; head < queue.size(); ++head)
+        for (const int g : context.adjacency[queue[head]])
+          if (g >= 0 && seen_mark[g] != seen_stamp && crossing[g] != crossing_stamp && rescued[g] == old) {
+            seen_mark[g] = seen_stamp;
+            queue.push_back(g);
+          }
+      for (const int g : around)
+        if (seen_mark[g] != seen_stamp) return true;
+    }
+    return false;
+  };
   std::vector<double> distance(num, std::numeric_limits<double>::infinity());
   std::vector<int> parent(num, -1), reached;
   const auto join_through_corridors = [&](std::vector<int>& faces) {
@@ -159,8 +190,11 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
           queue.emplace(e, g);
         }
       }
-      if (found >= 0) {
-        for (int f = parent[found]; f >= 0; f = parent[f]) rescued[f] = label, lost[f] = 0;
+      std::vector<int> corridor;
+      if (found >= 0)
+        for (int f = parent[found]; f >= 0; f = parent[f]) corridor.push_back(f);
+      if (found >= 0 && !splits_a_chart(corridor)) {
+        for (const int f : corridor) rescued[f] = label, lost[f] = 0;
         std::vector<int> still;
         for (const int f : faces) {
           if (context.visibility[label].test(f)) {

@@ -449,6 +449,11 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   for (int k : side_groups) groups[k].reached = reached_faces(groups[k], groups[k].field.walls, visible[k]);
   for (int k : side_groups)
     for (int f : groups[k].faces) reached_by_own_walls[f] = groups[k].reached[f];
+  // An end step clears all around its region: its faces that its axial direction sees count as
+  // reached by it (its walls are not kept until then; covering them from the sides left the
+  // unmilled area unchanged on every shared model).
+  for (int k : end_groups)
+    for (int f : groups[k].faces) reached_by_own_walls[f] = seen_by_own[f];
 
   plan.surface_area = 0.0;
   for (double a : areas) plan.surface_area += a;

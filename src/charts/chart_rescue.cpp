@@ -1,10 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Rescue after the small-chart removal (issue 18: the surface the tools reach comes before few
-// charts): faces that their segmented direction saw and their merged chart's direction does not
-// go back to a direction that sees them, preferably one a kept chart already carries (the same
-// A index, no new step), else as few new directions as cover the rest. What the rescue keeps as
-// a chart of its own must hold at least min_rescue_area of the surface; smaller pieces stay
-// merged, their surface hidden.
+// The rescue (issue 18: the surface the tools reach comes before few charts): faces that a
+// direction sees but their chart's direction does not, after the small-chart removal (on the
+// working mesh) and again on the final geometry, go back to a direction that sees them: a
+// bordering chart's, a standing chart's through a corridor or as a chart of its own (the same A
+// index, no new step), else as few new directions as cover the rest. What the rescue keeps as a
+// chart of its own must hold at least min_rescue_area of the surface; smaller pieces stay as they
+// were, their surface hidden.
 #include "cleanup_detail.h"
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
@@ -42,6 +43,166 @@ int best_seeing_label(const Context& context, const std::vector<int>& faces, con
   return best;
 }
 
+// The labels a rescue is building: `lost` marks the faces still without a seeing label,
+// `rescued` holds every face's label so far.
+struct RescueState {
+  const Context& context;
+  std::vector<std::uint8_t>& lost;
+  std::vector<int>& rescued;
+};
+
+// A lost face next to a side chart whose direction sees it joins that chart (no new chart, no new
+// step), breadth-first in rounds, each round decided on the labels of the round before (the
+// largest n . d among the seeing labels offered, then the lowest).
+void grow_from_bordering_charts(RescueState& state) {
+  const Context& context = state.context;
+  const int num = static_cast<int>(state.rescued.size());
+  std::vector<std::array<int, 2>> taken;
+  for (;;) {
+    taken.clear();
+    for (int f = 0; f < num; ++f) {
+      if (!state.lost[f]) continue;
+      int best = -1;
+      double best_dot = -std::numeric_limits<double>::infinity();
+      for (const int g : context.adjacency[f]) {
+        if (g < 0 || state.lost[g]) continue;
+        const int l = state.rescued[g];
+        if (!is_side_label(l, context.side_count) || !context.visibility[l].test(f)) continue;
+        const double dot = context.normals[f].dot(context.directions[l]);
+        if (dot > best_dot || (dot == best_dot && l < best)) {
+          best = l;
+          best_dot = dot;
+        }
+      }
+      if (best >= 0) taken.push_back({f, best});
+    }
+    if (taken.empty()) return;
+    for (const auto& [f, l] : taken) {
+      state.rescued[f] = l;
+      state.lost[f] = 0;
+    }
+  }
+}
+
+// Corridors to standing charts, with the scratch memory the searches share.
+class Corridors {
+ public:
+  Corridors(RescueState& state, double max_length)
+      : state_(state),
+        max_length_(max_length),
+        distance_(state.rescued.size(), std::numeric_limits<double>::infinity()),
+        parent_(state.rescued.size(), -1),
+        crossing_(state.rescued.size(), 0),
+        visited_(state.rescued.size(), 0) {}
+
+  // For a lost piece (`faces`) that directions of `standing` see, best-seeing first: the shortest
+  // corridor (along face centroids, through faces that direction sees, at most max_length long)
+  // from the piece's faces it sees to a face carrying it, unless the corridor would cut a chart
+  // it crosses in two. The corridor and those faces take the label; `faces` keeps the rest.
+  void join(std::vector<int>& faces, std::vector<int> standing) {
+    const Context& context = state_.context;
+    while (!faces.empty() && !standing.empty()) {
+      const int label = best_seeing_label(context, faces, standing);
+      if (label < 0) return;
+      standing.erase(std::find(standing.begin(), standing.end(), label));
+      const std::vector<int> corridor = shortest_corridor(faces, label);
+      if (corridor.empty() || splits_a_chart(corridor)) continue;
+      for (const int f : corridor) state_.rescued[f] = label, state_.lost[f] = 0;
+      std::vector<int> still;
+      for (const int f : faces) {
+        if (context.visibility[label].test(f)) {
+          state_.rescued[f] = label;
+          state_.lost[f] = 0;
+        } else {
+          still.push_back(f);
+        }
+      }
+      faces.swap(still);
+    }
+  }
+
+ private:
+  // Dijkstra from the faces of `faces` that `label` sees, ordered by (distance, face), to the
+  // first face already carrying `label`: the faces of the path before it (the piece's own start
+  // face last), or nothing when none lies within max_length.
+  std::vector<int> shortest_corridor(const std::vector<int>& faces, int label) {
+    const Context& context = state_.context;
+    using Entry = std::pair<double, int>;
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+    for (const int f : faces)
+      if (context.visibility[label].test(f)) {
+        distance_[f] = 0.0;
+        parent_[f] = -1;
+        reached_.push_back(f);
+        queue.emplace(0.0, f);
+      }
+    int found = -1;
+    while (!queue.empty()) {
+      const auto [d, f] = queue.top();
+      queue.pop();
+      if (d > distance_[f]) continue;
+      if (!state_.lost[f] && state_.rescued[f] == label) {
+        found = f;
+        break;
+      }
+      for (const int g : context.adjacency[f]) {
+        if (g < 0 || !is_side_label(state_.rescued[g], context.side_count) || !context.visibility[label].test(g)) continue;
+        const double e = d + (context.centroids[g] - context.centroids[f]).norm();
+        if (e > max_length_ || e >= distance_[g]) continue;
+        if (distance_[g] == std::numeric_limits<double>::infinity()) reached_.push_back(g);
+        distance_[g] = e;
+        parent_[g] = f;
+        queue.emplace(e, g);
+      }
+    }
+    std::vector<int> corridor;
+    if (found >= 0)
+      for (int f = parent_[found]; f >= 0; f = parent_[f]) corridor.push_back(f);
+    for (const int f : reached_) distance_[f] = std::numeric_limits<double>::infinity(), parent_[f] = -1;
+    reached_.clear();
+    return corridor;
+  }
+
+  // Would relabelling `corridor` cut a chart it crosses in two? Per label it takes faces from,
+  // the faces of that label around the corridor must stay connected without it.
+  bool splits_a_chart(const std::vector<int>& corridor) {
+    const Context& context = state_.context;
+    const std::vector<int>& rescued = state_.rescued;
+    ++crossing_stamp_;
+    for (const int f : corridor) crossing_[f] = crossing_stamp_;
+    std::vector<int> labels_crossed;
+    for (const int f : corridor)
+      if (!state_.lost[f] && std::find(labels_crossed.begin(), labels_crossed.end(), rescued[f]) == labels_crossed.end())
+        labels_crossed.push_back(rescued[f]);
+    for (const int old : labels_crossed) {
+      std::vector<int> around;
+      for (const int f : corridor)
+        for (const int g : context.adjacency[f])
+          if (g >= 0 && crossing_[g] != crossing_stamp_ && rescued[g] == old) around.push_back(g);
+      if (around.empty()) continue;
+      ++visited_stamp_;
+      std::vector<int> queue{around.front()};
+      visited_[around.front()] = visited_stamp_;
+      for (std::size_t head = 0; head < queue.size(); ++head)
+        for (const int g : context.adjacency[queue[head]])
+          if (g >= 0 && visited_[g] != visited_stamp_ && crossing_[g] != crossing_stamp_ && rescued[g] == old) {
+            visited_[g] = visited_stamp_;
+            queue.push_back(g);
+          }
+      for (const int g : around)
+        if (visited_[g] != visited_stamp_) return true;
+    }
+    return false;
+  }
+
+  RescueState& state_;
+  double max_length_;
+  std::vector<double> distance_;
+  std::vector<int> parent_, reached_;
+  std::vector<int> crossing_, visited_;  // stamps
+  int crossing_stamp_ = 0, visited_stamp_ = 0;
+};
+
 }  // namespace
 
 std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<int>& segmented,
@@ -61,35 +222,9 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
   const int num = static_cast<int>(labels.size());
   const int n = context.side_count;
   if (std::find(lost.begin(), lost.end(), 1) == lost.end()) return result;
-  // First the charts around: a lost face next to a side chart whose direction sees it joins that
-  // chart (no new chart, no new step), breadth-first in rounds, each round decided on the labels
-  // of the round before (the largest n . d among the seeing labels offered, then the lowest).
   std::vector<int> rescued = labels;
-  std::vector<std::array<int, 2>> taken;
-  for (;;) {
-    taken.clear();
-    for (int f = 0; f < num; ++f) {
-      if (!lost[f]) continue;
-      int best = -1;
-      double best_dot = -std::numeric_limits<double>::infinity();
-      for (const int g : context.adjacency[f]) {
-        if (g < 0 || lost[g]) continue;
-        const int l = rescued[g];
-        if (!is_side_label(l, n) || !context.visibility[l].test(f)) continue;
-        const double dot = context.normals[f].dot(context.directions[l]);
-        if (dot > best_dot || (dot == best_dot && l < best)) {
-          best = l;
-          best_dot = dot;
-        }
-      }
-      if (best >= 0) taken.push_back({f, best});
-    }
-    if (taken.empty()) break;
-    for (const auto& [f, l] : taken) {
-      rescued[f] = l;
-      lost[f] = 0;
-    }
-  }
+  RescueState state{context, lost, rescued};
+  grow_from_bordering_charts(state);
   std::vector<std::uint8_t> kept_label(n, 0);
   for (int f = 0; f < num; ++f)
     if (is_side_label(labels[f], n)) kept_label[labels[f]] = 1;
@@ -97,8 +232,9 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
   for (int l = 0; l < n; ++l)
     if (kept_label[l]) kept.push_back(l);
 
-  // Each connected piece of lost faces, in order of its lowest face: the kept direction that sees
-  // most of it takes what it sees, again for what is left.
+  // Each connected piece of lost faces, in order of its lowest face: a corridor to a kept chart
+  // that sees it, else the kept direction that sees most of it takes what it sees, again for
+  // what is left.
   std::vector<std::uint8_t> done(num, 0);
   std::vector<int> piece, stack, unseen_by_kept;
   const auto assign_from = [&](const std::vector<int>& faces, const std::vector<int>& candidates, std::vector<int>& rest) {
@@ -117,99 +253,7 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
     }
     rest.insert(rest.end(), left.begin(), left.end());
   };
-  // A piece that a standing direction sees but no chart of it borders: the shortest path (along
-  // face centroids, through faces that direction sees, within max_corridor) from the faces of the
-  // piece it sees to a face carrying it. The corridor and those faces take the label (the
-  // direction that sees most of the piece first, then the next for what is left); the piece's
-  // faces left stay in `piece`.
-  // Would relabelling `corridor` cut a chart it crosses in two? Per label it takes faces from:
-  // all the faces of that label around the corridor must stay connected without it.
-  std::vector<int> crossing(num, 0), seen_mark(num, 0);
-  int crossing_stamp = 0, seen_stamp = 0;
-  const auto splits_a_chart = [&](const std::vector<int>& corridor) {
-    ++crossing_stamp;
-    for (const int f : corridor) crossing[f] = crossing_stamp;
-    std::vector<int> labels_crossed;
-    for (const int f : corridor)
-      if (!lost[f] && std::find(labels_crossed.begin(), labels_crossed.end(), rescued[f]) == labels_crossed.end())
-        labels_crossed.push_back(rescued[f]);
-    for (const int old : labels_crossed) {
-      std::vector<int> around;
-      for (const int f : corridor)
-        for (const int g : context.adjacency[f])
-          if (g >= 0 && crossing[g] != crossing_stamp && rescued[g] == old) around.push_back(g);
-      if (around.empty()) continue;
-      ++seen_stamp;
-      std::vector<int> queue{around.front()};
-      seen_mark[around.front()] = seen_stamp;
-      for (std::size_t head = 0; head < queue.size(); ++head)
-        for (const int g : context.adjacency[queue[head]])
-          if (g >= 0 && seen_mark[g] != seen_stamp && crossing[g] != crossing_stamp && rescued[g] == old) {
-            seen_mark[g] = seen_stamp;
-            queue.push_back(g);
-          }
-      for (const int g : around)
-        if (seen_mark[g] != seen_stamp) return true;
-    }
-    return false;
-  };
-  std::vector<double> distance(num, std::numeric_limits<double>::infinity());
-  std::vector<int> parent(num, -1), reached;
-  const auto join_through_corridors = [&](std::vector<int>& faces) {
-    std::vector<int> candidates = kept;
-    while (!faces.empty() && !candidates.empty()) {
-      const int label = best_seeing_label(context, faces, candidates);
-      if (label < 0) return;
-      candidates.erase(std::find(candidates.begin(), candidates.end(), label));
-      // Dijkstra from the faces `label` sees, ordered by (distance, face).
-      using Entry = std::pair<double, int>;
-      std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
-      for (const int f : faces)
-        if (context.visibility[label].test(f)) {
-          distance[f] = 0.0;
-          parent[f] = -1;
-          reached.push_back(f);
-          queue.emplace(0.0, f);
-        }
-      int found = -1;
-      while (!queue.empty()) {
-        const auto [d, f] = queue.top();
-        queue.pop();
-        if (d > distance[f]) continue;
-        if (!lost[f] && rescued[f] == label) {
-          found = f;
-          break;
-        }
-        for (const int g : context.adjacency[f]) {
-          if (g < 0 || !is_side_label(rescued[g], n) || !context.visibility[label].test(g)) continue;
-          const double e = d + (context.centroids[g] - context.centroids[f]).norm();
-          if (e > max_corridor || e >= distance[g]) continue;
-          if (distance[g] == std::numeric_limits<double>::infinity()) reached.push_back(g);
-          distance[g] = e;
-          parent[g] = f;
-          queue.emplace(e, g);
-        }
-      }
-      std::vector<int> corridor;
-      if (found >= 0)
-        for (int f = parent[found]; f >= 0; f = parent[f]) corridor.push_back(f);
-      if (found >= 0 && !splits_a_chart(corridor)) {
-        for (const int f : corridor) rescued[f] = label, lost[f] = 0;
-        std::vector<int> still;
-        for (const int f : faces) {
-          if (context.visibility[label].test(f)) {
-            rescued[f] = label;
-            lost[f] = 0;
-          } else {
-            still.push_back(f);
-          }
-        }
-        faces.swap(still);
-      }
-      for (const int f : reached) distance[f] = std::numeric_limits<double>::infinity(), parent[f] = -1;
-      reached.clear();
-    }
-  };
+  Corridors corridors(state, max_corridor);
   for (int start = 0; start < num; ++start) {
     if (!lost[start] || done[start]) continue;
     piece.clear();
@@ -226,7 +270,7 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
         }
     }
     std::sort(piece.begin(), piece.end());
-    if (max_corridor > 0.0) join_through_corridors(piece);
+    if (max_corridor > 0.0) corridors.join(piece, kept);
     assign_from(piece, kept, unseen_by_kept);
   }
   // What no kept direction sees: new directions, as few as may be (greedy cover: the direction

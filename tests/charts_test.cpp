@@ -243,6 +243,19 @@ class HandLabelledBox : public ::testing::Test {
   const std::vector<FaceBitset> visibility = side_visibility(scene, kSides);
   const std::vector<Vec3> normals = face_normals(box);
   const std::vector<Vec3> centroids = face_centroids(box);
+
+  // The side label of side face f: `plus_z` on the +Z side, `plus_y` on +Y, `minus_z` on -Z,
+  // `minus_y` on -Y.
+  [[nodiscard]] int side_of(int f, int plus_z, int plus_y, int minus_z, int minus_y) const {
+    return normals[f].z() > 0.5 ? plus_z : normals[f].y() > 0.5 ? plus_y : normals[f].z() < -0.5 ? minus_z : minus_y;
+  }
+  // The end regions on their labels, every side face on side_of().
+  [[nodiscard]] std::vector<int> labelled(int plus_z, int plus_y, int minus_z, int minus_y) const {
+    std::vector<int> labels = end_labels(box, ends);
+    for (int f = 0; f < box.num_faces(); ++f)
+      if (labels[f] < 0) labels[f] = side_of(f, plus_z, plus_y, minus_z, minus_y);
+    return labels;
+  }
 };
 
 // A hand-made labelling of a box: a small island on the +Z side is dissolved into the side around
@@ -251,7 +264,7 @@ TEST_F(HandLabelledBox, SmallIslandIsDissolvedIntoItsNeighbour) {
   std::vector<int> labels = end_labels(box, ends);
   for (int f = 0; f < box.num_faces(); ++f) {
     if (labels[f] >= 0) continue;
-    labels[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 30 : normals[f].z() < -0.5 ? 60 : 90;
+    labels[f] = side_of(f, 0, 30, 60, 90);
     // An island of label 10 in the middle of the +Z side (it sees the +Z side too).
     if (normals[f].z() > 0.5 && centroids[f].head<2>().norm() < 0.3) labels[f] = 10;
   }
@@ -317,10 +330,8 @@ TEST_F(HandLabelledBox, DissolvePrefersSeeingNeighbourAndKeepsEnclosedCharts) {
 // direction of a chart still standing that sees them; when none does, to as few new directions
 // as cover them; and a piece that would be a chart of its own below min_rescue_area stays.
 TEST_F(HandLabelledBox, RescueGivesHiddenFacesBackToASeeingDirection) {
-  std::vector<int> segmented = end_labels(box, ends);
-  for (int f = 0; f < box.num_faces(); ++f)
-    // (35 and 85 lean a little below the +Y and -Y sides: no label but 0's neighbours grazes +Z)
-    if (segmented[f] < 0) segmented[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  // (35 and 85 lean a little below the +Y and -Y sides: no label but 0's neighbours grazes +Z)
+  std::vector<int> segmented = labelled(0, 35, 60, 85);
   const double total = surface_area(box);
   ChartOptions options;
   options.min_chart_area = 0.02;
@@ -372,9 +383,7 @@ TEST_F(HandLabelledBox, RescueGivesHiddenFacesBackToASeeingDirection) {
 // the +Z side, a quad (x, y in [0.5, 0.625] x [0, 0.125]) on 45 (it cannot see +Z) inside a chart
 // on 45, one quad away from a strip (x > 0.75) on 0.
 TEST_F(HandLabelledBox, RescueJoinsAStandingChartThroughACorridor) {
-  std::vector<int> labels = end_labels(box, ends);
-  for (int f = 0; f < box.num_faces(); ++f)
-    if (labels[f] < 0) labels[f] = normals[f].z() > 0.5 ? 45 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  std::vector<int> labels = labelled(45, 35, 60, 85);
   std::vector<int> segmented = labels;
   std::vector<int> island;
   for (int f = 0; f < box.num_faces(); ++f) {
@@ -412,7 +421,9 @@ TEST_F(HandLabelledBox, RescueJoinsAStandingChartThroughACorridor) {
   std::set<int> on_45;
   for (int f = 0; f < box.num_faces(); ++f) {
     if (labels[f] != alone[f] || labels[f] != segmented[f]) {
-      if (labels[f] < kSides) EXPECT_TRUE(visibility[labels[f]].test(f)) << f;
+      if (labels[f] < kSides) {
+        EXPECT_TRUE(visibility[labels[f]].test(f)) << f;
+      }
     }
     if (labels[f] == 45) on_45.insert(ids[f]);
   }
@@ -422,9 +433,7 @@ TEST_F(HandLabelledBox, RescueJoinsAStandingChartThroughACorridor) {
 // A piece the smoothed boundary handed to a chart that cannot see it goes back to its face's
 // label; a piece on a label that sees it stays.
 TEST_F(HandLabelledBox, PiecesGoBackToTheirFaceLabelWhereTheNewOneCannotSeeThem) {
-  std::vector<int> parent_labels = end_labels(box, ends);
-  for (int f = 0; f < box.num_faces(); ++f)
-    if (parent_labels[f] < 0) parent_labels[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  std::vector<int> parent_labels = labelled(0, 35, 60, 85);
   // Each face its own piece; on the +Z side, one piece on 45 (turned away from +Z), one on 10 (it sees +Z).
   std::vector<int> parent_face(box.num_faces());
   std::iota(parent_face.begin(), parent_face.end(), 0);
@@ -451,7 +460,7 @@ TEST_F(HandLabelledBox, FragmentsJoinTheirLongestBorderingNeighbour) {
   int fragment = 0;
   for (int f = 0; f < box.num_faces(); ++f) {
     if (labels[f] >= 0) continue;
-    labels[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 30 : normals[f].z() < -0.5 ? 60 : 90;
+    labels[f] = side_of(f, 0, 30, 60, 90);
     // The two triangles of one quad of the +Z side on label 7.
     if (normals[f].z() > 0.5 && centroids[f].x() > 0.0 && centroids[f].x() < 0.125 && centroids[f].y() > 0.0 &&
         centroids[f].y() < 0.125)
@@ -485,7 +494,7 @@ TEST_F(HandLabelledBox, FragmentsJoinTheNeighbourThatSeesThemWithAScene) {
   int fragment = 0;
   for (int f = 0; f < box.num_faces(); ++f) {
     if (labels[f] >= 0) continue;
-    labels[f] = normals[f].z() > 0.5 ? 45 : normals[f].y() > 0.5 ? 20 : normals[f].z() < -0.5 ? 60 : 90;
+    labels[f] = side_of(f, 45, 20, 60, 90);
     if (normals[f].z() > 0.5 && centroids[f].x() > 0.0 && centroids[f].x() < 0.125 && centroids[f].y() > 0.75)
       labels[f] = 7, ++fragment;
   }
@@ -510,9 +519,7 @@ TEST_F(HandLabelledBox, FragmentsJoinTheNeighbourThatSeesThemWithAScene) {
 // strip of the +Z side on 45 joins the +Z chart around it; the whole +Z side on 45 takes one new
 // label, the best aligned; above the side's share, or off, nothing changes.
 TEST_F(HandLabelledBox, FinalRescueFindsHiddenFacesAndGivesThemASeeingLabel) {
-  std::vector<int> sides = end_labels(box, ends);
-  for (int f = 0; f < box.num_faces(); ++f)
-    if (sides[f] < 0) sides[f] = normals[f].z() > 0.5 ? 0 : normals[f].y() > 0.5 ? 35 : normals[f].z() < -0.5 ? 60 : 85;
+  std::vector<int> sides = labelled(0, 35, 60, 85);
   const double total = surface_area(box);
   const std::vector<double> areas = face_areas(box);
   ChartOptions options;

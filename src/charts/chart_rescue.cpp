@@ -216,12 +216,11 @@ std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<i
   return lost;
 }
 
-RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels,
-                               double min_area, double max_corridor) {
-  RescueResult result;
+void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels, double min_area,
+                       double max_corridor) {
   const int num = static_cast<int>(labels.size());
   const int n = context.side_count;
-  if (std::find(lost.begin(), lost.end(), 1) == lost.end()) return result;
+  if (std::find(lost.begin(), lost.end(), 1) == lost.end()) return;
   std::vector<int> rescued = labels;
   RescueState state{context, lost, rescued};
   grow_from_bordering_charts(state);
@@ -324,15 +323,30 @@ RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t>
     if (own && area < min_area)
       for (const int f : piece) rescued[f] = labels[f];
   }
-  for (int f = 0; f < num; ++f)
-    if (rescued[f] != labels[f]) {
+  labels.swap(rescued);
+}
+
+RescueResult rescue_summary(const Mesh& mesh, const FaceData& data, const std::vector<int>& before,
+                            const std::vector<int>& after, double min_chart_area) {
+  RescueResult result;
+  const int n = data.side_count;
+  std::vector<std::uint8_t> carried(n, 0);
+  for (const int l : before)
+    if (is_side_label(l, n)) carried[l] = 1;
+  for (int f = 0; f < mesh.num_faces(); ++f)
+    if (after[f] != before[f]) {
       ++result.faces;
-      result.area += context.areas[f];
-      if (!kept_label[rescued[f]]) result.new_labels.push_back(rescued[f]);
+      result.area += data.areas[f];
+      if (is_side_label(after[f], n) && !carried[after[f]]) result.new_labels.push_back(after[f]);
     }
   std::sort(result.new_labels.begin(), result.new_labels.end());
   result.new_labels.erase(std::unique(result.new_labels.begin(), result.new_labels.end()), result.new_labels.end());
-  labels.swap(rescued);
+  if (result.faces == 0) return result;
+  const double threshold = min_chart_area * data.total_area;
+  for (const Chart& chart : charts_of(mesh, data.adjacency, after, n))
+    if (chart.kind == ChartKind::side && chart.area < threshold &&
+        std::any_of(chart.faces.begin(), chart.faces.end(), [&](int f) { return after[f] != before[f]; }))
+      result.charts.push_back(chart.id);
   return result;
 }
 
@@ -351,20 +365,12 @@ RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBits
   RescueResult result;
   if (!(options.min_rescue_area > 0.0)) return result;
   const cleanup_detail::FaceData data(working, side_visibility, side_count);
-  const std::vector<std::array<int, 3>>& adjacency = data.adjacency;
-  const double total = data.total_area;
   const cleanup_detail::Context context = data.context();
   const std::vector<int> before = labels;
-  result = cleanup_detail::rescue_lost_faces(context, cleanup_detail::lost_faces(context, segmented, labels), labels,
-                                             options.min_rescue_area * total,
-                                             options.rescue_corridor * bounding_box(working).diagonal());
-  if (result.faces == 0) return result;
-  const double threshold = options.min_chart_area * total;
-  for (const Chart& chart : charts_of(working, adjacency, labels, side_count))
-    if (chart.kind == ChartKind::side && chart.area < threshold &&
-        std::any_of(chart.faces.begin(), chart.faces.end(), [&](int f) { return labels[f] != before[f]; }))
-      result.charts.push_back(chart.id);
-  return result;
+  cleanup_detail::rescue_lost_faces(context, cleanup_detail::lost_faces(context, segmented, labels), labels,
+                                    options.min_rescue_area * data.total_area,
+                                    options.rescue_corridor * bounding_box(working).diagonal());
+  return cleanup_detail::rescue_summary(working, data, before, labels, options.min_chart_area);
 }
 
 RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& scene, std::vector<int>& labels,
@@ -421,31 +427,13 @@ RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& sce
   std::vector<std::uint8_t> lost(num, 0);
   for (const int f : hidden) lost[f] = seen[f];  // outside the floor
   const std::vector<int> before = labels;
-  result = cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, options.min_rescue_area * data.total_area,
-                                             options.rescue_corridor * bounding_box(mesh).diagonal());
-  if (result.faces == 0) return result;
+  cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, options.min_rescue_area * data.total_area,
+                                    options.rescue_corridor * bounding_box(mesh).diagonal());
+  if (labels == before) return result;
   // Faces that joined a bordering chart may have cut a thin chart apart: its small pieces join the
   // neighbour that sees them best.
   merge_fragments(mesh, labels, side_count, options.min_rescue_area * data.total_area, &scene, visibility);
-  // What the rescue and the merge changed together.
-  std::vector<std::uint8_t> carried(side_count + 2, 0);
-  for (const int l : before) carried[l] = 1;
-  result = RescueResult{};
-  for (int f = 0; f < num; ++f)
-    if (labels[f] != before[f]) {
-      ++result.faces;
-      result.area += data.areas[f];
-      if (!carried[labels[f]]) result.new_labels.push_back(labels[f]);
-    }
-  std::sort(result.new_labels.begin(), result.new_labels.end());
-  result.new_labels.erase(std::unique(result.new_labels.begin(), result.new_labels.end()), result.new_labels.end());
-  if (result.faces == 0) return result;
-  const double threshold = options.min_chart_area * data.total_area;
-  for (const Chart& chart : charts_of(mesh, data.adjacency, labels, side_count))
-    if (chart.kind == ChartKind::side && chart.area < threshold &&
-        std::any_of(chart.faces.begin(), chart.faces.end(), [&](int f) { return labels[f] != before[f]; }))
-      result.charts.push_back(chart.id);
-  return result;
+  return cleanup_detail::rescue_summary(mesh, data, before, labels, options.min_chart_area);
 }
 
 }  // namespace rotomill

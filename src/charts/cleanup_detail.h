@@ -121,7 +121,13 @@ class ScoreCache {
 // `min_area` (mesh units squared) keeps its labels. Only the lost faces' bits of
 // context.visibility are read, and the standing labels' bits of every face when `max_corridor`
 // > 0. `labels` is updated in place. Deterministic.
-[[nodiscard]] RescueResult rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost,
-                                             std::vector<int>& labels, double min_area, double max_corridor = 0.0);
+void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels,
+                       double min_area, double max_corridor = 0.0);
+
+// What a rescue changed from `before` to `after` on `mesh` (`data` made from it): the faces and
+// their area, the side labels no side face carried before, and the side charts of `after` below
+// min_chart_area (a fraction of the surface) that hold changed faces.
+[[nodiscard]] RescueResult rescue_summary(const Mesh& mesh, const FaceData& data, const std::vector<int>& before,
+                                          const std::vector<int>& after, double min_chart_area);
 
 }  // namespace rotomill::cleanup_detail

@@ -12,6 +12,7 @@
 #include "support/shapes.h"
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
@@ -293,6 +294,19 @@ TEST(Segmentation, BundledKitten) {
   const VisibilityScene scene(plan.working);
   const Segmentation again = segment(plan.working, scene, plan.regions, plan.face_saliency, options.segmentation);
   EXPECT_EQ(again.labels, seg.labels);
+  // Two moves at once give exactly the labels of one move at a time (the second move is solved
+  // again whenever the first one touched its subproblem), on one thread as on all of them.
+  SegmentationOptions one_at_a_time = options.segmentation;
+  one_at_a_time.paired_moves = false;
+  const Segmentation sequential = segment(plan.working, scene, plan.regions, plan.face_saliency, one_at_a_time);
+  EXPECT_EQ(sequential.labels, seg.labels);
+  EXPECT_EQ(sequential.energy, seg.energy);
+  EXPECT_EQ(sequential.cycles, seg.cycles);
+  {
+    const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    const Segmentation single = segment(plan.working, scene, plan.regions, plan.face_saliency, options.segmentation);
+    EXPECT_EQ(single.labels, seg.labels);
+  }
   std::cout << "kitten: " << labels_outside_ends(seg).size() << " side labels, energy " << seg.energy << " (data "
             << seg.data_energy << ", smoothness " << seg.smoothness_energy << "), " << seg.cycles << " cycles, "
             << seg.expansions << " max-flows, unseen " << 100.0 * seg.unseen_area / seg.total_area << "%\n";

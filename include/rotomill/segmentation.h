@@ -37,6 +37,7 @@ struct SegmentationOptions {
   double compactness = 30.0;     // c of eq. 5: boundary cost per mean edge length of chart boundary, >= 0 (--compactness)
   double saliency_factor = 25.0; // s (paper's d) of eq. 5: extra boundary cost per mean edge length at saliency 1, >= 0 (--saliency-factor)
   int max_cycles = 30;           // maximum expansion cycles (full passes over the labels), >= 1
+  bool paired_moves = true;      // solve two consecutive moves of the order at once (same labels as one at a time, faster)
   VisibilityOptions visibility;  // the visibility test of the side directions (data term)
 };
 
@@ -59,6 +60,7 @@ struct Segmentation {
   std::vector<double> cycle_energy;         // energy after each cycle, one entry per cycle
   int cycles = 0;                           // cycles run (the last one brought no decrease unless max_cycles hit)
   int expansions = 0;                       // max-flow problems solved
+  int resolved_expansions = 0;              // of them, second moves of a pair solved again after the first changed their subproblem
   std::vector<int> unseen_faces;            // faces outside the end regions visible from no side direction, ascending
   double unseen_area = 0.0;                 // their total area, mesh units squared
   double total_area = 0.0;                  // surface area of the mesh, mesh units squared

@@ -147,6 +147,7 @@ std::string plan_json(const PlanResult& r, const PlanOptions& o) {
                          {"initial_energy", seg.initial_energy},
                          {"cycles", seg.cycles},
                          {"expansions", seg.expansions},
+                         {"resolved_expansions", seg.resolved_expansions},
                          {"unseen_faces", seg.unseen_faces.size()},
                          {"unseen_area_mm2", seg.unseen_area},
                          {"unseen_area_fraction", seg.total_area > 0 ? seg.unseen_area / seg.total_area : 0.0}};

@@ -7,6 +7,7 @@
 #include "rotomill/mesh.h"
 
 #include <maxflow.h>
+#include <tbb/parallel_invoke.h>
 
 #include <algorithm>
 #include <bit>
@@ -303,43 +304,85 @@ class MoveSolver {
   long variables_solved_ = 0;
 };
 
-// The expansion loop: one solver, labels in a fixed order, each move applied when it lowers the
-// energy by more than `tolerance`.
+// The expansion loop: labels in a fixed order, each move applied when it lowers the energy by
+// more than `tolerance`. Two consecutive labels of the order are solved at once, on two cores,
+// from the same labelling. That is exactly the sequential result whenever the first move leaves
+// the second one's subproblem as it was: no face the first move switched is, or borders, a face
+// the second expansion may change (then its variables, their constant neighbours and their
+// order are the same). Otherwise the second move is solved again after the first. The order
+// (van der Corput) puts nearly opposite directions next to each other, whose candidates seldom
+// meet, so the labels come out the same whatever the thread count.
 class ExpansionLoop {
  public:
-  ExpansionLoop(const Costs& costs, std::vector<int>& labels, double tolerance)
-      : labels_(labels), solver_(costs, static_cast<int>(labels.size())), since_(costs.side_count, -1),
-        tolerance_(tolerance) {}
+  ExpansionLoop(const Costs& costs, std::vector<int>& labels, double tolerance, bool paired)
+      : paired_(paired), costs_(costs), labels_(labels), first_(costs, static_cast<int>(labels.size())),
+        second_(costs, static_cast<int>(labels.size())), since_(costs.side_count, -1), tolerance_(tolerance) {}
 
   // One cycle over `order`. Returns true if some move was applied.
   bool cycle(const std::vector<int>& order, Progress* progress) {
     bool improved = false;
-    for (int alpha : order) {
-      solver_.compute(alpha, labels_, log_, since_[alpha]);
-      if (solver_.delta() < -tolerance_) {
-        for (int f : solver_.switched()) {
-          labels_[f] = alpha;
-          log_.push_back(f);
-        }
-        improved = true;
+    for (std::size_t i = 0; i < order.size();) {
+      const int alpha = order[i];
+      if (i + 1 == order.size() || !paired_) {
+        first_.compute(alpha, labels_, log_, since_[alpha]);
+        improved = apply(first_) || improved;
+        if (progress) progress->advance();
+        i += 1;
+        continue;
       }
-      // After an optimal alpha-move the labelling is optimal among its own alpha-moves, so the
-      // move's own changes need not be revisited by the next expansion for alpha.
-      since_[alpha] = static_cast<int>(log_.size());
-      solver_.clear();
-      if (progress) progress->advance();
+      const int beta = order[i + 1];
+      tbb::parallel_invoke([&] { first_.compute(alpha, labels_, log_, since_[alpha]); },
+                           [&] { second_.compute(beta, labels_, log_, since_[beta]); });
+      const bool first_applied = apply(first_);
+      improved = first_applied || improved;
+      if (first_applied && touches_candidates(first_.switched(), beta)) {
+        second_.clear();
+        second_.compute(beta, labels_, log_, since_[beta]);
+        ++recomputed_;
+      }
+      improved = apply(second_) || improved;
+      if (progress) progress->advance(2);
+      i += 2;
     }
     return improved;
   }
-  [[nodiscard]] int solved() const { return solver_.solved(); }
-  [[nodiscard]] long variables_solved() const { return solver_.variables_solved(); }
+  [[nodiscard]] int solved() const { return first_.solved() + second_.solved(); }
+  [[nodiscard]] long variables_solved() const { return first_.variables_solved() + second_.variables_solved(); }
+  [[nodiscard]] int recomputed() const { return recomputed_; }
 
  private:
+  // Applies the solver's move if it lowers the energy; returns whether it did.
+  bool apply(MoveSolver& solver) {
+    const bool applied = solver.delta() < -tolerance_;
+    if (applied)
+      for (int f : solver.switched()) {
+        labels_[f] = solver.alpha();
+        log_.push_back(f);
+      }
+    // After an optimal alpha-move the labelling is optimal among its own alpha-moves, so the
+    // move's own changes need not be revisited by the next expansion for alpha.
+    since_[solver.alpha()] = static_cast<int>(log_.size());
+    solver.clear();
+    return applied;
+  }
+  // Is one of `faces`, or a neighbour of one, a candidate of the expansion for `label` now?
+  [[nodiscard]] bool touches_candidates(const std::vector<int>& faces, int label) const {
+    for (int g : faces)
+      for (int s = -1; s < 3; ++s) {
+        const int f = s < 0 ? g : costs_.adjacency[g][s];
+        if (f >= 0 && first_.candidate(f, label, labels_)) return true;
+      }
+    return false;
+  }
+
+  bool paired_;
+  const Costs& costs_;
   std::vector<int>& labels_;
-  MoveSolver solver_;
+  MoveSolver first_, second_;
   std::vector<int> log_;     // faces changed, in order of change
   std::vector<int> since_;   // per label: log position after its last expansion, -1 before the first
   double tolerance_;
+  int recomputed_ = 0;
 };
 
 // Bit-reversal of the low `bits` bits of k: the van der Corput order 0, 1/2, 1/4, 3/4, ...
@@ -452,7 +495,7 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
               [&](int a, int b) { return reversed_bits(a, bits) < reversed_bits(b, bits); });
     // A move is applied when it lowers the energy by more than 1e-9 of the start energy: far above
     // the rounding of the summed costs, far below any change that matters.
-    ExpansionLoop loop(costs, result.labels, 1e-9 * std::max(1.0, result.initial_energy));
+    ExpansionLoop loop(costs, result.labels, 1e-9 * std::max(1.0, result.initial_energy), options.paired_moves);
     if (progress) progress->start_bar(static_cast<long>(result.usable_labels.size()));
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
       const bool improved = loop.cycle(order, cycle == 0 ? progress : nullptr);
@@ -461,6 +504,7 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
       if (!improved) break;
     }
     result.expansions = loop.solved();
+    result.resolved_expansions = loop.recomputed();
   }
 
   const SegmentationEnergy final_energy = energy_of(costs, result.labels);

@@ -10,7 +10,11 @@
 // the ratio of the two ("plan:fabrication_exact_booleans", "plan:fabrication_vs_exact_booleans"),
 // and the time to write the plan's programs' text with every post it asks for ("plan:gcode",
 // without the disk) and its sum with the toolpaths stage ("plan:toolpaths_and_gcode", the median
-// of the runs' sums).
+// of the runs' sums). "plan:through_fabrication" is the median of the runs' sums of the stages
+// from read to fabrication (what `rotomill plan --no-gcode` computes), also as a ratio to
+// visibility_120 measured in the same run. Each run also segments the plan's working mesh again
+// with paired and with one-at-a-time expansion moves ("plan:segment_paired",
+// "plan:segment_one_move_at_a_time", interleaved, and "plan:segment_paired_vs_one_move_at_a_time").
 //
 // With --fabrication it plans each model once up to the charts (--segment-only), then times the
 // fabrication stage alone --runs times on those charts, each run next to the visibility_120
@@ -38,6 +42,7 @@
 #include "rotomill/placement.h"
 #include "rotomill/post.h"
 #include "rotomill/prefilter.h"
+#include "rotomill/segmentation.h"
 #include "rotomill/visibility.h"
 
 #include <map>
@@ -329,16 +334,32 @@ int main(int argc, char** argv) {
       // Each run also plans with the exact-coordinates stock chain (--exact-booleans), interleaved,
       // as the same-run baseline of the fabrication stage.
       std::vector<std::pair<std::string, std::vector<double>>> stages;
-      std::vector<double> exact_fabrication, gcode;
+      std::vector<double> exact_fabrication, gcode, through_fabrication, paired, one_at_a_time;
       const PlanOptions options = paper_sizes ? paper_options(name) : PlanOptions{};
       PlanOptions exact_options = options;
       exact_options.fabrication.exact_booleans = true;
       for (int run = 0; run < runs; ++run) {
         Progress quiet(true);
         const PlanResult plan = run_plan(path, options, quiet);
+        double through = 0.0;
+        bool before_programs = true;
         for (std::size_t k = 0; k < plan.timings.size(); ++k) {
           if (stages.size() <= k) stages.push_back({plan.timings[k].first, {}});
           stages[k].second.push_back(plan.timings[k].second);
+          if (plan.timings[k].first == "toolpaths") before_programs = false;
+          if (before_programs) through += plan.timings[k].second;
+        }
+        through_fabrication.push_back(through);
+        {
+          const VisibilityScene scene(plan.working);
+          SegmentationOptions sequential = options.segmentation;
+          sequential.paired_moves = false;
+          paired.push_back(seconds_of([&] {
+            (void)segment(plan.working, scene, plan.regions, plan.face_saliency, options.segmentation);
+          }));
+          one_at_a_time.push_back(seconds_of([&] {
+            (void)segment(plan.working, scene, plan.regions, plan.face_saliency, sequential);
+          }));
         }
         // The programs' text, as the write stage makes it (every post asked for), without the disk.
         std::size_t bytes = 0;
@@ -362,6 +383,13 @@ int main(int argc, char** argv) {
         std::printf("%s %d plan:%s %.4f\n", name.c_str(), faces, key.c_str(), median(seconds));
         if (stage == "fabrication") fabrication = median(seconds);
       }
+      std::printf("%s %d plan:through_fabrication %.4f\n", name.c_str(), faces, median(through_fabrication));
+      std::printf("%s %d plan:through_fabrication_vs_visibility_120 %.2f\n", name.c_str(), faces,
+                  median(through_fabrication) / median(rows[3].seconds));
+      std::printf("%s %d plan:segment_paired %.4f\n", name.c_str(), faces, median(paired));
+      std::printf("%s %d plan:segment_one_move_at_a_time %.4f\n", name.c_str(), faces, median(one_at_a_time));
+      std::printf("%s %d plan:segment_paired_vs_one_move_at_a_time %.3f\n", name.c_str(), faces,
+                  median(paired) / median(one_at_a_time));
       for (const auto& [stage, seconds] : stages)
         if (stage == "toolpaths" && fabrication > 0.0)
           std::printf("%s %d plan:toolpaths_vs_fabrication %.3f\n", name.c_str(), faces, median(seconds) / fabrication);

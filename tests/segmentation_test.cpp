@@ -233,6 +233,20 @@ TEST(Segmentation, ExpansionEnergyDecreasesAndIsDeterministic) {
   EXPECT_EQ(again.labels, seg.labels);
   EXPECT_EQ(again.energy, seg.energy);
 
+  // The cycles stop after one that applied no move, or that gained less than cycle_tolerance of
+  // the energy; with a zero tolerance only after one that applied no move.
+  auto last_gain = [](const Segmentation& s) {
+    const std::size_t n = s.cycle_energy.size();
+    return (n >= 2 ? s.cycle_energy[n - 2] : s.initial_energy) - s.cycle_energy.back();
+  };
+  const SegmentationOptions defaults;
+  EXPECT_LT(last_gain(seg), defaults.cycle_tolerance * seg.energy);
+  SegmentationOptions to_the_end;
+  to_the_end.cycle_tolerance = 0.0;
+  const Segmentation converged = segment(sphere, scene, ends, saliency, to_the_end);
+  EXPECT_GE(converged.cycles, seg.cycles);
+  EXPECT_LE(std::abs(last_gain(converged)), 1e-9 * converged.initial_energy);
+
   // A labelling that breaks the visibility constraint costs the infeasible constant.
   std::vector<int> wrong = seg.labels;
   for (int f = 0; f < sphere.num_faces(); ++f)
@@ -307,6 +321,12 @@ TEST(Segmentation, BundledKitten) {
     const Segmentation single = segment(plan.working, scene, plan.regions, plan.face_saliency, options.segmentation);
     EXPECT_EQ(single.labels, seg.labels);
   }
+  // On kitten the cycle the tolerance saves would have applied no move.
+  SegmentationOptions to_the_end = options.segmentation;
+  to_the_end.cycle_tolerance = 0.0;
+  const Segmentation converged = segment(plan.working, scene, plan.regions, plan.face_saliency, to_the_end);
+  EXPECT_EQ(converged.labels, seg.labels);
+  EXPECT_GE(converged.cycles, seg.cycles);
   std::cout << "kitten: " << labels_outside_ends(seg).size() << " side labels, energy " << seg.energy << " (data "
             << seg.data_energy << ", smoothness " << seg.smoothness_energy << "), " << seg.cycles << " cycles, "
             << seg.expansions << " max-flows, unseen " << 100.0 * seg.unseen_area / seg.total_area << "%\n";

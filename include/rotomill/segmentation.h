@@ -37,6 +37,7 @@ struct SegmentationOptions {
   double compactness = 30.0;     // c of eq. 5: boundary cost per mean edge length of chart boundary, >= 0 (--compactness)
   double saliency_factor = 25.0; // s (paper's d) of eq. 5: extra boundary cost per mean edge length at saliency 1, >= 0 (--saliency-factor)
   int max_cycles = 30;           // maximum expansion cycles (full passes over the labels), >= 1
+  double cycle_tolerance = 2e-3; // no further cycle after one that lowered the energy by less than this fraction of it, >= 0 (0: until no move applies)
   bool paired_moves = true;      // solve two consecutive moves of the order at once (same labels as one at a time, faster)
   VisibilityOptions visibility;  // the visibility test of the side directions (data term)
 };
@@ -58,7 +59,7 @@ struct Segmentation {
   double smoothness_energy = 0.0;           // sum of the length-scaled eq. 5 over all edges
   double initial_energy = 0.0;              // energy of the start labelling (best data label per face)
   std::vector<double> cycle_energy;         // energy after each cycle, one entry per cycle
-  int cycles = 0;                           // cycles run (the last one brought no decrease unless max_cycles hit)
+  int cycles = 0;                           // cycles run (the last one brought no decrease, or less than cycle_tolerance, unless max_cycles hit)
   int expansions = 0;                       // max-flow problems solved
   int resolved_expansions = 0;              // of them, second moves of a pair solved again after the first changed their subproblem
   std::vector<int> unseen_faces;            // faces outside the end regions visible from no side direction, ascending

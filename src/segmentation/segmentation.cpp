@@ -28,6 +28,8 @@ void check_options(const SegmentationOptions& options) {
     throw InputError("--compactness must be finite and >= 0, got " + std::to_string(options.compactness));
   if (!(options.saliency_factor >= 0.0) || !std::isfinite(options.saliency_factor))
     throw InputError("--saliency-factor must be finite and >= 0, got " + std::to_string(options.saliency_factor));
+  if (!(options.cycle_tolerance >= 0.0) || !std::isfinite(options.cycle_tolerance))
+    throw InputError("segmentation cycle_tolerance must be finite and >= 0, got " + std::to_string(options.cycle_tolerance));
   if (options.max_cycles < 1)
     throw InputError("segmentation max_cycles must be >= 1, got " + std::to_string(options.max_cycles));
 }
@@ -500,8 +502,13 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
       const bool improved = loop.cycle(order, cycle == 0 ? progress : nullptr);
       ++result.cycles;
+      const double before = result.cycle_energy.empty() ? result.initial_energy : result.cycle_energy.back();
       result.cycle_energy.push_back(energy_of(costs, result.labels).total());
       if (!improved) break;
+      // After a cycle that gained less than the tolerance, the next one applied no move on any of
+      // the shared models (kitten 9.7e-4, then 0; david 8.5e-4, then 0; fandisk 1.6e-3, then 0),
+      // and it costs about a quarter of the optimiser's time.
+      if (before - result.cycle_energy.back() < options.cycle_tolerance * result.cycle_energy.back()) break;
     }
     result.expansions = loop.solved();
     result.resolved_expansions = loop.recomputed();

@@ -32,7 +32,7 @@ add_library(rotomill
   charts/boundary_cut.cpp
   charts/boundary_topology.cpp
   details/detail_recovery.cpp
-  details/distance_cgal.cpp
+  details/distance_embree.cpp
   fabrication/removal_heights.cpp
   fabrication/height_solid.cpp
   fabrication/ordering.cpp

@@ -8,12 +8,19 @@
 #include "rotomill/segmentation.h"
 #include "support/models.h"
 #include "support/shapes.h"
+#include "details/nearest_distance.h"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Simple_cartesian.h>
 
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <random>
 
 using namespace rotomill;
 
@@ -294,4 +301,76 @@ TEST(Details, BumpySphereThroughBoundarySmoothing) {
   expect_consistent_report(r, labels, kZDirs);
   EXPECT_LE(r.violating_faces, smooth_bad);
   EXPECT_LT(dr.hausdorff, 0.5 * ds.hausdorff);
+}
+
+// Nearest points on a mesh (src/details/distance_embree.cpp): exact answers in every Voronoi
+// region of a triangle, ties to the lowest face, degenerate faces left out, and agreement with
+// CGAL's AABB tree on kitten.
+TEST(NearestPoints, EveryRegionOfATriangle) {
+  Mesh m;
+  m.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0)};
+  m.faces = {{0, 1, 2}, {1, 3, 2}};
+  const std::vector<Vec3> queries = {
+      Vec3(0.2, 0.2, 1.0),    // above face 0's interior
+      Vec3(0.7, 0.7, -2.0),   // below face 1's interior
+      Vec3(-1.0, -1.0, 0.0),  // beyond vertex 0
+      Vec3(0.5, -1.0, 0.5),   // beyond edge 0-1
+      Vec3(2.0, 2.0, 0.0),    // beyond vertex 3
+      Vec3(0.5, 0.5, 3.0),    // above the shared diagonal: both faces, the lower index wins
+  };
+  const std::vector<Vec3> expected_points = {Vec3(0.2, 0.2, 0), Vec3(0.7, 0.7, 0), Vec3(0, 0, 0),
+                                             Vec3(0.5, 0, 0),   Vec3(1, 1, 0),     Vec3(0.5, 0.5, 0)};
+  const std::vector<double> expected_distances = {1.0, 2.0, std::sqrt(2.0), std::sqrt(1.25), std::sqrt(2.0), 3.0};
+  const std::vector<int> expected_faces = {0, 1, 0, 0, 1, 0};
+  const std::vector<Vec3> points = details_internal::nearest_points(m, queries);
+  const std::vector<double> distances = details_internal::nearest_distances(m, queries);
+  const std::vector<int> faces = details_internal::nearest_faces(m, queries);
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    EXPECT_LT((points[i] - expected_points[i]).norm(), 1e-15) << "query " << i;
+    EXPECT_NEAR(distances[i], expected_distances[i], 1e-15) << "query " << i;
+    EXPECT_EQ(faces[i], expected_faces[i]) << "query " << i;
+  }
+  // A degenerate face is never the answer; a mesh of degenerate faces only has none.
+  Mesh flat = m;
+  flat.vertices.push_back(Vec3(5, 5, 5));
+  flat.faces.push_back({4, 4, 4});
+  EXPECT_EQ(details_internal::nearest_faces(flat, {Vec3(5, 5, 5)}).front(), 1);
+  Mesh degenerate;
+  degenerate.vertices = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(2, 0, 0)};
+  degenerate.faces = {{0, 1, 2}};
+  EXPECT_EQ(details_internal::nearest_faces(degenerate, {Vec3(1, 1, 0)}).front(), -1);
+}
+
+TEST(NearestPoints, KittenAgreesWithCgal) {
+  const Mesh kitten = read_mesh(test::bundled_kitten());
+  const BoundingBox box = bounding_box(kitten);
+  const double diagonal = box.diagonal();
+  // Points around and inside the model, and the model's own vertices moved off the surface.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> unit(-0.2, 1.2);
+  std::vector<Vec3> queries;
+  for (int i = 0; i < 20000; ++i)
+    queries.push_back(box.min + Vec3(unit(rng), unit(rng), unit(rng)).cwiseProduct(box.extent()));
+  for (std::size_t v = 0; v < kitten.vertices.size(); v += 7)
+    queries.push_back(kitten.vertices[v] + 0.003 * diagonal * Vec3(unit(rng), unit(rng), unit(rng)));
+  const std::vector<double> distances = details_internal::nearest_distances(kitten, queries);
+  const std::vector<Vec3> points = details_internal::nearest_points(kitten, queries);
+
+  using Kernel = CGAL::Simple_cartesian<double>;
+  using Triangle = Kernel::Triangle_3;
+  using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, CGAL::AABB_triangle_primitive<Kernel, std::vector<Triangle>::const_iterator>>>;
+  auto point = [](const Vec3& p) { return Kernel::Point_3(p.x(), p.y(), p.z()); };
+  std::vector<Triangle> triangles;
+  for (const Face& f : kitten.faces)
+    triangles.emplace_back(point(kitten.vertices[f[0]]), point(kitten.vertices[f[1]]), point(kitten.vertices[f[2]]));
+  const Tree tree(triangles.cbegin(), triangles.cend());
+  double worst = 0.0, worst_point = 0.0;
+  for (std::size_t i = 0; i < queries.size(); ++i) {
+    const double reference = std::sqrt(tree.squared_distance(point(queries[i])));
+    worst = std::max(worst, std::abs(distances[i] - reference));
+    // The nearest point is on the surface at the nearest distance.
+    worst_point = std::max(worst_point, std::abs((points[i] - queries[i]).norm() - reference));
+  }
+  EXPECT_LT(worst, 1e-12 * diagonal);
+  EXPECT_LT(worst_point, 1e-12 * diagonal);
 }

@@ -15,6 +15,9 @@ namespace rotomill {
 // ---- Geometry ------------------------------------------------------------------------------
 
 [[nodiscard]] BoundingBox bounding_box(const Mesh& mesh);
+// Indices of `points` sorted along a 30-bit Morton (Z-order) curve over `box`, ties by index:
+// nearby points come out near each other, for queries that gain from coherence.
+[[nodiscard]] std::vector<int> morton_order(const std::vector<Vec3>& points, const BoundingBox& box);
 // Unit normal of each face (zero vector for a degenerate face). #F.
 [[nodiscard]] std::vector<Vec3> face_normals(const Mesh& mesh);
 // Area of each face. #F.

@@ -22,36 +22,6 @@ int FaceBitset::count() const {
   return total;
 }
 
-namespace {
-
-// Spreads the low 10 bits of x so that two zero bits separate consecutive ones.
-std::uint32_t spread_bits(std::uint32_t x) {
-  x &= 0x3ff;
-  x = (x | (x << 16)) & 0x030000ff;
-  x = (x | (x << 8)) & 0x0300f00f;
-  x = (x | (x << 4)) & 0x030c30c3;
-  x = (x | (x << 2)) & 0x09249249;
-  return x;
-}
-
-// Indices of `points` sorted along a 30-bit Morton (Z-order) curve over `box`; ties by index.
-std::vector<int> morton_order(const std::vector<Vec3>& points, const BoundingBox& box) {
-  const Vec3 extent = box.extent().cwiseMax(Vec3::Constant(1e-300));
-  std::vector<std::pair<std::uint32_t, int>> keys(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const Vec3 u = ((points[i] - box.min).cwiseQuotient(extent) * 1023.0).cwiseMax(Vec3::Zero()).cwiseMin(Vec3::Constant(1023.0));
-    keys[i] = {spread_bits(static_cast<std::uint32_t>(u.x())) | (spread_bits(static_cast<std::uint32_t>(u.y())) << 1) |
-                   (spread_bits(static_cast<std::uint32_t>(u.z())) << 2),
-               static_cast<int>(i)};
-  }
-  std::sort(keys.begin(), keys.end());
-  std::vector<int> order(points.size());
-  for (std::size_t i = 0; i < keys.size(); ++i) order[i] = keys[i].second;
-  return order;
-}
-
-}  // namespace
-
 struct VisibilityScene::Impl {
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;

@@ -126,32 +126,47 @@ AxisResult run_search(const Mesh& mesh, const VisibilityScene* scene, const Axis
       for (const AxisCandidate& s : seeds) far = far && std::abs(s.direction.dot(d)) < cos_separation;
       if (far) seeds.push_back(*scored[i]);
     }
-    for (AxisCandidate& c : seeds) {
+    // Faces in a Morton order of their centroids, so that consecutive rays stay coherent.
+    const std::vector<int> spatial = morton_order(face_centroids(mesh), bounding_box(mesh));
+    tbb::parallel_for(std::size_t{0}, seeds.size(), [&](std::size_t s) {
+      AxisCandidate& c = seeds[s];
       const Vec3 d = c.direction;
       const Vec3 u = d.unitOrthogonal(), v = d.cross(u);
-      std::vector<Vec3> around;
-      for (int k = 0; k < options.rerank_side_directions; ++k) {
-        const double a = 2.0 * std::numbers::pi * k / options.rerank_side_directions;
-        around.push_back(std::cos(a) * u + std::sin(a) * v);
-      }
-      const std::vector<FaceBitset> seen = scene->visible_faces(around, options.visibility);
       const EndRegions regions = regions_of(d);
       std::vector<std::uint8_t> in_end(normals.size(), 0);
       for (int f : regions.top) in_end[f] = 1;
       for (int f : regions.bottom) in_end[f] = 1;
+      // Which side faces some direction around the axis sees: each direction ray-tests only the
+      // faces facing it that no direction before it saw (the same set as testing all of them).
+      std::vector<int> unseen_faces;
+      for (int f : spatial)
+        if (!in_end[f]) unseen_faces.push_back(f);
+      std::vector<int> batch, still;
+      std::vector<std::uint8_t> free;
+      for (int k = 0; k < options.rerank_side_directions && !unseen_faces.empty(); ++k) {
+        const double a = 2.0 * std::numbers::pi * k / options.rerank_side_directions;
+        const Vec3 around = std::cos(a) * u + std::sin(a) * v;
+        batch.clear();
+        for (int f : unseen_faces)
+          if (scene->faces_towards(f, around, options.visibility)) batch.push_back(f);
+        scene->unoccluded(around, batch, options.visibility, free);
+        std::vector<std::uint8_t> seen_now(normals.size(), 0);
+        for (std::size_t i = 0; i < batch.size(); ++i) seen_now[batch[i]] = free[i];
+        still.clear();
+        for (int f : unseen_faces)
+          if (!seen_now[f]) still.push_back(f);
+        unseen_faces.swap(still);
+      }
+      std::sort(unseen_faces.begin(), unseen_faces.end());  // sums in face order, as before
       double unseen = 0.0, lost = 0.0;
-      for (std::size_t f = 0; f < normals.size(); ++f) {
-        if (in_end[f]) continue;
-        bool any = false;
-        for (const FaceBitset& s : seen) any = any || s.test(static_cast<int>(f));
-        if (any) continue;
+      for (int f : unseen_faces) {
         unseen += areas[f];
         lost += areas[f] * (1.0 - std::abs(normals[f].dot(d)));
       }
       c.unseen_area = unseen;
       // An unseen face cannot be milled at all: it loses its side credit and costs its area again.
       c.adjusted_score = c.score.total() - lost - options.unseen_penalty * unseen;
-    }
+    });
     std::stable_sort(seeds.begin(), seeds.end(),
                      [](const AxisCandidate& a, const AxisCandidate& b) { return a.adjusted_score > b.adjusted_score; });
     result.best = seeds.front();

@@ -702,6 +702,14 @@ TEST(Charts, TheHiddenFloorIsWhatNoAllowedDirectionSees) {
   }
   EXPECT_GT(on_inner_equator, 0.0);
   EXPECT_GT(side.area, on_inner_equator - 1e-9);
+  // Exactly the faces that none of the 120 full visibility sets holds (the floor ray-tests only
+  // the faces its chart's own direction misses).
+  const std::vector<FaceBitset> all = side_visibility(scene, kSides);
+  for (int f = 0; f < torus.num_faces(); ++f) {
+    bool seen = false;
+    for (const FaceBitset& set : all) seen = seen || set.test(f);
+    EXPECT_EQ(side.in_floor[f] != 0, !seen) << f;
+  }
   // (every face turned to the axis sends its rays across the hole into the far wall: the whole
   // inner half, within the faces whose centroid lies just beyond R)
   EXPECT_NEAR(side.area, inner, 0.05 * inner);

@@ -6,7 +6,10 @@
 #include "rotomill/mesh.h"
 #include "rotomill/segmentation.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
+#include <cstdint>
 #include <string>
 
 namespace rotomill {
@@ -183,29 +186,55 @@ std::vector<double> chart_hidden_areas(const Mesh& mesh, const VisibilityScene& 
 HiddenFloor hidden_floor(const Mesh& mesh, const VisibilityScene& scene, const std::vector<Chart>& charts, int side_count,
                          const VisibilityOptions& options) {
   if (scene.num_faces() != mesh.num_faces()) throw Error("hidden_floor: the visibility scene does not match the mesh");
-  // All N + 2 directions at once: the side ones see the side charts' faces, each end its own.
-  const std::vector<FaceBitset> visible = scene.visible_faces(label_directions(side_count), options);
+  for (const Chart& chart : charts)
+    if (chart.label < 0 || chart.label > side_count + 1)
+      throw Error("hidden_floor: chart label " + std::to_string(chart.label) + " out of range");
+  const std::vector<Vec3> directions = label_directions(side_count);
+  // A face its own chart's direction sees is outside the floor: only the others are ray-tested
+  // against the rest of the side directions (an end face has its own direction only).
+  std::vector<std::vector<int>> by_label(static_cast<std::size_t>(side_count) + 2);
+  for (const Chart& chart : charts) by_label[chart.label].insert(by_label[chart.label].end(), chart.faces.begin(), chart.faces.end());
+  std::vector<std::vector<int>> hidden_of(by_label.size());
+  tbb::parallel_for(std::size_t{0}, by_label.size(), [&](std::size_t l) {
+    if (by_label[l].empty()) return;
+    std::vector<std::uint8_t> free;
+    scene.unoccluded(directions[l], by_label[l], options, free);
+    for (std::size_t i = 0; i < by_label[l].size(); ++i) {
+      const int f = by_label[l][i];
+      if (!(free[i] && scene.faces_towards(f, directions[l], options))) hidden_of[l].push_back(f);
+    }
+  });
+  std::vector<std::uint8_t> in_floor(mesh.faces.size(), 0);
+  std::vector<int> side_hidden;
+  for (std::size_t l = 0; l < hidden_of.size(); ++l)
+    for (int f : hidden_of[l]) {
+      in_floor[f] = 1;
+      if (is_side_label(static_cast<int>(l), side_count)) side_hidden.push_back(f);
+    }
+  std::sort(side_hidden.begin(), side_hidden.end());
+  std::vector<std::vector<int>> seen_by(static_cast<std::size_t>(side_count));  // per direction, the hidden faces it sees
+  tbb::parallel_for(0, side_count, [&](int d) {
+    std::vector<int> facing;
+    for (int f : side_hidden)
+      if (scene.faces_towards(f, directions[d], options)) facing.push_back(f);
+    std::vector<std::uint8_t> free;
+    scene.unoccluded(directions[d], facing, options, free);
+    for (std::size_t i = 0; i < facing.size(); ++i)
+      if (free[i]) seen_by[d].push_back(facing[i]);
+  });
+  for (const std::vector<int>& seen : seen_by)
+    for (int f : seen) in_floor[f] = 0;
   const std::vector<double> areas = face_areas(mesh);
   HiddenFloor floor;
   floor.in_floor.assign(mesh.faces.size(), 0);
   floor.chart_hidden_in_floor.assign(charts.size(), 0.0);
-  for (std::size_t c = 0; c < charts.size(); ++c) {
-    const int label = charts[c].label;
-    if (label < 0 || label > side_count + 1) throw Error("hidden_floor: chart label " + std::to_string(label) + " out of range");
-    const bool side = is_side_label(label, side_count);
+  for (std::size_t c = 0; c < charts.size(); ++c)
     for (const int f : charts[c].faces) {
-      bool seen = false;
-      if (side) {
-        for (int d = 0; d < side_count && !seen; ++d) seen = visible[d].test(f);
-      } else {
-        seen = visible[label].test(f);
-      }
-      if (seen) continue;
+      if (!in_floor[f]) continue;
       floor.in_floor[f] = 1;
       floor.area += areas[f];
       floor.chart_hidden_in_floor[c] += areas[f];  // unseen from every allowed direction: from its own too
     }
-  }
   return floor;
 }
 

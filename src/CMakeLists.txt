@@ -7,6 +7,7 @@ add_library(rotomill
   io/write_mesh.cpp
   io/atomic_file.cpp
   mesh/geometry.cpp
+  mesh/embree_scene.cpp
   mesh/topology.cpp
   mesh/edge_collapse.cpp
   mesh/validate.cpp

@@ -114,3 +114,30 @@ TEST(Visibility, BatchedEqualsSingleAndIsDeterministic) {
       EXPECT_EQ(free_flags[i] != 0, batched[0].test(faces[i]));
     }
 }
+
+// visible_among is visible_faces restricted to the given faces, in their order, with the
+// options' angle margin and corner samples too.
+TEST(Visibility, VisibleAmongIsTheFullTestOnTheGivenFaces) {
+  const Mesh kitten = read_mesh(rotomill::test::bundled_kitten());
+  const VisibilityScene scene(kitten);
+  std::vector<int> faces;
+  for (int f = kitten.num_faces() - 1; f >= 0; f -= 7) faces.push_back(f);  // descending, not the scene's order
+  VisibilityOptions strict;
+  strict.min_angle_deg = 10.0;
+  strict.corner_samples = true;
+  for (const VisibilityOptions& options : {VisibilityOptions{}, strict})
+    for (int k = 0; k < 8; ++k) {
+      const Vec3 d(std::cos(k * 0.785), std::sin(k * 0.785) * 0.6, std::sin(k * 0.785) * 0.8);
+      const FaceBitset all = scene.visible_faces(d.normalized(), options);
+      std::vector<std::uint8_t> seen;
+      scene.visible_among(d.normalized(), faces, options, seen);
+      ASSERT_EQ(seen.size(), faces.size());
+      int visible = 0;
+      for (std::size_t i = 0; i < faces.size(); ++i) {
+        EXPECT_EQ(seen[i] != 0, all.test(faces[i])) << "face " << faces[i] << " direction " << k;
+        visible += seen[i];
+      }
+      EXPECT_GT(visible, 0);
+      EXPECT_LT(visible, static_cast<int>(faces.size()));
+    }
+}

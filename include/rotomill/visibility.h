@@ -66,6 +66,12 @@ class VisibilityScene {
   void unoccluded(const Vec3& d, std::span<const int> faces, const VisibilityOptions& options,
                   std::vector<std::uint8_t>& out) const;
 
+  // The visibility test of visible_faces for the given faces only: out[i] = 1 when face faces[i]
+  // faces d and its rays are free (rays are cast for the facing ones only). Serial, like
+  // unoccluded.
+  void visible_among(const Vec3& d, std::span<const int> faces, const VisibilityOptions& options,
+                     std::vector<std::uint8_t>& out) const;
+
   // True when n.d exceeds the options' facing threshold.
   [[nodiscard]] bool faces_towards(int face, const Vec3& d, const VisibilityOptions& options) const;
 

@@ -141,20 +141,15 @@ AxisResult run_search(const Mesh& mesh, const VisibilityScene* scene, const Axis
       std::vector<int> unseen_faces;
       for (int f : spatial)
         if (!in_end[f]) unseen_faces.push_back(f);
-      std::vector<int> batch, still;
-      std::vector<std::uint8_t> free;
+      std::vector<int> still;
+      std::vector<std::uint8_t> seen;
       for (int k = 0; k < options.rerank_side_directions && !unseen_faces.empty(); ++k) {
         const double a = 2.0 * std::numbers::pi * k / options.rerank_side_directions;
         const Vec3 around = std::cos(a) * u + std::sin(a) * v;
-        batch.clear();
-        for (int f : unseen_faces)
-          if (scene->faces_towards(f, around, options.visibility)) batch.push_back(f);
-        scene->unoccluded(around, batch, options.visibility, free);
-        std::vector<std::uint8_t> seen_now(normals.size(), 0);
-        for (std::size_t i = 0; i < batch.size(); ++i) seen_now[batch[i]] = free[i];
+        scene->visible_among(around, unseen_faces, options.visibility, seen);
         still.clear();
-        for (int f : unseen_faces)
-          if (!seen_now[f]) still.push_back(f);
+        for (std::size_t i = 0; i < unseen_faces.size(); ++i)
+          if (!seen[i]) still.push_back(unseen_faces[i]);
         unseen_faces.swap(still);
       }
       std::sort(unseen_faces.begin(), unseen_faces.end());  // sums in face order, as before

@@ -350,6 +350,34 @@ RescueResult rescue_summary(const Mesh& mesh, const FaceData& data, const std::v
   return result;
 }
 
+std::vector<std::vector<int>> hidden_from_own_direction(const VisibilityScene& scene,
+                                                        const std::vector<std::vector<int>>& faces_by_label,
+                                                        const std::vector<Vec3>& directions,
+                                                        const VisibilityOptions& options) {
+  std::vector<std::vector<int>> hidden(faces_by_label.size());
+  tbb::parallel_for(std::size_t{0}, faces_by_label.size(), [&](std::size_t l) {
+    if (faces_by_label[l].empty()) return;
+    std::vector<std::uint8_t> seen;
+    scene.visible_among(directions[l], faces_by_label[l], options, seen);
+    for (std::size_t i = 0; i < seen.size(); ++i)
+      if (!seen[i]) hidden[l].push_back(faces_by_label[l][i]);
+  });
+  return hidden;
+}
+
+std::vector<FaceBitset> seen_among(const VisibilityScene& scene, const std::vector<int>& faces,
+                                   const std::vector<Vec3>& directions, int side_count,
+                                   const VisibilityOptions& options) {
+  std::vector<FaceBitset> sets(static_cast<std::size_t>(side_count), FaceBitset(scene.num_faces()));
+  tbb::parallel_for(0, side_count, [&](int k) {
+    std::vector<std::uint8_t> seen;
+    scene.visible_among(directions[k], faces, options, seen);
+    for (std::size_t i = 0; i < faces.size(); ++i)
+      if (seen[i]) sets[k].set(faces[i]);
+  });
+  return sets;
+}
+
 }  // namespace rotomill::cleanup_detail
 
 namespace rotomill {
@@ -385,28 +413,13 @@ RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& sce
   std::vector<std::vector<int>> by_label(side_count);
   for (int f = 0; f < num; ++f)
     if (is_side_label(labels[f], side_count)) by_label[labels[f]].push_back(f);
-  std::vector<std::vector<int>> hidden_of(side_count);
-  tbb::parallel_for(0, side_count, [&](int l) {
-    if (by_label[l].empty()) return;
-    std::vector<std::uint8_t> free;
-    scene.unoccluded(directions[l], by_label[l], visibility, free);
-    for (std::size_t i = 0; i < by_label[l].size(); ++i) {
-      const int f = by_label[l][i];
-      if (!(free[i] && scene.faces_towards(f, directions[l], visibility))) hidden_of[l].push_back(f);
-    }
-  });
+  const std::vector<std::vector<int>> hidden_of = cleanup_detail::hidden_from_own_direction(scene, by_label, directions, visibility);
   std::vector<int> hidden;
   for (const std::vector<int>& faces : hidden_of) hidden.insert(hidden.end(), faces.begin(), faces.end());
   if (hidden.empty()) return result;
   std::sort(hidden.begin(), hidden.end());
   // Every side direction, for those faces only: the rescue reads no other face's bits.
-  std::vector<FaceBitset> sets(side_count, FaceBitset(num));
-  tbb::parallel_for(0, side_count, [&](int l) {
-    std::vector<std::uint8_t> out;
-    scene.unoccluded(directions[l], hidden, visibility, out);
-    for (std::size_t i = 0; i < hidden.size(); ++i)
-      if (out[i] && scene.faces_towards(hidden[i], directions[l], visibility)) sets[l].set(hidden[i]);
-  });
+  std::vector<FaceBitset> sets = cleanup_detail::seen_among(scene, hidden, directions, side_count, visibility);
   std::vector<std::uint8_t> seen(num, 0);
   for (const FaceBitset& set : sets)
     for (const int f : hidden) seen[f] |= static_cast<std::uint8_t>(set.test(f));

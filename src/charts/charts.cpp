@@ -2,11 +2,10 @@
 // Charts (paper 3.3.3): connected components of same-label faces, and their hidden area.
 #include "rotomill/charts.h"
 
+#include "cleanup_detail.h"
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
 #include "rotomill/segmentation.h"
-
-#include <tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cstdint>
@@ -102,10 +101,10 @@ int merge_fragments(const Mesh& mesh, std::vector<int>& labels, int side_count, 
   std::vector<std::uint8_t> free;
   const auto seen_area = [&](int label, const std::vector<int>& faces) {
     if (!scene) return 0.0;
-    scene->unoccluded(directions[label], faces, visibility, free);
+    scene->visible_among(directions[label], faces, visibility, free);
     double area = 0.0;
     for (std::size_t i = 0; i < faces.size(); ++i)
-      if (free[i] && scene->faces_towards(faces[i], directions[label], visibility)) area += areas[faces[i]];
+      if (free[i]) area += areas[faces[i]];
     return area;
   };
   int merged = 0;
@@ -194,16 +193,7 @@ HiddenFloor hidden_floor(const Mesh& mesh, const VisibilityScene& scene, const s
   // against the rest of the side directions (an end face has its own direction only).
   std::vector<std::vector<int>> by_label(static_cast<std::size_t>(side_count) + 2);
   for (const Chart& chart : charts) by_label[chart.label].insert(by_label[chart.label].end(), chart.faces.begin(), chart.faces.end());
-  std::vector<std::vector<int>> hidden_of(by_label.size());
-  tbb::parallel_for(std::size_t{0}, by_label.size(), [&](std::size_t l) {
-    if (by_label[l].empty()) return;
-    std::vector<std::uint8_t> free;
-    scene.unoccluded(directions[l], by_label[l], options, free);
-    for (std::size_t i = 0; i < by_label[l].size(); ++i) {
-      const int f = by_label[l][i];
-      if (!(free[i] && scene.faces_towards(f, directions[l], options))) hidden_of[l].push_back(f);
-    }
-  });
+  const std::vector<std::vector<int>> hidden_of = cleanup_detail::hidden_from_own_direction(scene, by_label, directions, options);
   std::vector<std::uint8_t> in_floor(mesh.faces.size(), 0);
   std::vector<int> side_hidden;
   for (std::size_t l = 0; l < hidden_of.size(); ++l)
@@ -212,18 +202,9 @@ HiddenFloor hidden_floor(const Mesh& mesh, const VisibilityScene& scene, const s
       if (is_side_label(static_cast<int>(l), side_count)) side_hidden.push_back(f);
     }
   std::sort(side_hidden.begin(), side_hidden.end());
-  std::vector<std::vector<int>> seen_by(static_cast<std::size_t>(side_count));  // per direction, the hidden faces it sees
-  tbb::parallel_for(0, side_count, [&](int d) {
-    std::vector<int> facing;
+  for (const FaceBitset& seen : cleanup_detail::seen_among(scene, side_hidden, directions, side_count, options))
     for (int f : side_hidden)
-      if (scene.faces_towards(f, directions[d], options)) facing.push_back(f);
-    std::vector<std::uint8_t> free;
-    scene.unoccluded(directions[d], facing, options, free);
-    for (std::size_t i = 0; i < facing.size(); ++i)
-      if (free[i]) seen_by[d].push_back(facing[i]);
-  });
-  for (const std::vector<int>& seen : seen_by)
-    for (int f : seen) in_floor[f] = 0;
+      if (seen.test(f)) in_floor[f] = 0;
   const std::vector<double> areas = face_areas(mesh);
   HiddenFloor floor;
   floor.in_floor.assign(mesh.faces.size(), 0);

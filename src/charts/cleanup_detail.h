@@ -130,4 +130,16 @@ void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, s
 [[nodiscard]] RescueResult rescue_summary(const Mesh& mesh, const FaceData& data, const std::vector<int>& before,
                                           const std::vector<int>& after, double min_chart_area);
 
+// On the final geometry (the rescue there and the hidden floor): per label l, the faces of
+// faces_by_label[l] that directions[l] does not see, labels side by side.
+[[nodiscard]] std::vector<std::vector<int>> hidden_from_own_direction(const VisibilityScene& scene,
+                                                                      const std::vector<std::vector<int>>& faces_by_label,
+                                                                      const std::vector<Vec3>& directions,
+                                                                      const VisibilityOptions& options);
+// Per direction k < side_count, which of `faces` directions[k] sees (bits of the other faces stay
+// clear), directions side by side.
+[[nodiscard]] std::vector<FaceBitset> seen_among(const VisibilityScene& scene, const std::vector<int>& faces,
+                                                 const std::vector<Vec3>& directions, int side_count,
+                                                 const VisibilityOptions& options);
+
 }  // namespace rotomill::cleanup_detail

@@ -6,7 +6,7 @@
 // point, so no triangle is culled that could be nearer.
 #include "details/nearest_distance.h"
 
-#include "rotomill/errors.h"
+#include "mesh/embree_scene.h"
 #include "rotomill/mesh.h"
 
 #include <embree3/rtcore.h>
@@ -15,6 +15,7 @@
 #include <cfloat>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace rotomill::details_internal {
@@ -55,30 +56,9 @@ class NearestScene {
       any_ = any_ || usable_[f];
     }
     largest_ = largest;
-    if (!any_) return;
-    device_ = rtcNewDevice(nullptr);
-    if (!device_) throw Error("nearest points: cannot create the Embree device");
-    scene_ = rtcNewScene(device_);
     // The medium-quality BVH builds in a fifth of the time of the high one and answers the
     // queries as fast (kitten: 6 against 33 ms to build, 42 against 43 ms for 119K queries).
-    rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
-    RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-    auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                                 3 * sizeof(float), mesh.vertices.size()));
-    for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-      for (int c = 0; c < 3; ++c) vertices[3 * v + c] = static_cast<float>(mesh.vertices[v][c]);
-    auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                   3 * sizeof(unsigned), mesh.faces.size()));
-    for (std::size_t f = 0; f < mesh.faces.size(); ++f)
-      for (int c = 0; c < 3; ++c) indices[3 * f + c] = static_cast<unsigned>(mesh.faces[f][c]);
-    rtcCommitGeometry(geometry);
-    rtcAttachGeometry(scene_, geometry);
-    rtcReleaseGeometry(geometry);
-    rtcCommitScene(scene_);
-  }
-  ~NearestScene() {
-    if (scene_) rtcReleaseScene(scene_);
-    if (device_) rtcReleaseDevice(device_);
+    if (any_) embree_ = std::make_unique<EmbreeTriangleScene>(mesh, RTC_BUILD_QUALITY_MEDIUM, "nearest points");
   }
   NearestScene(const NearestScene&) = delete;
   NearestScene& operator=(const NearestScene&) = delete;
@@ -110,7 +90,7 @@ class NearestScene {
     }
     RTCPointQueryContext context;
     rtcInitPointQueryContext(&context);
-    rtcPointQuery(scene_, &q, &context, &NearestScene::visit, &search);
+    rtcPointQuery(embree_->scene(), &q, &context, &NearestScene::visit, &search);
     return search.best;
   }
 
@@ -150,8 +130,7 @@ class NearestScene {
   std::vector<char> usable_;
   bool any_ = false;
   double largest_ = 0.0;
-  RTCDevice device_ = nullptr;
-  RTCScene scene_ = nullptr;
+  std::unique_ptr<EmbreeTriangleScene> embree_;
 };
 
 // Runs the queries along a Morton order of the points, in blocks, each query seeded with the face

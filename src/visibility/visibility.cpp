@@ -5,6 +5,7 @@
 
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
+#include "mesh/embree_scene.h"
 
 #include <embree3/rtcore.h>
 #include <tbb/parallel_for.h>
@@ -23,8 +24,9 @@ int FaceBitset::count() const {
 }
 
 struct VisibilityScene::Impl {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
+  explicit Impl(const Mesh& m) : embree(m, RTC_BUILD_QUALITY_HIGH, "visibility"), scene(embree.scene()), mesh(m) {}
+  EmbreeTriangleScene embree;
+  RTCScene scene;
   Mesh mesh;
   std::vector<Vec3> normals;
   std::vector<Vec3> centroids;
@@ -120,37 +122,15 @@ struct VisibilityScene::Impl {
   }
 };
 
-VisibilityScene::VisibilityScene(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
+VisibilityScene::VisibilityScene(const Mesh& mesh) : impl_(std::make_unique<Impl>(mesh)) {
   Impl& s = *impl_;
-  s.mesh = mesh;
   s.normals = face_normals(mesh);
   s.centroids = face_centroids(mesh);
   s.diagonal = std::max(bounding_box(mesh).diagonal(), 1e-12);
   s.spatial_order = morton_order(s.centroids, bounding_box(mesh));
-  s.device = rtcNewDevice(nullptr);
-  if (!s.device) throw Error("visibility: cannot create the Embree device");
-  s.scene = rtcNewScene(s.device);
-  //ROBUST
-  rtcSetSceneBuildQuality(s.scene, RTC_BUILD_QUALITY_HIGH);
-  RTCGeometry geometry = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                               3 * sizeof(float), mesh.vertices.size()));
-  for (std::size_t v = 0; v < mesh.vertices.size(); ++v)
-    for (int c = 0; c < 3; ++c) vertices[3 * v + c] = static_cast<float>(mesh.vertices[v][c]);
-  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                 3 * sizeof(unsigned), mesh.faces.size()));
-  for (std::size_t f = 0; f < mesh.faces.size(); ++f)
-    for (int c = 0; c < 3; ++c) indices[3 * f + c] = static_cast<unsigned>(mesh.faces[f][c]);
-  rtcCommitGeometry(geometry);
-  rtcAttachGeometry(s.scene, geometry);
-  rtcReleaseGeometry(geometry);
-  rtcCommitScene(s.scene);
 }
 
-VisibilityScene::~VisibilityScene() {
-  if (impl_->scene) rtcReleaseScene(impl_->scene);
-  if (impl_->device) rtcReleaseDevice(impl_->device);
-}
+VisibilityScene::~VisibilityScene() = default;
 
 int VisibilityScene::num_faces() const { return impl_->mesh.num_faces(); }
 const std::vector<Vec3>& VisibilityScene::normals() const { return impl_->normals; }
@@ -196,6 +176,21 @@ std::vector<FaceBitset> VisibilityScene::visible_faces(const std::vector<Vec3>& 
   std::vector<FaceBitset> result(directions.size());
   tbb::parallel_for(std::size_t{0}, directions.size(), [&](std::size_t i) { result[i] = visible_faces(directions[i], options); });
   return result;
+}
+
+void VisibilityScene::visible_among(const Vec3& d, std::span<const int> faces, const VisibilityOptions& options,
+                                    std::vector<std::uint8_t>& out) const {
+  out.assign(faces.size(), 0);
+  const double threshold = facing_threshold(options);
+  std::vector<int> facing, slot;
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    if (impl_->normals[faces[i]].dot(d) > threshold) {
+      facing.push_back(faces[i]);
+      slot.push_back(static_cast<int>(i));
+    }
+  std::vector<std::uint8_t> free(facing.size(), 0);
+  impl_->test(d, facing, options, free.data());
+  for (std::size_t k = 0; k < facing.size(); ++k) out[slot[k]] = free[k];
 }
 
 void VisibilityScene::unoccluded(const Vec3& d, std::span<const int> faces, const VisibilityOptions& options,

@@ -44,6 +44,10 @@ void add_fabrication_options(CLI::App& plan, PlanOptions& o) {
       ->capture_default_str()->check(CLI::Range(0.01, 10.0));
   plan.add_flag("--exact-booleans", f.exact_booleans,
                 "Run the stock chain's Booleans on exact rational coordinates throughout (slower; by default points are rounded after each Boolean, with exact coordinates as fallback)");
+  bool whole_booleans = false;
+  plan.add_flag("--whole-booleans", whole_booleans,
+                "Corefine the whole operands in every rounded Boolean instead of only the faces that can meet the other operand (the same result, slower)")
+      ->each([&f](const std::string&) { f.local_booleans = false; });
   const std::map<std::string, FirstEnd> ends{{"top", FirstEnd::top}, {"bottom", FirstEnd::bottom}, {"larger", FirstEnd::larger}};
   plan.add_option("--first-end", f.first_end, "End milled first: top (+X), bottom (-X) or larger (the larger end region)")
       ->transform(CLI::CheckedTransformer(ends, CLI::ignore_case))

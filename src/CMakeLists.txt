@@ -70,6 +70,7 @@ add_library(rotomill_cgal OBJECT
   prefilter/remesh_cgal.cpp
   placement/convex_hull_cgal.cpp
   fabrication/boolean_cgal.cpp
+  fabrication/local_boolean_cgal.cpp
   fabrication/float_rounding_cgal.cpp
   details/untangle_cgal.cpp
 )

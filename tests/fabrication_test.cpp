@@ -14,6 +14,8 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
+#include <string>
 #include <cmath>
 
 namespace rotomill {
@@ -490,11 +492,11 @@ TEST(StockChain, FallsBackToExactCoordinatesWhenASolidIsInvalid) {
   const Mesh folded = test::split_face_near_edge(plain, -1e-5);
   ASSERT_FALSE(is_valid_solid(folded));
   auto what = [](std::size_t i, const char* operation) { return "step " + std::to_string(i) + ": " + operation; };
-  const fabrication_internal::StockChain good = fabrication_internal::stock_chain(stock, 1, [&](std::size_t) -> const Mesh& { return plain; }, part, false, what, nullptr);
+  const fabrication_internal::StockChain good = fabrication_internal::stock_chain(stock, 1, [&](std::size_t) -> const Mesh& { return plain; }, part, false, true, what, nullptr);
   EXPECT_FALSE(good.exact);
   ASSERT_EQ(good.results.size(), 1u);
   EXPECT_NEAR(signed_volume(good.results[0]), 18.0 * 18.0 * 18.0, 1e-9);
-  const fabrication_internal::StockChain broken = fabrication_internal::stock_chain(stock, 1, [&](std::size_t) -> const Mesh& { return folded; }, part, false, what, nullptr);
+  const fabrication_internal::StockChain broken = fabrication_internal::stock_chain(stock, 1, [&](std::size_t) -> const Mesh& { return folded; }, part, false, true, what, nullptr);
   EXPECT_TRUE(broken.exact);
   EXPECT_EQ(broken.results.size(), 1u);
 }
@@ -543,6 +545,67 @@ Mesh mended_for_floats(const Mesh& solid, FloatRounding& report) {
   EXPECT_TRUE(all_floats(rounded));
   EXPECT_EQ(report.defective_faces, 0);
   return rounded;
+}
+
+// The local Boolean must give exactly the whole corefinement's mesh, and decide by itself on
+// generic overlaps (otherwise the comparison would only test the fallback).
+void expect_local_matches_whole(const Mesh& a, const Mesh& b, const char* name) {
+  for (const bool unite : {true, false}) {
+    SCOPED_TRACE(std::string(name) + (unite ? " union" : " intersection"));
+    ASSERT_TRUE(fabrication_internal::local_boolean(a, b, unite).has_value());
+    const Mesh local = unite ? fabrication_internal::rounded_union(a, b, name, nullptr, true)
+                             : fabrication_internal::rounded_intersection(a, b, name, nullptr, true);
+    const Mesh whole = unite ? fabrication_internal::rounded_union(a, b, name, nullptr, false)
+                             : fabrication_internal::rounded_intersection(a, b, name, nullptr, false);
+    EXPECT_EQ(local.vertices, whole.vertices);
+    EXPECT_EQ(local.faces, whole.faces);
+    if (!local.empty()) {
+      std::string problem;
+      EXPECT_TRUE(is_valid_solid(local, &problem)) << problem;
+    }
+  }
+  // Inclusion-exclusion: |a ∪ b| + |a ∩ b| = |a| + |b|.
+  const double both = signed_volume(fabrication_internal::rounded_union(a, b, name)) +
+                      signed_volume(fabrication_internal::rounded_intersection(a, b, name));
+  EXPECT_NEAR(both, signed_volume(a) + signed_volume(b), 1e-9 * (signed_volume(a) + signed_volume(b))) << name;
+}
+
+TEST(LocalBoolean, GivesTheWholeCorefinementsMeshOnCrossingShapes) {
+  const Mesh sphere = test::make_sphere(Vec3(0.3, 0.1, -0.2), 5.0, 48, 24);
+  expect_local_matches_whole(sphere, test::make_subdivided_box(Vec3(1, -2, -3), Vec3(9, 4, 3), 12), "sphere and box");
+  // A torus through a cylinder: two intersection curves, reflex and convex edges at both.
+  expect_local_matches_whole(test::make_torus(6.0, 2.0, 64, 24),
+                             test::make_cylinder(Vec3(6.0, 0.0, 0.0), Vec3(0, 0, 1), 1.0, 10.0, 40, 6), "torus and cylinder");
+  // Most of each operand far from the other: only a cap of the sphere is corefined.
+  expect_local_matches_whole(test::make_sphere(Vec3(0, 0, 0), 10.0, 96, 48), test::make_subdivided_box(Vec3(8, -2, -2), Vec3(14, 2, 2), 6),
+                             "sphere cap");
+}
+
+TEST(LocalBoolean, DecidesShellsThatDoNotCrossByAPointTest) {
+  const Mesh box = test::make_subdivided_box(Vec3(-5, -5, -5), Vec3(5, 5, 5), 4);
+  const Mesh inner = test::make_sphere(Vec3(0.5, 0, 0), 2.0, 24, 12);
+  const Mesh apart = test::make_sphere(Vec3(20, 0, 0), 2.0, 24, 12);
+  const std::optional<Mesh> nested_union = fabrication_internal::local_boolean(box, inner, true);
+  const std::optional<Mesh> nested_intersection = fabrication_internal::local_boolean(box, inner, false);
+  const std::optional<Mesh> apart_union = fabrication_internal::local_boolean(box, apart, true);
+  const std::optional<Mesh> apart_intersection = fabrication_internal::local_boolean(box, apart, false);
+  ASSERT_TRUE(nested_union && nested_intersection && apart_union && apart_intersection);
+  EXPECT_EQ(nested_union->num_faces(), box.num_faces());
+  EXPECT_NEAR(signed_volume(*nested_union), 1000.0, 1e-9);
+  EXPECT_EQ(nested_intersection->num_faces(), inner.num_faces());
+  EXPECT_NEAR(signed_volume(*nested_intersection), signed_volume(inner), 1e-12);
+  EXPECT_EQ(apart_union->num_faces(), box.num_faces() + apart.num_faces());
+  EXPECT_TRUE(apart_intersection->empty());
+}
+
+TEST(LocalBoolean, LeavesCoplanarOverlapsToTheWholeBoolean) {
+  // Two boxes sharing parts of three face planes: the local probes cannot tell which copy stays.
+  const Mesh a = test::make_box(Vec3(0, 0, 0), Vec3(2, 2, 2));
+  const Mesh b = test::make_box(Vec3(1, 0, 0), Vec3(3, 2, 2));
+  EXPECT_FALSE(fabrication_internal::local_boolean(a, b, true).has_value());
+  const Mesh joined = fabrication_internal::rounded_union(a, b, "boxes");
+  EXPECT_TRUE(is_valid_solid(joined));
+  EXPECT_NEAR(signed_volume(joined), 12.0, 1e-12);
 }
 
 // A unit box far from the origin, where floats are 1.2e-4 apart, with a feature of 1e-6 that the

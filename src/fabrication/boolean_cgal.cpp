@@ -188,7 +188,11 @@ ExactSolid ExactSolid::subtract(ExactSolid a, ExactSolid b, const std::string& w
 
 namespace {
 
-Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Operation operation, std::vector<Vec3>* mended) {
+Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Operation operation, std::vector<Vec3>* mended,
+                     bool local) {
+  if (local && operation != Operation::subtract)
+    if (std::optional<Mesh> result = local_boolean(a, b, operation == Operation::unite))
+      return survive_float_rounding(canonical_order(*std::move(result)), mended);
   cgal::SurfaceMesh sa, sb;
   if (!cgal::to_surface_mesh(a, sa) || !CGAL::is_closed(sa)) throw Error(what + ": the first operand is not a closed manifold surface");
   if (!cgal::to_surface_mesh(b, sb) || !CGAL::is_closed(sb)) throw Error(what + ": the second operand is not a closed manifold surface");
@@ -198,11 +202,11 @@ Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Oper
 
 }  // namespace
 
-Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended) {
-  return rounded_boolean(a, b, what, Operation::unite, mended);
+Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended, bool local) {
+  return rounded_boolean(a, b, what, Operation::unite, mended, local);
 }
-Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended) {
-  return rounded_boolean(a, b, what, Operation::intersect, mended);
+Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended, bool local) {
+  return rounded_boolean(a, b, what, Operation::intersect, mended, local);
 }
 
 }  // namespace fabrication_internal

@@ -11,6 +11,7 @@
 #include "rotomill/types.h"
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -49,9 +50,20 @@ class ExactSolid {
 // may in principle intersect itself (the rounding and the mending), which the caller checks with
 // is_valid_after_rounding when it matters; `mended` (optional) receives the points where it was
 // mended, sorted. Error naming `what` for a failed Boolean.
+// `local`: corefine only the faces that can meet the other operand (local_boolean), the whole
+// operands when it cannot decide; the result is the same mesh either way.
 [[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what,
-                                        std::vector<Vec3>* mended = nullptr);
-[[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended = nullptr);
+                                        std::vector<Vec3>* mended = nullptr, bool local = true);
+[[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended = nullptr,
+                                 bool local = true);
+
+// a ∪ b (`unite`) or a ∩ b of closed, self-intersection-free meshes, by corefining only the faces
+// whose boxes meet a face box of the other operand and classifying the rest by patches
+// (local_boolean_cgal.cpp): the faces of the whole corefinement's result, in another order and
+// before the float mending that rounded_* add. Nothing when it cannot be sure (coplanar overlaps,
+// probes within rounding of a plane, a result that would not be manifold, a corefinement error):
+// the whole Boolean then decides, and reports.
+[[nodiscard]] std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite);
 
 // Whether a closed piece meets the part: one of its faces meets the part's surface, or one of
 // its vertices lies inside the part (an AABB tree of the part's faces, built once).

@@ -501,7 +501,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   fabrication_internal::StockChain chain;
   try {
     chain = fabrication_internal::stock_chain(stock.mesh, sequence.size(), removal_solid, part, options.exact_booleans,
-                                              step_what, progress);
+                                              options.local_booleans, step_what, progress);
   } catch (...) {
     ahead.wait();  // no task may outlive the groups it builds
     throw;

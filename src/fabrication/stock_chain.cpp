@@ -29,7 +29,7 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 // or a Boolean failed (a solid the rounding broke can make the next Boolean fail): the exact chain
 // then decides.
 std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const RemovalSolids& solid, const Mesh& part,
-                                        const std::function<std::string(std::size_t, const char*)>& what,
+                                        bool local, const std::function<std::string(std::size_t, const char*)>& what,
                                         Progress* progress) {
   const auto start = Clock::now();
   StockChain out;
@@ -47,7 +47,7 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
   try {
     Mesh current = stock;
     for (std::size_t i = 0; i < n && !broke; ++i) {
-      current = rounded_intersection(current, solid(i), what(i, "stock with the removal region"), &mended[i]);
+      current = rounded_intersection(current, solid(i), what(i, "stock with the removal region"), &mended[i], local);
       // a piece of it apart from the main body that meets the part stays on it (the union joins
       // them); the others are cut free
       out.cut_free[i] = keep_main_shell(current, [&](const Mesh& piece) { return contact.meets(piece); });
@@ -56,7 +56,7 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
       unions.run([&] {
         const std::size_t i = next_union.fetch_add(1);
         if (!broke && !is_valid_after_rounding(envelope[i], mended[i])) broke = true;
-        if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"));
+        if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"), nullptr, local);
         envelope[i] = Mesh{};
         if (progress) progress->advance();
       });
@@ -116,10 +116,10 @@ StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& so
 }  // namespace
 
 StockChain stock_chain(const Mesh& stock, std::size_t count, const RemovalSolids& removal_solid, const Mesh& part,
-                       bool exact_only, const std::function<std::string(std::size_t, const char*)>& what,
-                       Progress* progress) {
+                       bool exact_only, bool local_booleans,
+                       const std::function<std::string(std::size_t, const char*)>& what, Progress* progress) {
   if (!exact_only) {
-    if (std::optional<StockChain> rounded = rounded_chain(stock, count, removal_solid, part, what, progress))
+    if (std::optional<StockChain> rounded = rounded_chain(stock, count, removal_solid, part, local_booleans, what, progress))
       return *std::move(rounded);
   }
   return exact_chain(stock, count, removal_solid, part, what, progress);

@@ -30,11 +30,12 @@ using RemovalSolids = std::function<const Mesh&(std::size_t)>;
 
 // The results of every step, in milling order, for `count` removal solids K_i. Unless `exact_only`, the Booleans run with rounded points (rounded_intersection / rounded_union)
 // and every intermediate solid is checked; if one is not a valid solid, or a Boolean fails, the
-// whole chain is computed again on exact coordinates. `what(i, operation)` names step i in error messages; `progress`
+// whole chain is computed again on exact coordinates. `local_booleans`: the rounded Booleans corefine
+// only the faces that can meet the other operand (booleans.h). `what(i, operation)` names step i in error messages; `progress`
 // (optional) advances once per intersection and once per union. Throws Error naming the step
 // when a Boolean fails in the exact arithmetic.
 [[nodiscard]] StockChain stock_chain(const Mesh& stock, std::size_t count, const RemovalSolids& removal_solid,
-                                     const Mesh& part, bool exact_only,
+                                     const Mesh& part, bool exact_only, bool local_booleans,
                                      const std::function<std::string(std::size_t, const char*)>& what, Progress* progress);
 
 }  // namespace rotomill::fabrication_internal

@@ -204,6 +204,34 @@ TEST_P(RealModel, PlanRespectsStockRegionsAndVisibility) {
 // fandisk (a CAD part: sharp creases, flat walls).
 INSTANTIATE_TEST_SUITE_P(SharedModels, RealModel, ::testing::Values("kitten", "moai", "3holes", "david", "BU", "spot", "fandisk"));
 
+// The local Booleans (only the faces that can meet the other operand corefined) against the whole
+// corefinement on a real plan: the same steps and solids. Their faces may differ only where a cut
+// face has cocircular points (the Delaunay triangulation's tie), so the volumes agree to rounding.
+TEST(RealModelBooleans, LocalAndWholeBooleansGiveTheSameSteps) {
+  ROTOMILL_REQUIRE_SHARED_MODELS();
+  const auto path = rotomill::test::shared_models_dir() / "spot.obj";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " missing";
+  PlanOptions options;
+  options.programs = false;
+  Progress quiet(true);
+  const PlanResult local = run_plan(path, options, quiet);
+  options.fabrication.local_booleans = false;
+  const PlanResult whole = run_plan(path, options, quiet);
+  ASSERT_EQ(local.fabrication.steps.size(), whole.fabrication.steps.size());
+  for (std::size_t i = 0; i < whole.fabrication.steps.size(); ++i) {
+    const FabricationStep& l = local.fabrication.steps[i];
+    const FabricationStep& w = whole.fabrication.steps[i];
+    SCOPED_TRACE(w.name);
+    EXPECT_EQ(l.name, w.name);
+    EXPECT_EQ(l.target.num_faces(), w.target.num_faces());
+    EXPECT_EQ(l.stock.num_faces(), w.stock.num_faces());
+    EXPECT_NEAR(signed_volume(l.target), signed_volume(w.target), 1e-12 * signed_volume(w.target));
+    EXPECT_NEAR(signed_volume(l.stock), signed_volume(w.stock), 1e-12 * signed_volume(w.stock));
+    EXPECT_NEAR(surface_area(l.target), surface_area(w.target), 1e-9 * surface_area(w.target));
+  }
+  EXPECT_EQ(local.fabrication.exact_chain, whole.fabrication.exact_chain);
+}
+
 // Hard cases made from primitives (issue 18): legs under a body, an arm across a chest, a deep
 // fold, planned like a user's model (their tessellation is a Boolean's: slivers along every seam).
 // The default finisher (20 mm out of its holder) cannot reach under the quadruped's body between

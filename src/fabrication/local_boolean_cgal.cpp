@@ -1,0 +1,555 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Local Booleans: the corefinement of only the faces that can meet the other operand.
+//
+// CGAL's Booleans pay, for every face of both operands, for the boxes, their sort and the patch
+// labelling, although in the stock chain only 2-43% of a Boolean's faces (median 20%, kitten)
+// have a box that meets a box of the other operand's. Here those faces ("near") are cut out of
+// each operand as an open surface, the two are corefined (PMP::corefine needs no closed input;
+// no intersection lies on their border, which only faces that meet nothing share), and the
+// operands are put together again around them. The faces are then labelled by patches (connected
+// across edges that are not intersection edges) and each patch is classified by local orientation
+// tests at its intersection edges, as the wedge of the other operand's two faces there says; a
+// patch with no intersection edge asks a point-in-solid test. The faces are exactly those of the
+// whole corefinement (the same nodes, rounded the same way, and each cut face triangulated
+// alone), so the result is the same mesh. Where a decision is not certain (an orientation within
+// rounding of zero at every probe of a patch, coplanar overlaps, a result that would not be
+// manifold), the caller runs the whole Boolean.
+#include "fabrication/booleans.h"
+#include "mesh/cgal_surface_mesh.h"
+
+#include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Side_of_triangle_mesh.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <numeric>
+#include <unordered_map>
+
+namespace rotomill::fabrication_internal {
+namespace {
+
+namespace PMP = CGAL::Polygon_mesh_processing;
+using cgal::SurfaceMesh;
+using Point = cgal::Kernel::Point_3;
+using VertexIndex = SurfaceMesh::Vertex_index;
+using EdgeIndex = SurfaceMesh::Edge_index;
+using HalfedgeIndex = SurfaceMesh::Halfedge_index;
+using FaceIndex = SurfaceMesh::Face_index;
+
+struct Box {
+  std::array<double, 3> lo, hi;
+};
+
+Box face_box(const Mesh& mesh, const Face& f) {
+  Box b{};
+  for (int k = 0; k < 3; ++k) {
+    const double p = mesh.vertices[f[0]][k], q = mesh.vertices[f[1]][k], r = mesh.vertices[f[2]][k];
+    b.lo[k] = std::min({p, q, r});
+    b.hi[k] = std::max({p, q, r});
+  }
+  return b;
+}
+
+// Closed boxes: faces that only touch still count as meeting.
+bool boxes_meet(const Box& a, const Box& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.hi[k] < b.lo[k] || b.hi[k] < a.lo[k]) return false;
+  return true;
+}
+
+std::vector<Box> face_boxes(const Mesh& mesh) {
+  std::vector<Box> boxes(mesh.faces.size());
+  for (std::size_t f = 0; f < boxes.size(); ++f) boxes[f] = face_box(mesh, mesh.faces[f]);
+  return boxes;
+}
+
+Box enclosing(const std::vector<Box>& boxes) {
+  Box all{};
+  all.lo.fill(std::numeric_limits<double>::infinity());
+  all.hi.fill(-std::numeric_limits<double>::infinity());
+  for (const Box& b : boxes)
+    for (int k = 0; k < 3; ++k) {
+      all.lo[k] = std::min(all.lo[k], b.lo[k]);
+      all.hi[k] = std::max(all.hi[k], b.hi[k]);
+    }
+  return all;
+}
+
+// Marks (1) the faces of each operand whose box meets a box of the other's: the boxes of B's faces
+// go into a uniform grid over the common box (cells about twice a face's box across), and each face
+// of A looks in the cells its box covers.
+void mark_near(const std::vector<Box>& boxes_a, const std::vector<Box>& boxes_b, std::vector<char>& near_a,
+               std::vector<char>& near_b) {
+  near_a.assign(boxes_a.size(), 0);
+  near_b.assign(boxes_b.size(), 0);
+  const Box ea = enclosing(boxes_a), eb = enclosing(boxes_b);
+  Box common{};
+  for (int k = 0; k < 3; ++k) {
+    common.lo[k] = std::max(ea.lo[k], eb.lo[k]);
+    common.hi[k] = std::min(ea.hi[k], eb.hi[k]);
+    if (common.lo[k] > common.hi[k]) return;  // the operands' boxes are apart: nothing meets
+  }
+  std::vector<int> candidates_a, candidates_b;
+  double extent = 0.0;
+  for (std::size_t f = 0; f < boxes_a.size(); ++f)
+    if (boxes_meet(boxes_a[f], common)) candidates_a.push_back(static_cast<int>(f));
+  for (std::size_t f = 0; f < boxes_b.size(); ++f)
+    if (boxes_meet(boxes_b[f], common)) candidates_b.push_back(static_cast<int>(f));
+  if (candidates_a.empty() || candidates_b.empty()) return;
+  for (int f : candidates_b)
+    for (int k = 0; k < 3; ++k) extent += boxes_b[f].hi[k] - boxes_b[f].lo[k];
+  double cell = std::max(2.0 * extent / (3.0 * static_cast<double>(candidates_b.size())), 1e-9);
+  const double most_cells = 4.0 * static_cast<double>(candidates_a.size() + candidates_b.size()) + 64.0;
+  std::array<int, 3> dims{};
+  for (;;) {
+    double cells = 1.0;
+    for (int k = 0; k < 3; ++k) {
+      dims[k] = std::max(1, static_cast<int>(std::ceil((common.hi[k] - common.lo[k]) / cell)));
+      cells *= dims[k];
+    }
+    if (cells <= most_cells) break;
+    cell *= 1.25;
+  }
+  auto cell_range = [&](const Box& b, int k) {
+    auto at = [&](double x) {
+      return std::clamp(static_cast<int>(std::floor((x - common.lo[k]) / cell)), 0, dims[k] - 1);
+    };
+    return std::pair<int, int>{at(b.lo[k]), at(b.hi[k])};
+  };
+  auto for_cells = [&](const Box& b, auto&& visit) {
+    const auto [x0, x1] = cell_range(b, 0);
+    const auto [y0, y1] = cell_range(b, 1);
+    const auto [z0, z1] = cell_range(b, 2);
+    for (int z = z0; z <= z1; ++z)
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) visit(static_cast<std::size_t>(x) + dims[0] * (static_cast<std::size_t>(y) + dims[1] * static_cast<std::size_t>(z)));
+  };
+  const std::size_t cell_count = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
+  std::vector<int> start(cell_count + 1, 0);
+  for (int f : candidates_b) for_cells(boxes_b[f], [&](std::size_t c) { ++start[c + 1]; });
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<int> members(start.back());
+  std::vector<int> fill(start.begin(), start.end() - 1);
+  for (int f : candidates_b) for_cells(boxes_b[f], [&](std::size_t c) { members[fill[c]++] = f; });
+  for (int f : candidates_a) {
+    const Box& box = boxes_a[f];
+    for_cells(box, [&](std::size_t c) {
+      for (int i = start[c]; i < start[c + 1]; ++i) {
+        const int g = members[i];
+        if (boxes_meet(box, boxes_b[g])) {
+          near_a[f] = 1;
+          near_b[g] = 1;
+        }
+      }
+    });
+  }
+}
+
+// The near faces of one operand as an open surface mesh. A vertex where near faces meet in more
+// than one fan (touching only there) gets a vertex per fan, as a halfedge mesh needs; such a
+// vertex lies on the border, so on no face of the other operand, and the fans keep its index.
+struct NearSurface {
+  SurfaceMesh mesh;
+  SurfaceMesh::Property_map<VertexIndex, int> original;  // the operand's vertex, -1 for new ones
+  SurfaceMesh::Property_map<EdgeIndex, bool> constrained;  // intersection edges (set by corefine)
+};
+
+bool build_near_surface(const Mesh& operand, const std::vector<char>& near, NearSurface& out) {
+  std::vector<int> faces;
+  for (std::size_t f = 0; f < near.size(); ++f)
+    if (near[f]) faces.push_back(static_cast<int>(f));
+  // Pair the near faces' edges: corners of neighbouring faces at a shared vertex are one fan.
+  struct HalfEdge {
+    std::uint64_t key;  // (min, max) vertex
+    int corner;         // 3 * local face + slot of the edge's first vertex
+  };
+  std::vector<HalfEdge> edges;
+  edges.reserve(3 * faces.size());
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const Face& t = operand.faces[faces[i]];
+    for (int k = 0; k < 3; ++k) {
+      const auto u = static_cast<std::uint64_t>(t[k]), v = static_cast<std::uint64_t>(t[(k + 1) % 3]);
+      edges.push_back({std::min(u, v) << 32 | std::max(u, v), static_cast<int>(3 * i + k)});
+    }
+  }
+  std::sort(edges.begin(), edges.end(), [](const HalfEdge& a, const HalfEdge& b) {
+    return a.key != b.key ? a.key < b.key : a.corner < b.corner;
+  });
+  std::vector<int> parent(3 * faces.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  auto unite = [&](int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent[std::max(a, b)] = std::min(a, b);
+  };
+  auto next_corner = [](int c) { return c - c % 3 + (c % 3 + 1) % 3; };
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+    if (j - i > 2) return false;  // a non-manifold edge: not a solid's surface
+    if (j - i == 2) {
+      // f's edge u->v against g's v->u: f's corner at u meets g's corner after the edge, and so on.
+      const int cf = edges[i].corner, cg = edges[i + 1].corner;
+      unite(cf, next_corner(cg));
+      unite(next_corner(cf), cg);
+    }
+    i = j;
+  }
+  out.original = out.mesh.add_property_map<VertexIndex, int>("v:original", -1).first;
+  out.constrained = out.mesh.add_property_map<EdgeIndex, bool>("e:constrained", false).first;
+  std::vector<VertexIndex> fan_vertex(parent.size());
+  for (std::size_t c = 0; c < parent.size(); ++c) {
+    const int root = find(static_cast<int>(c));
+    if (root == static_cast<int>(c)) {
+      const int v = operand.faces[faces[c / 3]][c % 3];
+      const Vec3& p = operand.vertices[v];
+      fan_vertex[c] = out.mesh.add_vertex(Point(p.x(), p.y(), p.z()));
+      out.original[fan_vertex[c]] = v;
+    } else {
+      fan_vertex[c] = fan_vertex[root];  // roots are the smallest corner of their fan: seen first
+    }
+  }
+  for (std::size_t i = 0; i < faces.size(); ++i)
+    if (out.mesh.add_face(fan_vertex[3 * i], fan_vertex[3 * i + 1], fan_vertex[3 * i + 2]) == SurfaceMesh::null_face())
+      return false;
+  return true;
+}
+
+struct PositionKey {
+  std::array<double, 3> p;
+  bool operator==(const PositionKey& o) const { return p == o.p; }
+};
+struct PositionHash {
+  std::size_t operator()(const PositionKey& k) const {
+    std::uint64_t h = 1469598103934665603ull;
+    for (double x : k.p) {
+      std::uint64_t bits;
+      x += 0.0;  // -0 and +0 alike
+      std::memcpy(&bits, &x, sizeof bits);
+      h = (h ^ bits) * 1099511628211ull;
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+
+PositionKey key_of(const Point& p) { return {{p.x() + 0.0, p.y() + 0.0, p.z() + 0.0}}; }
+
+std::uint64_t edge_key(int u, int v) { return static_cast<std::uint64_t>(u) << 32 | static_cast<std::uint32_t>(v); }
+
+// Sign of orientation(a, b, c, d), or 0 when it is within rounding of zero: the rounded
+// intersection points are within a few units in the last place of the exact ones, so only a
+// determinant this far from zero is surely the exact points' sign too.
+int certain_orientation(const Point& a, const Point& b, const Point& c, const Point& d) {
+  const auto u = b - a, v = c - a, w = d - a;
+  const double det = CGAL::to_double(CGAL::determinant(u, v, w));
+  const double scale = std::sqrt(u.squared_length() * v.squared_length() * w.squared_length());
+  if (!(std::abs(det) > 1e-9 * scale)) return 0;
+  return CGAL::orientation(a, b, c, d) == CGAL::POSITIVE ? 1 : -1;
+}
+
+// Where r lies against the solid whose surface about the edge pq is its two faces (p, q, s1) and
+// (q, p, s2), outward: 1 inside, 0 outside, -1 not certain. Behind both planes is inside and in
+// front of both outside, whatever the edge; between them, a convex edge (s2 behind the first face)
+// leaves r outside and a reflex one inside.
+int wedge_side(const Point& p, const Point& q, const Point& s1, const Point& s2, const Point& r) {
+  const int o1 = certain_orientation(p, q, s1, r);
+  const int o2 = certain_orientation(q, p, s2, r);
+  if (o1 == 0 || o2 == 0) return -1;
+  if (o1 == o2) return o1 < 0 ? 1 : 0;
+  const int convex = certain_orientation(p, q, s1, s2);
+  if (convex == 0) return -1;
+  return convex < 0 ? 0 : 1;
+}
+
+class UnionFind {
+ public:
+  explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
+  int find(int x) {
+    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
+    return x;
+  }
+  void unite(int a, int b) {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+  }
+
+ private:
+  std::vector<int> parent_;
+};
+
+// One operand put together again: its far faces (operand indices) and its corefined near surface.
+struct Side {
+  const Mesh* operand = nullptr;
+  const std::vector<char>* near = nullptr;
+  NearSurface* surface = nullptr;
+  int vertex_offset = 0;  // merged id of the operand's vertex 0
+  int face_offset = 0;    // union-find node of its face 0; near faces follow its far ones
+  std::vector<int> merged;  // merged id of each near-surface vertex
+  // Third vertex (merged id) of the face holding each directed intersection edge (merged ids).
+  std::unordered_map<std::uint64_t, int> third;
+
+  [[nodiscard]] int near_node(FaceIndex f) const {
+    return face_offset + static_cast<int>(operand->faces.size()) + static_cast<int>(f.idx());
+  }
+};
+
+}  // namespace
+
+std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
+  std::vector<char> near_a, near_b;
+  mark_near(face_boxes(a), face_boxes(b), near_a, near_b);
+  NearSurface surface_a, surface_b;
+  if (!build_near_surface(a, near_a, surface_a) || !build_near_surface(b, near_b, surface_b)) return std::nullopt;
+  try {
+    PMP::corefine(surface_a.mesh, surface_b.mesh, PMP::parameters::edge_is_constrained_map(surface_a.constrained),
+                  PMP::parameters::edge_is_constrained_map(surface_b.constrained));
+  } catch (const std::exception&) {
+    return std::nullopt;  // the whole Boolean reports it
+  }
+
+  // Merged vertex ids: a's vertices, then b's, then the new intersection points. Points on the
+  // intersection are one vertex for both operands (corefinement gives both the same rounding).
+  const int na = a.num_vertices(), nb = b.num_vertices();
+  std::vector<Point> position;
+  position.reserve(static_cast<std::size_t>(na + nb));
+  for (const Vec3& p : a.vertices) position.emplace_back(p.x(), p.y(), p.z());
+  for (const Vec3& p : b.vertices) position.emplace_back(p.x(), p.y(), p.z());
+  std::vector<char> on_curve(position.size(), 0);  // incident to an intersection edge
+  std::unordered_map<PositionKey, int, PositionHash> at_position;
+  auto curve_vertex = [&](const Point& p, int fallback) {
+    const auto [it, inserted] = at_position.emplace(key_of(p), fallback);
+    if (inserted && fallback < 0) {
+      it->second = static_cast<int>(position.size());
+      position.push_back(p);
+      on_curve.push_back(1);
+    }
+    return it->second;
+  };
+
+  Side side_a{&a, &near_a, &surface_a, 0, 0, {}, {}};
+  Side side_b{&b, &near_b, &surface_b, na, static_cast<int>(a.faces.size() + surface_a.mesh.number_of_faces() +
+                                                              surface_a.mesh.number_of_removed_faces()), {}, {}};
+  for (Side* side : {&side_a, &side_b}) {
+    SurfaceMesh& sm = side->surface->mesh;
+    std::vector<char> vertex_on_curve(sm.number_of_vertices() + sm.number_of_removed_vertices(), 0);
+    for (EdgeIndex e : sm.edges())
+      if (side->surface->constrained[e]) {
+        vertex_on_curve[sm.source(sm.halfedge(e)).idx()] = 1;
+        vertex_on_curve[sm.target(sm.halfedge(e)).idx()] = 1;
+      }
+    side->merged.assign(vertex_on_curve.size(), -1);
+    for (VertexIndex v : sm.vertices()) {
+      const int original = side->surface->original[v];
+      int id;
+      if (vertex_on_curve[v.idx()]) {
+        // a's curve points define the merged ids; b's must find theirs among them
+        id = curve_vertex(sm.point(v), side == &side_a && original >= 0 ? original : -1);
+        on_curve[id] = 1;
+      } else {
+        if (original < 0) return std::nullopt;  // a new point off every intersection edge: not expected
+        id = side->vertex_offset + original;
+      }
+      side->merged[v.idx()] = id;
+    }
+  }
+  // A curve point of b's that a lacks gets an id of its own: the edge maps below then disagree.
+
+  for (Side* side : {&side_a, &side_b}) {
+    SurfaceMesh& sm = side->surface->mesh;
+    for (EdgeIndex e : sm.edges()) {
+      if (!side->surface->constrained[e]) continue;
+      for (HalfedgeIndex h : {sm.halfedge(e), sm.opposite(sm.halfedge(e))}) {
+        if (sm.is_border(h)) return std::nullopt;  // an intersection on the near surface's border
+        side->third[edge_key(side->merged[sm.source(h).idx()], side->merged[sm.target(h).idx()])] =
+            side->merged[sm.target(sm.next(h)).idx()];
+      }
+    }
+  }
+  if (side_a.third.size() != side_b.third.size()) return std::nullopt;
+
+  // Patches: faces connected across edges that are not intersection edges. Far faces touch no
+  // intersection point, so faces sharing a vertex off the curves are in one patch; near faces are
+  // also joined across their own edges (two curve points can span an edge that is not a curve's).
+  const int nodes = side_b.face_offset + static_cast<int>(b.faces.size() + surface_b.mesh.number_of_faces() +
+                                                          surface_b.mesh.number_of_removed_faces());
+  UnionFind patches(static_cast<std::size_t>(nodes));
+  std::vector<int> vertex_node(position.size(), -1);
+  auto join_at_vertex = [&](int vertex, int node) {
+    if (on_curve[vertex]) return;
+    if (vertex_node[vertex] < 0) vertex_node[vertex] = node;
+    else patches.unite(vertex_node[vertex], node);
+  };
+  for (Side* side : {&side_a, &side_b}) {
+    const Mesh& operand = *side->operand;
+    for (std::size_t f = 0; f < operand.faces.size(); ++f) {
+      if ((*side->near)[f]) continue;
+      for (int k = 0; k < 3; ++k) join_at_vertex(side->vertex_offset + operand.faces[f][k], side->face_offset + static_cast<int>(f));
+    }
+    SurfaceMesh& sm = side->surface->mesh;
+    for (FaceIndex f : sm.faces()) {
+      const int node = side->near_node(f);
+      for (HalfedgeIndex h : CGAL::halfedges_around_face(sm.halfedge(f), sm)) {
+        join_at_vertex(side->merged[sm.target(h).idx()], node);
+        const HalfedgeIndex o = sm.opposite(h);
+        if (!sm.is_border(o) && !side->surface->constrained[sm.edge(h)]) patches.unite(node, side->near_node(sm.face(o)));
+      }
+    }
+  }
+
+  // Votes: at each intersection edge, where the third vertex of each face holding it lies against
+  // the other operand's wedge there. 1 inside, 2 outside; both is a contradiction.
+  std::vector<std::uint8_t> vote(static_cast<std::size_t>(nodes), 0);
+  for (Side* side : {&side_a, &side_b}) {
+    const Side& other = side == &side_a ? side_b : side_a;
+    SurfaceMesh& sm = side->surface->mesh;
+    for (EdgeIndex e : sm.edges()) {
+      if (!side->surface->constrained[e]) continue;
+      for (HalfedgeIndex h : {sm.halfedge(e), sm.opposite(sm.halfedge(e))}) {
+        const int u = side->merged[sm.source(h).idx()], v = side->merged[sm.target(h).idx()];
+        const int r = side->merged[sm.target(sm.next(h)).idx()];
+        const auto s1 = other.third.find(edge_key(u, v)), s2 = other.third.find(edge_key(v, u));
+        if (s1 == other.third.end() || s2 == other.third.end()) return std::nullopt;
+        const int where = wedge_side(position[u], position[v], position[s1->second], position[s2->second], position[r]);
+        if (where >= 0) vote[patches.find(side->near_node(sm.face(h)))] |= where == 1 ? 1 : 2;
+      }
+    }
+  }
+
+  // Keep a patch outside the other operand (union) or inside it (intersection). A patch without a
+  // certain vote (no intersection edge: a shell apart, or an operand the other does not cut) asks
+  // a point-in-solid test at a face's centroid, far faces first (they are off the other surface).
+  std::vector<std::int8_t> keep(static_cast<std::size_t>(nodes), -1);
+  for (int n = 0; n < nodes; ++n) {
+    const int root = patches.find(n);
+    if (root != n) continue;
+    if (vote[n] == 3) return std::nullopt;
+    if (vote[n] != 0) keep[n] = (vote[n] == 2) == unite ? 1 : 0;
+  }
+  std::unique_ptr<SurfaceMesh> whole[2];
+  std::unique_ptr<CGAL::Side_of_triangle_mesh<SurfaceMesh, cgal::Kernel>> inside[2];
+  auto decide_by_point = [&](int root, int which_other, const Point& probe) {
+    if (!inside[which_other]) {
+      whole[which_other] = std::make_unique<SurfaceMesh>();
+      if (!cgal::to_surface_mesh(which_other == 0 ? a : b, *whole[which_other])) return false;
+      inside[which_other] = std::make_unique<CGAL::Side_of_triangle_mesh<SurfaceMesh, cgal::Kernel>>(*whole[which_other]);
+    }
+    const CGAL::Bounded_side s = (*inside[which_other])(probe);
+    if (s == CGAL::ON_BOUNDARY) return false;
+    keep[root] = (s == CGAL::ON_UNBOUNDED_SIDE) == unite ? 1 : 0;
+    return true;
+  };
+  auto centroid = [](const Point& p, const Point& q, const Point& r) {
+    return Point((p.x() + q.x() + r.x()) / 3.0, (p.y() + q.y() + r.y()) / 3.0, (p.z() + q.z() + r.z()) / 3.0);
+  };
+  for (Side* side : {&side_a, &side_b}) {
+    const int other = side == &side_a ? 1 : 0;
+    const Mesh& operand = *side->operand;
+    for (std::size_t f = 0; f < operand.faces.size(); ++f) {
+      if ((*side->near)[f]) continue;
+      const int root = patches.find(side->face_offset + static_cast<int>(f));
+      if (keep[root] >= 0) continue;
+      const Face& t = operand.faces[f];
+      if (!decide_by_point(root, other, centroid(position[side->vertex_offset + t[0]], position[side->vertex_offset + t[1]],
+                                                 position[side->vertex_offset + t[2]])))
+        return std::nullopt;
+    }
+    SurfaceMesh& sm = side->surface->mesh;
+    for (FaceIndex f : sm.faces()) {
+      const int root = patches.find(side->near_node(f));
+      if (keep[root] >= 0) continue;
+      const HalfedgeIndex h = sm.halfedge(f);
+      if (!decide_by_point(root, other, centroid(sm.point(sm.source(h)), sm.point(sm.target(h)), sm.point(sm.target(sm.next(h))))))
+        return std::nullopt;
+    }
+  }
+
+  // The kept faces, on merged ids.
+  Mesh out;
+  std::vector<Face> kept;
+  kept.reserve(a.faces.size() + b.faces.size());
+  for (Side* side : {&side_a, &side_b}) {
+    const Mesh& operand = *side->operand;
+    for (std::size_t f = 0; f < operand.faces.size(); ++f)
+      if (!(*side->near)[f] && keep[patches.find(side->face_offset + static_cast<int>(f))] == 1) {
+        const Face& t = operand.faces[f];
+        kept.push_back({side->vertex_offset + t[0], side->vertex_offset + t[1], side->vertex_offset + t[2]});
+      }
+    SurfaceMesh& sm = side->surface->mesh;
+    for (FaceIndex f : sm.faces()) {
+      if (keep[patches.find(side->near_node(f))] != 1) continue;
+      const HalfedgeIndex h = sm.halfedge(f);
+      kept.push_back({side->merged[sm.source(h).idx()], side->merged[sm.target(h).idx()],
+                      side->merged[sm.target(sm.next(h)).idx()]});
+    }
+  }
+
+  // Manifold where the patches meet: at every intersection edge as many kept faces hold u->v as
+  // v->u, at most one each; around every curve point the kept faces make one fan.
+  {
+    std::unordered_map<std::uint64_t, int> directed;  // kept faces per directed edge on the curves
+    struct Corner {
+      int vertex, next, previous;
+    };
+    std::vector<Corner> corners;
+    for (const Face& t : kept)
+      for (int k = 0; k < 3; ++k) {
+        const int u = t[k], v = t[(k + 1) % 3];
+        if (on_curve[u] && on_curve[v] && side_a.third.count(edge_key(u, v))) ++directed[edge_key(u, v)];
+        if (on_curve[u]) corners.push_back({u, v, t[(k + 2) % 3]});
+      }
+    for (const auto& [key, count] : directed) {
+      const int u = static_cast<int>(key >> 32), v = static_cast<int>(key & 0xffffffffu);
+      const auto back = directed.find(edge_key(v, u));
+      if (count != 1 || back == directed.end() || back->second != 1) return std::nullopt;
+    }
+    std::sort(corners.begin(), corners.end(), [](const Corner& x, const Corner& y) {
+      return x.vertex != y.vertex ? x.vertex < y.vertex : x.next < y.next;
+    });
+    for (std::size_t i = 0; i < corners.size();) {
+      std::size_t j = i;
+      while (j < corners.size() && corners[j].vertex == corners[i].vertex) ++j;
+      // Walk the fan from its first corner: the face after one holds the edge back from its
+      // `previous` vertex, which is that face's `next`. One cycle through all of them or none.
+      const std::size_t count = j - i;
+      std::size_t at = i, steps = 0;
+      do {
+        const int want = corners[at].previous;
+        const auto it = std::lower_bound(corners.begin() + static_cast<long>(i), corners.begin() + static_cast<long>(j), want,
+                                         [](const Corner& c, int next) { return c.next < next; });
+        if (it == corners.begin() + static_cast<long>(j) || it->next != want) return std::nullopt;
+        if (it + 1 != corners.begin() + static_cast<long>(j) && (it + 1)->next == want) return std::nullopt;
+        at = static_cast<std::size_t>(it - corners.begin());
+        ++steps;
+      } while (at != i && steps <= count);
+      if (steps != count) return std::nullopt;
+      i = j;
+    }
+  }
+
+  // Compact the vertices (merged id order).
+  std::vector<int> index(position.size(), -1);
+  for (const Face& t : kept)
+    for (int v : t) index[v] = 0;
+  int next = 0;
+  for (std::size_t v = 0; v < index.size(); ++v)
+    if (index[v] == 0) {
+      index[v] = next++;
+      out.vertices.emplace_back(position[v].x(), position[v].y(), position[v].z());
+    }
+  for (Face& t : kept)
+    for (int& v : t) v = index[v];
+  out.faces = std::move(kept);
+  return out;
+}
+
+}  // namespace rotomill::fabrication_internal

@@ -20,14 +20,16 @@
 // fabrication stage alone --runs times on those charts, each run next to the visibility_120
 // baseline: "<model> <faces> fabrication_only <median>", "fabrication_only_runs <all, sorted>",
 // "fabrication_only_cpu <median CPU seconds of the process, all threads>" and
-// "fabrication_only_vs_visibility_120 <ratio of the medians>". Faster to repeat than --pipeline.
+// "fabrication_only_vs_visibility_120 <ratio of the medians>", and the same fabrication with the
+// whole-operand Booleans (--whole-booleans), interleaved: "fabrication_only_whole_booleans" and
+// "fabrication_only_vs_whole_booleans". Faster to repeat than --pipeline.
 //
 // --paper-sizes plans the paper's models at the paper's parameters (kitten 70/72/88, david 54/62/86,
 // 3holes 80 unfiltered), and prints "plan:toolpaths_vs_fabrication <ratio of the medians>".
 // --scaling plans each model (default: kitten) again at 25K, 50K, 100K and 200K faces (the same
 // surface: midpoint subdivision, then the planning's own simplification down to the count), once
 // on the whole mesh (--max-working-faces 0) and once with the default working budget, and with
-// smaller charts and less smoothing, which give kitten 10 and 12 steps against 7; without
+// smaller charts and less smoothing, which give kitten 10 and 11 steps against 7; without
 // programs (their cost follows the stock, not the faces). One line per plan and stage, "scaling
 // <model> <faces> <working faces> <steps> <budget> <stage> <median seconds>", then the same as a
 // table (docs/scaling.md keeps one).
@@ -91,7 +93,9 @@ void time_fabrication(const std::filesystem::path& path, int runs, const std::ve
   StockOptions stock = defaults.stock;  // as the pipeline does: the restored part may stray by its distance
   stock.margin = std::max(0.0, stock.margin - charts.restored_distance.hausdorff);
   const VisibilityScene scene(charts.working);
-  std::vector<double> fabrication, cpu, baseline;
+  std::vector<double> fabrication, cpu, baseline, whole;
+  FabricationOptions whole_booleans = defaults.fabrication;
+  whole_booleans.local_booleans = false;
   for (int run = 0; run < runs; ++run) {
     baseline.push_back(seconds_of([&] { (void)scene.visible_faces(directions); }));
     cpu.push_back(bench::cpu_seconds_of([&] {
@@ -99,6 +103,10 @@ void time_fabrication(const std::filesystem::path& path, int runs, const std::ve
         (void)plan_fabrication(charts.restored, charts.face_label, charts.charts, defaults.segmentation.side_directions,
                                stock, defaults.fabrication, nullptr, nullptr);
       }));
+    }));
+    whole.push_back(seconds_of([&] {
+      (void)plan_fabrication(charts.restored, charts.face_label, charts.charts, defaults.segmentation.side_directions, stock,
+                             whole_booleans, nullptr, nullptr);
     }));
   }
   const int faces = charts.model.num_faces();
@@ -108,6 +116,8 @@ void time_fabrication(const std::filesystem::path& path, int runs, const std::ve
   for (double t : fabrication) std::printf(" %.3f", t);
   std::printf("\n%s %d fabrication_only_cpu %.4f\n", name.c_str(), faces, median(cpu));
   std::printf("%s %d fabrication_only_vs_visibility_120 %.2f\n", name.c_str(), faces, median(fabrication) / median(baseline));
+  std::printf("%s %d fabrication_only_whole_booleans %.4f\n", name.c_str(), faces, median(whole));
+  std::printf("%s %d fabrication_only_vs_whole_booleans %.3f\n", name.c_str(), faces, median(fabrication) / median(whole));
 }
 
 // The paper's parameters for its models (../shared/models/README.md), defaults for the others.
@@ -174,7 +184,7 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
   std::vector<Case> cases;
   for (const int budget : {0, defaults.prefilter.max_faces})
     for (const int faces : {25000, 50000, 100000, 200000}) cases.push_back({faces, budget, defaults.charts.min_chart_area, defaults.prefilter.smooth_iterations});
-  // more steps: smaller charts kept, and less smoothing (kitten at the paper's sizes: 10 and 12
+  // more steps: smaller charts kept, and less smoothing (kitten at the paper's sizes: 10 and 11
   // steps against the default's 7)
   for (const auto& [area, iterations] : std::vector<std::pair<double, int>>{{0.0002, defaults.prefilter.smooth_iterations}, {0.0, 50}})
     cases.push_back({model.num_faces(), defaults.prefilter.max_faces, area, iterations});

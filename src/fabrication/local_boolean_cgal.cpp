@@ -95,15 +95,23 @@ void mark_near(const std::vector<Box>& boxes_a, const std::vector<Box>& boxes_b,
     if (common.lo[k] > common.hi[k]) return;  // the operands' boxes are apart: nothing meets
   }
   std::vector<int> candidates_a, candidates_b;
-  double extent = 0.0;
   for (std::size_t f = 0; f < boxes_a.size(); ++f)
     if (boxes_meet(boxes_a[f], common)) candidates_a.push_back(static_cast<int>(f));
   for (std::size_t f = 0; f < boxes_b.size(); ++f)
     if (boxes_meet(boxes_b[f], common)) candidates_b.push_back(static_cast<int>(f));
   if (candidates_a.empty() || candidates_b.empty()) return;
-  for (int f : candidates_b)
-    for (int k = 0; k < 3; ++k) extent += boxes_b[f].hi[k] - boxes_b[f].lo[k];
-  double cell = std::max(2.0 * extent / (3.0 * static_cast<double>(candidates_b.size())), 1e-9);
+  // Cells from the median face (the removal solids' few large flat triangles would make a mean
+  // too coarse for the many small faces): large faces just fill more cells.
+  std::vector<double> extents;
+  extents.reserve(candidates_b.size());
+  for (int f : candidates_b) {
+    double e = 0.0;
+    for (int k = 0; k < 3; ++k) e = std::max(e, boxes_b[f].hi[k] - boxes_b[f].lo[k]);
+    extents.push_back(e);
+  }
+  std::nth_element(extents.begin(), extents.begin() + static_cast<long>(extents.size() / 2), extents.end());
+  const double extent = extents[extents.size() / 2];
+  double cell = std::max(2.0 * extent, 1e-9);
   const double most_cells = 4.0 * static_cast<double>(candidates_a.size() + candidates_b.size()) + 64.0;
   std::array<int, 3> dims{};
   for (;;) {

@@ -29,7 +29,8 @@
 // --scaling plans each model (default: kitten) again at 25K, 50K, 100K and 200K faces (the same
 // surface: midpoint subdivision, then the planning's own simplification down to the count), once
 // on the whole mesh (--max-working-faces 0) and once with the default working budget, and with
-// smaller charts and less smoothing, which give kitten 10 and 11 steps against 7; without
+// smaller charts, less smoothing and a lower compactness, which give kitten 10, 11 and 15 steps
+// against 7 at the paper's sizes; without
 // programs (their cost follows the stock, not the faces). One line per plan and stage, "scaling
 // <model> <faces> <working faces> <steps> <budget> <stage> <median seconds>", then the same as a
 // table (docs/scaling.md keeps one).
@@ -179,15 +180,24 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
     int budget;  // --max-working-faces
     double min_chart_area;
     int smooth_iterations;
+    double compactness;  // graph-cut boundary cost (--compactness)
   };
   const PlanOptions defaults = paper_sizes ? paper_options(name) : PlanOptions{};
   std::vector<Case> cases;
   for (const int budget : {0, defaults.prefilter.max_faces})
-    for (const int faces : {25000, 50000, 100000, 200000}) cases.push_back({faces, budget, defaults.charts.min_chart_area, defaults.prefilter.smooth_iterations});
-  // more steps: smaller charts kept, and less smoothing (kitten at the paper's sizes: 10 and 11
-  // steps against the default's 7)
-  for (const auto& [area, iterations] : std::vector<std::pair<double, int>>{{0.0002, defaults.prefilter.smooth_iterations}, {0.0, 50}})
-    cases.push_back({model.num_faces(), defaults.prefilter.max_faces, area, iterations});
+    for (const int faces : {25000, 50000, 100000, 200000})
+      cases.push_back({faces, budget, defaults.charts.min_chart_area, defaults.prefilter.smooth_iterations, defaults.segmentation.compactness});
+  // more steps: smaller charts kept, less smoothing, shorter boundaries worth less (kitten at the
+  // paper's sizes: 10, 11 and 15 steps against the default's 7)
+  struct MoreSteps {
+    double area;
+    int iterations;
+    double compactness;
+  };
+  for (const MoreSteps& m : std::vector<MoreSteps>{{0.0002, defaults.prefilter.smooth_iterations, defaults.segmentation.compactness},
+                                                    {0.0, 50, defaults.segmentation.compactness},
+                                                    {0.0, 10, 1.0}})
+    cases.push_back({model.num_faces(), defaults.prefilter.max_faces, m.area, m.iterations, m.compactness});
   const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("rotomill-scaling-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   struct Result {
@@ -208,6 +218,7 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
     options.prefilter.max_faces = c.budget;
     options.charts.min_chart_area = c.min_chart_area;
     options.prefilter.smooth_iterations = c.smooth_iterations;
+    options.segmentation.compactness = c.compactness;
     Result r;
     r.c = c;
     std::vector<std::pair<std::string, std::vector<double>>> stages;

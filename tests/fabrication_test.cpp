@@ -581,6 +581,16 @@ TEST(LocalBoolean, GivesTheWholeCorefinementsMeshOnCrossingShapes) {
                              "sphere cap");
 }
 
+TEST(LocalBoolean, SplitsAVertexWhereNearFacesMeetInTwoFans) {
+  // Two small cubes through the top of a slab, in diagonally adjacent squares of its 1 mm grid:
+  // the slab's near faces are those two squares' triangles, which share only the corner between
+  // them.
+  const Mesh slab = test::make_subdivided_box(Vec3(0, 0, 0), Vec3(4, 4, 1), 4);
+  const Mesh cubes = concatenated(test::make_box(Vec3(0.3, 0.3, 0.8), Vec3(0.7, 0.7, 1.2)),
+                                  test::make_box(Vec3(1.3, 1.3, 0.8), Vec3(1.7, 1.7, 1.2)));
+  expect_local_matches_whole(slab, cubes, "slab and two cubes");
+}
+
 TEST(LocalBoolean, DecidesShellsThatDoNotCrossByAPointTest) {
   const Mesh box = test::make_subdivided_box(Vec3(-5, -5, -5), Vec3(5, 5, 5), 4);
   const Mesh inner = test::make_sphere(Vec3(0.5, 0, 0), 2.0, 24, 12);

@@ -117,6 +117,7 @@ nlohmann::ordered_json fabrication_json(const FabricationPlan& plan, const Fabri
           {"clearance_mm", options.clearance},
           {"clearance_step_mm", options.clearance_step},
           {"boolean_arithmetic", plan.exact_chain ? "exact" : "rounded"},
+          {"local_booleans", options.local_booleans},
           {"float_rounding", {{"collapsed_edges", plan.float_rounding.collapsed},
                               {"flipped_caps", plan.float_rounding.flipped},
                               {"defective_faces", plan.float_rounding.defective_faces}}},

@@ -311,6 +311,71 @@ struct Side {
   }
 };
 
+// Whether the kept faces are manifold where patches meet: at every intersection edge (keys of
+// `curve_edges`, both directions) as many kept faces hold u->v as v->u, at most one each; around
+// every curve point the kept faces make one fan. Elsewhere each edge's two faces are in one patch,
+// kept or dropped together.
+bool manifold_where_patches_meet(const std::vector<Face>& kept, const std::vector<char>& on_curve,
+                                 const std::unordered_map<std::uint64_t, int>& curve_edges) {
+  std::unordered_map<std::uint64_t, int> directed;  // kept faces per directed intersection edge
+  struct Corner {
+    int vertex, next, previous;
+  };
+  std::vector<Corner> corners;
+  for (const Face& t : kept)
+    for (int k = 0; k < 3; ++k) {
+      const int u = t[k], v = t[(k + 1) % 3];
+      if (on_curve[u] && on_curve[v] && curve_edges.count(edge_key(u, v))) ++directed[edge_key(u, v)];
+      if (on_curve[u]) corners.push_back({u, v, t[(k + 2) % 3]});
+    }
+  for (const auto& [key, count] : directed) {
+    const int u = static_cast<int>(key >> 32), v = static_cast<int>(key & 0xffffffffu);
+    const auto back = directed.find(edge_key(v, u));
+    if (count != 1 || back == directed.end() || back->second != 1) return false;
+  }
+  std::sort(corners.begin(), corners.end(), [](const Corner& x, const Corner& y) {
+    return x.vertex != y.vertex ? x.vertex < y.vertex : x.next < y.next;
+  });
+  for (std::size_t i = 0; i < corners.size();) {
+    std::size_t j = i;
+    while (j < corners.size() && corners[j].vertex == corners[i].vertex) ++j;
+    // Walk the fan from its first corner: the face after one holds the edge back from its
+    // `previous` vertex, which is that face's `next`. One cycle through all of them or none.
+    const auto first = corners.begin() + static_cast<long>(i), last = corners.begin() + static_cast<long>(j);
+    const std::size_t count = j - i;
+    std::size_t at = i, steps = 0;
+    do {
+      const int want = corners[at].previous;
+      const auto it = std::lower_bound(first, last, want, [](const Corner& c, int next) { return c.next < next; });
+      if (it == last || it->next != want) return false;
+      if (it + 1 != last && (it + 1)->next == want) return false;
+      at = static_cast<std::size_t>(it - corners.begin());
+      ++steps;
+    } while (at != i && steps <= count);
+    if (steps != count) return false;
+    i = j;
+  }
+  return true;
+}
+
+// The kept faces with their vertices only, numbered in merged-id order.
+Mesh compacted(std::vector<Face> kept, const std::vector<Point>& position) {
+  Mesh out;
+  std::vector<int> index(position.size(), -1);
+  for (const Face& t : kept)
+    for (int v : t) index[v] = 0;
+  int next = 0;
+  for (std::size_t v = 0; v < index.size(); ++v)
+    if (index[v] == 0) {
+      index[v] = next++;
+      out.vertices.emplace_back(position[v].x(), position[v].y(), position[v].z());
+    }
+  for (Face& t : kept)
+    for (int& v : t) v = index[v];
+  out.faces = std::move(kept);
+  return out;
+}
+
 }  // namespace
 
 std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
@@ -482,7 +547,6 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
   }
 
   // The kept faces, on merged ids.
-  Mesh out;
   std::vector<Face> kept;
   kept.reserve(a.faces.size() + b.faces.size());
   for (Side* side : {&side_a, &side_b}) {
@@ -501,63 +565,8 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
     }
   }
 
-  // Manifold where the patches meet: at every intersection edge as many kept faces hold u->v as
-  // v->u, at most one each; around every curve point the kept faces make one fan.
-  {
-    std::unordered_map<std::uint64_t, int> directed;  // kept faces per directed edge on the curves
-    struct Corner {
-      int vertex, next, previous;
-    };
-    std::vector<Corner> corners;
-    for (const Face& t : kept)
-      for (int k = 0; k < 3; ++k) {
-        const int u = t[k], v = t[(k + 1) % 3];
-        if (on_curve[u] && on_curve[v] && side_a.third.count(edge_key(u, v))) ++directed[edge_key(u, v)];
-        if (on_curve[u]) corners.push_back({u, v, t[(k + 2) % 3]});
-      }
-    for (const auto& [key, count] : directed) {
-      const int u = static_cast<int>(key >> 32), v = static_cast<int>(key & 0xffffffffu);
-      const auto back = directed.find(edge_key(v, u));
-      if (count != 1 || back == directed.end() || back->second != 1) return std::nullopt;
-    }
-    std::sort(corners.begin(), corners.end(), [](const Corner& x, const Corner& y) {
-      return x.vertex != y.vertex ? x.vertex < y.vertex : x.next < y.next;
-    });
-    for (std::size_t i = 0; i < corners.size();) {
-      std::size_t j = i;
-      while (j < corners.size() && corners[j].vertex == corners[i].vertex) ++j;
-      // Walk the fan from its first corner: the face after one holds the edge back from its
-      // `previous` vertex, which is that face's `next`. One cycle through all of them or none.
-      const std::size_t count = j - i;
-      std::size_t at = i, steps = 0;
-      do {
-        const int want = corners[at].previous;
-        const auto it = std::lower_bound(corners.begin() + static_cast<long>(i), corners.begin() + static_cast<long>(j), want,
-                                         [](const Corner& c, int next) { return c.next < next; });
-        if (it == corners.begin() + static_cast<long>(j) || it->next != want) return std::nullopt;
-        if (it + 1 != corners.begin() + static_cast<long>(j) && (it + 1)->next == want) return std::nullopt;
-        at = static_cast<std::size_t>(it - corners.begin());
-        ++steps;
-      } while (at != i && steps <= count);
-      if (steps != count) return std::nullopt;
-      i = j;
-    }
-  }
-
-  // Compact the vertices (merged id order).
-  std::vector<int> index(position.size(), -1);
-  for (const Face& t : kept)
-    for (int v : t) index[v] = 0;
-  int next = 0;
-  for (std::size_t v = 0; v < index.size(); ++v)
-    if (index[v] == 0) {
-      index[v] = next++;
-      out.vertices.emplace_back(position[v].x(), position[v].y(), position[v].z());
-    }
-  for (Face& t : kept)
-    for (int& v : t) v = index[v];
-  out.faces = std::move(kept);
-  return out;
+  if (!manifold_where_patches_meet(kept, on_curve, side_a.third)) return std::nullopt;
+  return compacted(std::move(kept), position);
 }
 
 }  // namespace rotomill::fabrication_internal

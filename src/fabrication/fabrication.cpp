@@ -513,9 +513,26 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   lap(nullptr);  // the chain timed itself, split at its last intersection
   std::vector<Mesh>& results = chain.results;
 
+  // One solid per step: each target keeps the shell around the part (a cavity the union with the
+  // part closes is filled: no tool could open it). The results are independent: side by side,
+  // with their volumes, and then each in the frames of its two files (this step's target, the
+  // next step's stock).
+  std::vector<ShellCleanup> closed_shells(results.size());
+  std::vector<double> result_volumes(results.size());
+  tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t i) {
+    closed_shells[i] = keep_main_shell(results[i]);
+    result_volumes[i] = signed_volume(results[i]);
+  });
+  std::vector<Mesh> step_stocks(results.size()), step_targets(results.size());
+  tbb::parallel_for(std::size_t{0}, 2 * results.size(), [&](std::size_t k) {
+    const std::size_t i = k / 2;
+    const Mat4& to_step = groups[sequence[i]].to_step;
+    if (k % 2 == 0) step_targets[i] = transformed(results[i], to_step);
+    else step_stocks[i] = transformed(i == 0 ? stock.mesh : results[i - 1], to_step);
+  });
+
   std::vector<char> milled(part.num_faces(), 0);
-  Mesh previous = stock.mesh;
-  double previous_volume = signed_volume(previous);
+  double previous_volume = signed_volume(stock.mesh);
   double carried_loose = 0.0;
   int carried_pieces = 0;
   int index = 0;
@@ -542,9 +559,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
       (face_label[f] == g.label ? step.own_area : step.wrong_direction_area) += areas[f];
     }
     plan.wrong_direction_area += step.wrong_direction_area;
-    // One solid per step: the target keeps the shell around the part (a cavity the union with
-    // the part closes is filled: no tool could open it).
-    const ShellCleanup closed = keep_main_shell(results[i]);
+    const ShellCleanup& closed = closed_shells[i];
     step.chips = chain.cut_free[i].loose + closed.loose;
     step.chips_volume = chain.cut_free[i].loose_volume + closed.loose_volume;
     if (chain.exact) {
@@ -555,16 +570,15 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
       carried_pieces = closed.loose;
     }
     step.voids_filled = closed.void_volume + chain.cut_free[i].void_volume;
-    const double result_volume = signed_volume(results[i]);
+    const double result_volume = result_volumes[i];
     step.clearance = options.clearance + g.domain.clearance_extra;
     if (g.kind == StepKind::side) {  // side frames keep machine x
       step.clearing_x_min = g.domain.clear_x_min;
       step.clearing_x_max = g.domain.clear_x_max;
     }
     step.volume_removed = previous_volume - result_volume;
-    step.stock = transformed(previous, g.to_step);
-    step.target = transformed(results[i], g.to_step);
-    previous = std::move(results[i]);
+    step.stock = std::move(step_stocks[i]);
+    step.target = std::move(step_targets[i]);
     previous_volume = result_volume;
     plan.steps.push_back(std::move(step));
     ++index;
@@ -592,7 +606,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     }
   }
   lap("float rounding");
-  plan.final_part = std::move(previous);
+  if (!results.empty()) plan.final_part = std::move(results.back());
   plan.model_volume = signed_volume(part);
   plan.final_volume = previous_volume;
   plan.waste_volume = plan.final_volume - plan.model_volume;

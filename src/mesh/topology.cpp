@@ -16,22 +16,35 @@ struct HalfEdge {
   bool forward;  // true when the face traverses lo -> hi
 };
 
-// All half-edges sorted by undirected key, so that the faces of one edge are contiguous.
+// All half-edges sorted by undirected key (lo, hi), then face, so that the faces of one edge are
+// contiguous. A counting sort by lo (in face order), then each vertex's few half-edges by hi:
+// linear in the faces, where one comparison sort of all of them cost most of a connected-
+// components pass on a 100K-face solid.
 std::vector<HalfEdge> sorted_half_edges(const Mesh& mesh) {
-  std::vector<HalfEdge> edges;
-  edges.reserve(mesh.faces.size() * 3);
+  int vertex_count = 0;
+  for (const Face& t : mesh.faces) vertex_count = std::max({vertex_count, t[0] + 1, t[1] + 1, t[2] + 1});
+  std::vector<int> start(static_cast<std::size_t>(vertex_count) + 1, 0);
+  for (const Face& t : mesh.faces)
+    for (int i = 0; i < 3; ++i) ++start[std::min(t[i], t[(i + 1) % 3]) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<HalfEdge> edges(mesh.faces.size() * 3);
+  std::vector<int> fill(start.begin(), start.end() - 1);
   for (int f = 0; f < mesh.num_faces(); ++f) {
     const Face& t = mesh.faces[f];
     for (int i = 0; i < 3; ++i) {
       const int a = t[i], b = t[(i + 1) % 3];
-      edges.push_back({std::min(a, b), std::max(a, b), f, i, a < b});
+      edges[fill[std::min(a, b)]++] = {std::min(a, b), std::max(a, b), f, i, a < b};
     }
   }
-  std::sort(edges.begin(), edges.end(), [](const HalfEdge& x, const HalfEdge& y) {
-    if (x.lo != y.lo) return x.lo < y.lo;
-    if (x.hi != y.hi) return x.hi < y.hi;
-    return x.face < y.face;
-  });
+  // Within a vertex's run the faces come in ascending order: an insertion sort by hi (stable; the
+  // runs are a few half-edges long) keeps them so.
+  for (int v = 0; v < vertex_count; ++v)
+    for (int k = start[v] + 1; k < start[v + 1]; ++k) {
+      const HalfEdge e = edges[k];
+      int j = k;
+      for (; j > start[v] && edges[j - 1].hi > e.hi; --j) edges[j] = edges[j - 1];
+      edges[j] = e;
+    }
   return edges;
 }
 

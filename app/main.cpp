@@ -46,7 +46,7 @@ void add_fabrication_options(CLI::App& plan, PlanOptions& o) {
                 "Run the stock chain's Booleans on exact rational coordinates throughout (slower; by default points are rounded after each Boolean, with exact coordinates as fallback)");
   bool whole_booleans = false;
   plan.add_flag("--whole-booleans", whole_booleans,
-                "Corefine the whole operands in every rounded Boolean instead of only the faces that can meet the other operand (the same result, slower)")
+                "Corefine the whole operands in every rounded Boolean instead of only the faces that can meet the other operand (the same solids, slower)")
       ->each([&f](const std::string&) { f.local_booleans = false; });
   const std::map<std::string, FirstEnd> ends{{"top", FirstEnd::top}, {"bottom", FirstEnd::bottom}, {"larger", FirstEnd::larger}};
   plan.add_option("--first-end", f.first_end, "End milled first: top (+X), bottom (-X) or larger (the larger end region)")

@@ -46,7 +46,7 @@ struct FabricationOptions {
   double clearance_step = 0.1;       // mm >= 0: each step in the milling order keeps this much more clearance than the one before; above 2 * clearance_tolerance their clearance surfaces never cross
   double pad = 2.0;                  // mm > 0: the removal solids reach this far beyond the stock on every side
   bool exact_booleans = false;       // true: the stock chain on exact rational coordinates throughout (about 1.5x slower); false: exact predicates with points rounded to doubles after each Boolean, falling back to exact coordinates if rounding ever breaks a solid (--exact-booleans)
-  bool local_booleans = true;        // true: each rounded Boolean corefines only the faces whose boxes meet the other operand's (the same result, 2-5x fewer faces); false: the whole operands (--whole-booleans)
+  bool local_booleans = true;        // true: each rounded Boolean corefines only the faces whose boxes meet the other operand's (the same solids; kitten: a median 20% of the faces); false: the whole operands (--whole-booleans)
   int stock_segments = 256;          // >= 16: facets around the stock cylinder (256 on a 60 mm stock: 0.002 mm chord error)
   FirstEnd first_end = FirstEnd::larger;  // --first-end top|bottom; larger = the end region of larger area first
 };

@@ -2,6 +2,7 @@
 // every cut). Method: docs/boundary_smoothing.md.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "boundary_detail.h"
+#include "mesh/union_find.h"
 
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
@@ -87,18 +88,12 @@ ChartTopology chart_topology(const Mesh& mesh, const EdgeTable& edges, const std
   for (int f = 0; f < nf; ++f) ++topo.faces[chart[f]];
 
   // Components: union-find over edges whose two faces share a chart.
-  std::vector<int> parent(nf);
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
+  UnionFind sets(static_cast<std::size_t>(nf));
   std::vector<long long> boundary_edges(num_charts, 0);
   for (int e = 0; e < edges.num_edges(); ++e) {
     const int f = edges.sides[e][0], g = edges.sides[e][1];
     if (chart[f] == chart[g]) {
-      const int rf = find(f), rg = find(g);
-      if (rf != rg) parent[std::max(rf, rg)] = std::min(rf, rg);
+      sets.unite(f, g);
     } else {
       ++topo.degree[edges.ends[e][0]];
       ++topo.degree[edges.ends[e][1]];
@@ -109,7 +104,7 @@ ChartTopology chart_topology(const Mesh& mesh, const EdgeTable& edges, const std
   topo.face_component.assign(nf, -1);
   std::vector<int> root_id(nf, -1);
   for (int f = 0; f < nf; ++f) {
-    const int r = find(f);
+    const int r = sets.find(f);
     if (root_id[r] < 0) {
       root_id[r] = static_cast<int>(topo.component_chart.size());
       topo.component_chart.push_back(chart[f]);

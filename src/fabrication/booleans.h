@@ -51,7 +51,8 @@ class ExactSolid {
 // is_valid_after_rounding when it matters; `mended` (optional) receives the points where it was
 // mended, sorted. Error naming `what` for a failed Boolean.
 // `local`: corefine only the faces that can meet the other operand (local_boolean), the whole
-// operands when it cannot decide; the result is the same mesh either way.
+// operands when it cannot decide; the same solid either way (local_boolean says where its faces
+// may differ).
 [[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what,
                                         std::vector<Vec3>* mended = nullptr, bool local = true);
 [[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended = nullptr,
@@ -60,7 +61,8 @@ class ExactSolid {
 // a ∪ b (`unite`) or a ∩ b of closed, self-intersection-free meshes, by corefining only the faces
 // whose boxes meet a face box of the other operand and classifying the rest by patches
 // (local_boolean_cgal.cpp): the faces of the whole corefinement's result, in another order and
-// before the float mending that rounded_* add. Nothing when it cannot be sure (coplanar overlaps,
+// before the float mending that rounded_* add, except that a cut face with four cocircular points
+// may be split along its other diagonal (the same surface). Nothing when it cannot be sure (coplanar overlaps,
 // probes within rounding of a plane, a result that would not be manifold, a corefinement error):
 // the whole Boolean then decides, and reports.
 [[nodiscard]] std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite);

@@ -9,13 +9,15 @@
 // operands are put together again around them. The faces are then labelled by patches (connected
 // across edges that are not intersection edges) and each patch is classified by local orientation
 // tests at its intersection edges, as the wedge of the other operand's two faces there says; a
-// patch with no intersection edge asks a point-in-solid test. The faces are exactly those of the
-// whole corefinement (the same nodes, rounded the same way, and each cut face triangulated
-// alone), so the result is the same mesh. Where a decision is not certain (an orientation within
+// patch with no intersection edge asks a point-in-solid test. The faces are those of the whole
+// corefinement (the same nodes, rounded the same way, and each cut face triangulated alone); only
+// where a cut face holds four cocircular points may its Delaunay tie fall the other way (the
+// insertion order differs), which leaves the surface as it is. Where a decision is not certain (an orientation within
 // rounding of zero at every probe of a patch, coplanar overlaps, a result that would not be
 // manifold), the caller runs the whole Boolean.
 #include "fabrication/booleans.h"
 #include "mesh/cgal_surface_mesh.h"
+#include "mesh/union_find.h"
 
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Side_of_triangle_mesh.h>
@@ -41,59 +43,46 @@ using EdgeIndex = SurfaceMesh::Edge_index;
 using HalfedgeIndex = SurfaceMesh::Halfedge_index;
 using FaceIndex = SurfaceMesh::Face_index;
 
-struct Box {
-  std::array<double, 3> lo, hi;
-};
-
-Box face_box(const Mesh& mesh, const Face& f) {
-  Box b{};
-  for (int k = 0; k < 3; ++k) {
-    const double p = mesh.vertices[f[0]][k], q = mesh.vertices[f[1]][k], r = mesh.vertices[f[2]][k];
-    b.lo[k] = std::min({p, q, r});
-    b.hi[k] = std::max({p, q, r});
-  }
-  return b;
+BoundingBox face_box(const Mesh& mesh, const Face& f) {
+  const Vec3& p = mesh.vertices[f[0]];
+  const Vec3& q = mesh.vertices[f[1]];
+  const Vec3& r = mesh.vertices[f[2]];
+  return {p.cwiseMin(q).cwiseMin(r), p.cwiseMax(q).cwiseMax(r)};
 }
 
 // Closed boxes: faces that only touch still count as meeting.
-bool boxes_meet(const Box& a, const Box& b) {
+bool boxes_meet(const BoundingBox& a, const BoundingBox& b) {
   for (int k = 0; k < 3; ++k)
-    if (a.hi[k] < b.lo[k] || b.hi[k] < a.lo[k]) return false;
+    if (a.max[k] < b.min[k] || b.max[k] < a.min[k]) return false;
   return true;
 }
 
-std::vector<Box> face_boxes(const Mesh& mesh) {
-  std::vector<Box> boxes(mesh.faces.size());
+std::vector<BoundingBox> face_boxes(const Mesh& mesh) {
+  std::vector<BoundingBox> boxes(mesh.faces.size());
   for (std::size_t f = 0; f < boxes.size(); ++f) boxes[f] = face_box(mesh, mesh.faces[f]);
   return boxes;
 }
 
-Box enclosing(const std::vector<Box>& boxes) {
-  Box all{};
-  all.lo.fill(std::numeric_limits<double>::infinity());
-  all.hi.fill(-std::numeric_limits<double>::infinity());
-  for (const Box& b : boxes)
-    for (int k = 0; k < 3; ++k) {
-      all.lo[k] = std::min(all.lo[k], b.lo[k]);
-      all.hi[k] = std::max(all.hi[k], b.hi[k]);
-    }
+BoundingBox enclosing(const std::vector<BoundingBox>& boxes) {
+  BoundingBox all{Vec3::Constant(std::numeric_limits<double>::infinity()), Vec3::Constant(-std::numeric_limits<double>::infinity())};
+  for (const BoundingBox& b : boxes) {
+    all.min = all.min.cwiseMin(b.min);
+    all.max = all.max.cwiseMax(b.max);
+  }
   return all;
 }
 
 // Marks (1) the faces of each operand whose box meets a box of the other's: the boxes of B's faces
-// go into a uniform grid over the common box (cells about twice a face's box across), and each face
-// of A looks in the cells its box covers.
-void mark_near(const std::vector<Box>& boxes_a, const std::vector<Box>& boxes_b, std::vector<char>& near_a,
+// go into a uniform grid over the common box (cells twice B's median face box across), and each
+// face of A looks in the cells its box covers.
+void mark_near(const std::vector<BoundingBox>& boxes_a, const std::vector<BoundingBox>& boxes_b, std::vector<char>& near_a,
                std::vector<char>& near_b) {
   near_a.assign(boxes_a.size(), 0);
   near_b.assign(boxes_b.size(), 0);
-  const Box ea = enclosing(boxes_a), eb = enclosing(boxes_b);
-  Box common{};
-  for (int k = 0; k < 3; ++k) {
-    common.lo[k] = std::max(ea.lo[k], eb.lo[k]);
-    common.hi[k] = std::min(ea.hi[k], eb.hi[k]);
-    if (common.lo[k] > common.hi[k]) return;  // the operands' boxes are apart: nothing meets
-  }
+  const BoundingBox ea = enclosing(boxes_a), eb = enclosing(boxes_b);
+  const BoundingBox common{ea.min.cwiseMax(eb.min), ea.max.cwiseMin(eb.max)};
+  for (int k = 0; k < 3; ++k)
+    if (common.min[k] > common.max[k]) return;  // the operands' boxes are apart: nothing meets
   std::vector<int> candidates_a, candidates_b;
   for (std::size_t f = 0; f < boxes_a.size(); ++f)
     if (boxes_meet(boxes_a[f], common)) candidates_a.push_back(static_cast<int>(f));
@@ -105,9 +94,7 @@ void mark_near(const std::vector<Box>& boxes_a, const std::vector<Box>& boxes_b,
   std::vector<double> extents;
   extents.reserve(candidates_b.size());
   for (int f : candidates_b) {
-    double e = 0.0;
-    for (int k = 0; k < 3; ++k) e = std::max(e, boxes_b[f].hi[k] - boxes_b[f].lo[k]);
-    extents.push_back(e);
+    extents.push_back(boxes_b[f].extent().maxCoeff());
   }
   std::nth_element(extents.begin(), extents.begin() + static_cast<long>(extents.size() / 2), extents.end());
   const double extent = extents[extents.size() / 2];
@@ -117,19 +104,19 @@ void mark_near(const std::vector<Box>& boxes_a, const std::vector<Box>& boxes_b,
   for (;;) {
     double cells = 1.0;
     for (int k = 0; k < 3; ++k) {
-      dims[k] = std::max(1, static_cast<int>(std::ceil((common.hi[k] - common.lo[k]) / cell)));
+      dims[k] = std::max(1, static_cast<int>(std::ceil((common.max[k] - common.min[k]) / cell)));
       cells *= dims[k];
     }
     if (cells <= most_cells) break;
     cell *= 1.25;
   }
-  auto cell_range = [&](const Box& b, int k) {
+  auto cell_range = [&](const BoundingBox& b, int k) {
     auto at = [&](double x) {
-      return std::clamp(static_cast<int>(std::floor((x - common.lo[k]) / cell)), 0, dims[k] - 1);
+      return std::clamp(static_cast<int>(std::floor((x - common.min[k]) / cell)), 0, dims[k] - 1);
     };
-    return std::pair<int, int>{at(b.lo[k]), at(b.hi[k])};
+    return std::pair<int, int>{at(b.min[k]), at(b.max[k])};
   };
-  auto for_cells = [&](const Box& b, auto&& visit) {
+  auto for_cells = [&](const BoundingBox& b, auto&& visit) {
     const auto [x0, x1] = cell_range(b, 0);
     const auto [y0, y1] = cell_range(b, 1);
     const auto [z0, z1] = cell_range(b, 2);
@@ -145,7 +132,7 @@ void mark_near(const std::vector<Box>& boxes_a, const std::vector<Box>& boxes_b,
   std::vector<int> fill(start.begin(), start.end() - 1);
   for (int f : candidates_b) for_cells(boxes_b[f], [&](std::size_t c) { members[fill[c]++] = f; });
   for (int f : candidates_a) {
-    const Box& box = boxes_a[f];
+    const BoundingBox& box = boxes_a[f];
     for_cells(box, [&](std::size_t c) {
       for (int i = start[c]; i < start[c + 1]; ++i) {
         const int g = members[i];
@@ -188,17 +175,8 @@ bool build_near_surface(const Mesh& operand, const std::vector<char>& near, Near
   std::sort(edges.begin(), edges.end(), [](const HalfEdge& a, const HalfEdge& b) {
     return a.key != b.key ? a.key < b.key : a.corner < b.corner;
   });
-  std::vector<int> parent(3 * faces.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  auto unite = [&](int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  };
+  const std::size_t corners = 3 * faces.size();
+  UnionFind fans(corners);
   auto next_corner = [](int c) { return c - c % 3 + (c % 3 + 1) % 3; };
   for (std::size_t i = 0; i < edges.size();) {
     std::size_t j = i;
@@ -207,16 +185,16 @@ bool build_near_surface(const Mesh& operand, const std::vector<char>& near, Near
     if (j - i == 2) {
       // f's edge u->v against g's v->u: f's corner at u meets g's corner after the edge, and so on.
       const int cf = edges[i].corner, cg = edges[i + 1].corner;
-      unite(cf, next_corner(cg));
-      unite(next_corner(cf), cg);
+      fans.unite(cf, next_corner(cg));
+      fans.unite(next_corner(cf), cg);
     }
     i = j;
   }
   out.original = out.mesh.add_property_map<VertexIndex, int>("v:original", -1).first;
   out.constrained = out.mesh.add_property_map<EdgeIndex, bool>("e:constrained", false).first;
-  std::vector<VertexIndex> fan_vertex(parent.size());
-  for (std::size_t c = 0; c < parent.size(); ++c) {
-    const int root = find(static_cast<int>(c));
+  std::vector<VertexIndex> fan_vertex(corners);
+  for (std::size_t c = 0; c < corners; ++c) {
+    const int root = fans.find(static_cast<int>(c));
     if (root == static_cast<int>(c)) {
       const int v = operand.faces[faces[c / 3]][c % 3];
       const Vec3& p = operand.vertices[v];
@@ -278,25 +256,8 @@ int wedge_side(const Point& p, const Point& q, const Point& s1, const Point& s2,
   return convex < 0 ? 0 : 1;
 }
 
-class UnionFind {
- public:
-  explicit UnionFind(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0); }
-  int find(int x) {
-    while (parent_[x] != x) x = parent_[x] = parent_[parent_[x]];
-    return x;
-  }
-  void unite(int a, int b) {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
-  }
-
- private:
-  std::vector<int> parent_;
-};
-
 // One operand put together again: its far faces (operand indices) and its corefined near surface.
-struct Side {
+struct OperandParts {
   const Mesh* operand = nullptr;
   const std::vector<char>* near = nullptr;
   NearSurface* surface = nullptr;
@@ -409,51 +370,51 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
     return it->second;
   };
 
-  Side side_a{&a, &near_a, &surface_a, 0, 0, {}, {}};
-  Side side_b{&b, &near_b, &surface_b, na, static_cast<int>(a.faces.size() + surface_a.mesh.number_of_faces() +
+  OperandParts parts_a{&a, &near_a, &surface_a, 0, 0, {}, {}};
+  OperandParts parts_b{&b, &near_b, &surface_b, na, static_cast<int>(a.faces.size() + surface_a.mesh.number_of_faces() +
                                                               surface_a.mesh.number_of_removed_faces()), {}, {}};
-  for (Side* side : {&side_a, &side_b}) {
-    SurfaceMesh& sm = side->surface->mesh;
+  for (OperandParts* parts : {&parts_a, &parts_b}) {
+    SurfaceMesh& sm = parts->surface->mesh;
     std::vector<char> vertex_on_curve(sm.number_of_vertices() + sm.number_of_removed_vertices(), 0);
     for (EdgeIndex e : sm.edges())
-      if (side->surface->constrained[e]) {
+      if (parts->surface->constrained[e]) {
         vertex_on_curve[sm.source(sm.halfedge(e)).idx()] = 1;
         vertex_on_curve[sm.target(sm.halfedge(e)).idx()] = 1;
       }
-    side->merged.assign(vertex_on_curve.size(), -1);
+    parts->merged.assign(vertex_on_curve.size(), -1);
     for (VertexIndex v : sm.vertices()) {
-      const int original = side->surface->original[v];
+      const int original = parts->surface->original[v];
       int id;
       if (vertex_on_curve[v.idx()]) {
         // a's curve points define the merged ids; b's must find theirs among them
-        id = curve_vertex(sm.point(v), side == &side_a && original >= 0 ? original : -1);
+        id = curve_vertex(sm.point(v), parts == &parts_a && original >= 0 ? original : -1);
         on_curve[id] = 1;
       } else {
         if (original < 0) return std::nullopt;  // a new point off every intersection edge: not expected
-        id = side->vertex_offset + original;
+        id = parts->vertex_offset + original;
       }
-      side->merged[v.idx()] = id;
+      parts->merged[v.idx()] = id;
     }
   }
   // A curve point of b's that a lacks gets an id of its own: the edge maps below then disagree.
 
-  for (Side* side : {&side_a, &side_b}) {
-    SurfaceMesh& sm = side->surface->mesh;
+  for (OperandParts* parts : {&parts_a, &parts_b}) {
+    SurfaceMesh& sm = parts->surface->mesh;
     for (EdgeIndex e : sm.edges()) {
-      if (!side->surface->constrained[e]) continue;
+      if (!parts->surface->constrained[e]) continue;
       for (HalfedgeIndex h : {sm.halfedge(e), sm.opposite(sm.halfedge(e))}) {
         if (sm.is_border(h)) return std::nullopt;  // an intersection on the near surface's border
-        side->third[edge_key(side->merged[sm.source(h).idx()], side->merged[sm.target(h).idx()])] =
-            side->merged[sm.target(sm.next(h)).idx()];
+        parts->third[edge_key(parts->merged[sm.source(h).idx()], parts->merged[sm.target(h).idx()])] =
+            parts->merged[sm.target(sm.next(h)).idx()];
       }
     }
   }
-  if (side_a.third.size() != side_b.third.size()) return std::nullopt;
+  if (parts_a.third.size() != parts_b.third.size()) return std::nullopt;
 
   // Patches: faces connected across edges that are not intersection edges. Far faces touch no
   // intersection point, so faces sharing a vertex off the curves are in one patch; near faces are
   // also joined across their own edges (two curve points can span an edge that is not a curve's).
-  const int nodes = side_b.face_offset + static_cast<int>(b.faces.size() + surface_b.mesh.number_of_faces() +
+  const int nodes = parts_b.face_offset + static_cast<int>(b.faces.size() + surface_b.mesh.number_of_faces() +
                                                           surface_b.mesh.number_of_removed_faces());
   UnionFind patches(static_cast<std::size_t>(nodes));
   std::vector<int> vertex_node(position.size(), -1);
@@ -462,19 +423,19 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
     if (vertex_node[vertex] < 0) vertex_node[vertex] = node;
     else patches.unite(vertex_node[vertex], node);
   };
-  for (Side* side : {&side_a, &side_b}) {
-    const Mesh& operand = *side->operand;
+  for (OperandParts* parts : {&parts_a, &parts_b}) {
+    const Mesh& operand = *parts->operand;
     for (std::size_t f = 0; f < operand.faces.size(); ++f) {
-      if ((*side->near)[f]) continue;
-      for (int k = 0; k < 3; ++k) join_at_vertex(side->vertex_offset + operand.faces[f][k], side->face_offset + static_cast<int>(f));
+      if ((*parts->near)[f]) continue;
+      for (int k = 0; k < 3; ++k) join_at_vertex(parts->vertex_offset + operand.faces[f][k], parts->face_offset + static_cast<int>(f));
     }
-    SurfaceMesh& sm = side->surface->mesh;
+    SurfaceMesh& sm = parts->surface->mesh;
     for (FaceIndex f : sm.faces()) {
-      const int node = side->near_node(f);
+      const int node = parts->near_node(f);
       for (HalfedgeIndex h : CGAL::halfedges_around_face(sm.halfedge(f), sm)) {
-        join_at_vertex(side->merged[sm.target(h).idx()], node);
+        join_at_vertex(parts->merged[sm.target(h).idx()], node);
         const HalfedgeIndex o = sm.opposite(h);
-        if (!sm.is_border(o) && !side->surface->constrained[sm.edge(h)]) patches.unite(node, side->near_node(sm.face(o)));
+        if (!sm.is_border(o) && !parts->surface->constrained[sm.edge(h)]) patches.unite(node, parts->near_node(sm.face(o)));
       }
     }
   }
@@ -482,18 +443,18 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
   // Votes: at each intersection edge, where the third vertex of each face holding it lies against
   // the other operand's wedge there. 1 inside, 2 outside; both is a contradiction.
   std::vector<std::uint8_t> vote(static_cast<std::size_t>(nodes), 0);
-  for (Side* side : {&side_a, &side_b}) {
-    const Side& other = side == &side_a ? side_b : side_a;
-    SurfaceMesh& sm = side->surface->mesh;
+  for (OperandParts* parts : {&parts_a, &parts_b}) {
+    const OperandParts& other = parts == &parts_a ? parts_b : parts_a;
+    SurfaceMesh& sm = parts->surface->mesh;
     for (EdgeIndex e : sm.edges()) {
-      if (!side->surface->constrained[e]) continue;
+      if (!parts->surface->constrained[e]) continue;
       for (HalfedgeIndex h : {sm.halfedge(e), sm.opposite(sm.halfedge(e))}) {
-        const int u = side->merged[sm.source(h).idx()], v = side->merged[sm.target(h).idx()];
-        const int r = side->merged[sm.target(sm.next(h)).idx()];
+        const int u = parts->merged[sm.source(h).idx()], v = parts->merged[sm.target(h).idx()];
+        const int r = parts->merged[sm.target(sm.next(h)).idx()];
         const auto s1 = other.third.find(edge_key(u, v)), s2 = other.third.find(edge_key(v, u));
         if (s1 == other.third.end() || s2 == other.third.end()) return std::nullopt;
         const int where = wedge_side(position[u], position[v], position[s1->second], position[s2->second], position[r]);
-        if (where >= 0) vote[patches.find(side->near_node(sm.face(h)))] |= where == 1 ? 1 : 2;
+        if (where >= 0) vote[patches.find(parts->near_node(sm.face(h)))] |= where == 1 ? 1 : 2;
       }
     }
   }
@@ -524,21 +485,21 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
   auto centroid = [](const Point& p, const Point& q, const Point& r) {
     return Point((p.x() + q.x() + r.x()) / 3.0, (p.y() + q.y() + r.y()) / 3.0, (p.z() + q.z() + r.z()) / 3.0);
   };
-  for (Side* side : {&side_a, &side_b}) {
-    const int other = side == &side_a ? 1 : 0;
-    const Mesh& operand = *side->operand;
+  for (OperandParts* parts : {&parts_a, &parts_b}) {
+    const int other = parts == &parts_a ? 1 : 0;
+    const Mesh& operand = *parts->operand;
     for (std::size_t f = 0; f < operand.faces.size(); ++f) {
-      if ((*side->near)[f]) continue;
-      const int root = patches.find(side->face_offset + static_cast<int>(f));
+      if ((*parts->near)[f]) continue;
+      const int root = patches.find(parts->face_offset + static_cast<int>(f));
       if (keep[root] >= 0) continue;
       const Face& t = operand.faces[f];
-      if (!decide_by_point(root, other, centroid(position[side->vertex_offset + t[0]], position[side->vertex_offset + t[1]],
-                                                 position[side->vertex_offset + t[2]])))
+      if (!decide_by_point(root, other, centroid(position[parts->vertex_offset + t[0]], position[parts->vertex_offset + t[1]],
+                                                 position[parts->vertex_offset + t[2]])))
         return std::nullopt;
     }
-    SurfaceMesh& sm = side->surface->mesh;
+    SurfaceMesh& sm = parts->surface->mesh;
     for (FaceIndex f : sm.faces()) {
-      const int root = patches.find(side->near_node(f));
+      const int root = patches.find(parts->near_node(f));
       if (keep[root] >= 0) continue;
       const HalfedgeIndex h = sm.halfedge(f);
       if (!decide_by_point(root, other, centroid(sm.point(sm.source(h)), sm.point(sm.target(h)), sm.point(sm.target(sm.next(h))))))
@@ -549,23 +510,23 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
   // The kept faces, on merged ids.
   std::vector<Face> kept;
   kept.reserve(a.faces.size() + b.faces.size());
-  for (Side* side : {&side_a, &side_b}) {
-    const Mesh& operand = *side->operand;
+  for (OperandParts* parts : {&parts_a, &parts_b}) {
+    const Mesh& operand = *parts->operand;
     for (std::size_t f = 0; f < operand.faces.size(); ++f)
-      if (!(*side->near)[f] && keep[patches.find(side->face_offset + static_cast<int>(f))] == 1) {
+      if (!(*parts->near)[f] && keep[patches.find(parts->face_offset + static_cast<int>(f))] == 1) {
         const Face& t = operand.faces[f];
-        kept.push_back({side->vertex_offset + t[0], side->vertex_offset + t[1], side->vertex_offset + t[2]});
+        kept.push_back({parts->vertex_offset + t[0], parts->vertex_offset + t[1], parts->vertex_offset + t[2]});
       }
-    SurfaceMesh& sm = side->surface->mesh;
+    SurfaceMesh& sm = parts->surface->mesh;
     for (FaceIndex f : sm.faces()) {
-      if (keep[patches.find(side->near_node(f))] != 1) continue;
+      if (keep[patches.find(parts->near_node(f))] != 1) continue;
       const HalfedgeIndex h = sm.halfedge(f);
-      kept.push_back({side->merged[sm.source(h).idx()], side->merged[sm.target(h).idx()],
-                      side->merged[sm.target(sm.next(h)).idx()]});
+      kept.push_back({parts->merged[sm.source(h).idx()], parts->merged[sm.target(h).idx()],
+                      parts->merged[sm.target(sm.next(h)).idx()]});
     }
   }
 
-  if (!manifold_where_patches_meet(kept, on_curve, side_a.third)) return std::nullopt;
+  if (!manifold_where_patches_meet(kept, on_curve, parts_a.third)) return std::nullopt;
   return compacted(std::move(kept), position);
 }
 

@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "rotomill/mesh.h"
+#include "mesh/union_find.h"
 
 #include <algorithm>
 #include <numeric>
@@ -92,24 +93,16 @@ std::vector<std::vector<int>> vertex_neighbors(const Mesh& mesh) {
 
 Components connected_components(const Mesh& mesh) {
   // Union-find over faces sharing any edge (non-manifold edges still connect).
-  std::vector<int> parent(mesh.faces.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
+  UnionFind sets(mesh.faces.size());
   const std::vector<HalfEdge> edges = sorted_half_edges(mesh);
   for_each_edge(edges, [&](std::size_t begin, std::size_t end) {
-    for (std::size_t k = begin + 1; k < end; ++k) {
-      const int a = find(edges[begin].face), b = find(edges[k].face);
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
+    for (std::size_t k = begin + 1; k < end; ++k) sets.unite(edges[begin].face, edges[k].face);
   });
   Components result;
   result.face_component.assign(mesh.faces.size(), -1);
   std::vector<int> root_id(mesh.faces.size(), -1);
   for (int f = 0; f < mesh.num_faces(); ++f) {
-    const int r = find(f);
+    const int r = sets.find(f);
     if (root_id[r] < 0) root_id[r] = result.count++;
     result.face_component[f] = root_id[r];
   }

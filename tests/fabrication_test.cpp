@@ -322,6 +322,58 @@ TEST(RemovalHeights, CoverBetweenGridPointsRaisesThePointsAroundASteepFace) {
     }
 }
 
+// A protected face whose centroid the grid triangle under it leaves in the removal region (unit
+// cells, H = 0 with bands of +-0.01): grid point (1, 2) hangs on it by 0.1 only and is free, (2, 2)
+// by 0.7 and also holds a face of the step's own (weight 0.1 there, 0.8 on (1, 1)). The free
+// corner goes up to the cap (the face's top + protect_offset), (2, 2) as far as the rest asks, and
+// (1, 1), where the own face hangs most, stays. Both faces end where they must be: the protected
+// one out of reach whatever the solid does within its bands, the own one still reached.
+TEST(RemovalHeights, KeepOffProtectedCentroidsRaisesFreeCornersAndKeepsOwnFaces) {
+  Mesh part;
+  part.vertices = {{1.0, 1.0, 0.05}, {1.6, 1.0, 0.05}, {1.0, 1.3, 0.05},  // own, centroid (1.2, 1.1, 0.05)
+                   {1.4, 1.6, 0.0},  {2.0, 1.6, 0.0},  {1.7, 2.2, 0.6}};  // protected, centroid (1.7, 1.8, 0.2)
+  part.faces = {{0, 1, 2}, {3, 4, 5}};
+  std::vector<Vec3> centroids;
+  for (const Face& t : part.faces) centroids.push_back((part.vertices[t[0]] + part.vertices[t[1]] + part.vertices[t[2]]) / 3.0);
+  FabricationOptions options;
+  RemovalDomain domain;
+  domain.z_top = 10.0;
+  auto flat = [] { return HeightGrid{0.0, 0.0, 1.0, 4, 4, std::vector<double>(16, 0.0), std::vector<double>(16, -0.01), std::vector<double>(16, 0.01)}; };
+  auto at = [](int i, int j) { return static_cast<std::size_t>(i + 4 * j); };
+  auto interpolate = [](const HeightGrid& g, const std::vector<double>& values, const Vec3& c) {
+    HeightGrid copy = g;
+    copy.z = values;
+    return copy.height(c.x(), c.y());
+  };
+
+  HeightGrid heights = flat();
+  ASSERT_GE(centroids[1].z(), heights.height(1.7, 1.8) - options.conflict_tolerance) << "reached before";
+  EXPECT_EQ(keep_off_protected_centroids(heights, part, centroids, {1}, {0}, domain, options), 1);
+  EXPECT_NEAR(heights.z[at(1, 2)], 0.6 + options.protect_offset, 1e-12) << "the free corner, up to the cap";
+  // the rest, 0.26 - 0.1 * 0.65 = 0.195 of the bands' bottom at the centroid, from (2, 2) alone
+  EXPECT_NEAR(heights.z[at(2, 2)], 0.195 / 0.7 + options.surface_tolerance - 0.01, 1e-9);
+  EXPECT_EQ(heights.z[at(1, 1)], 0.0);
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 4; ++i)
+      if (!((i == 1 && j == 2) || (i == 2 && j == 2))) {
+        EXPECT_EQ(heights.z[at(i, j)], 0.0) << i << ", " << j;
+      }
+  // out of reach even where the solid runs along the bottoms of its bands; reached along the tops
+  EXPECT_GE(interpolate(heights, heights.z_low, centroids[1]), centroids[1].z() + options.conflict_tolerance);
+  EXPECT_LE(interpolate(heights, heights.z_high, centroids[0]), centroids[0].z() + options.conflict_tolerance + 1e-12);
+
+  // With the own face lower, (2, 2) has no room for the rest: nothing is raised at all.
+  Mesh lower = part;
+  for (int v = 0; v < 3; ++v) lower.vertices[v].z() = -0.005;
+  std::vector<Vec3> lower_centroids = centroids;
+  lower_centroids[0].z() = -0.005;
+  heights = flat();
+  EXPECT_EQ(keep_off_protected_centroids(heights, lower, lower_centroids, {1}, {0}, domain, options), 0);
+  EXPECT_EQ(heights.z, flat().z);
+  EXPECT_EQ(heights.z_low, flat().z_low);
+  EXPECT_EQ(heights.z_high, flat().z_high);
+}
+
 TEST(ConflictOrder, FollowsEquationEightAndItsTieBreak) {
   // Milling 0 before 1 would take 5 mm2 of chart 1; milling 1 first costs nothing.
   const std::vector<std::vector<double>> m = {{0, 5, 0}, {0, 0, 0}, {0, 0, 0}};

@@ -121,6 +121,20 @@ void cover_between_grid_points(RemovalField& field, const Mesh& part, const std:
 // down into the part under the chart floors, and anything above the stock. Deterministic.
 [[nodiscard]] HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const RemovalDomain& domain,
                                          const FabricationOptions& options);
+// H kept off the centroids of protected faces at chart borders. Faces are often larger than
+// the grid's cells, and a steep protected face next to the step's own floor has a footprint
+// narrower than a cell: H, interpolated between a grid point on the floor and one on the
+// face, passes below the face's centroid, and the step mills a face of the neighbouring chart
+// (the wrong-direction area, paper 3.5.3). For every face of `protect` whose centroid (`centroids`,
+// step frame, per face of the part) H leaves within options.conflict_tolerance of the removal
+// region, the corners of the grid triangle holding it are raised until H there is
+// options.protect_offset above it, at most to the face's highest vertex plus that offset. Corners
+// of triangles holding the centroid of a face of `keep` (faces the step must still reach) never
+// move. Raised points get the band +- options.surface_tolerance. Returns the number of faces
+// kept off. Deterministic (the raises are maxima, independent of the order).
+int keep_off_protected_centroids(HeightGrid& heights, const Mesh& part, const std::vector<Vec3>& centroids,
+                                 const std::vector<int>& protect, const std::vector<int>& keep,
+                                 const RemovalDomain& domain, const FabricationOptions& options);
 // Both at once.
 [[nodiscard]] HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces,
                                          const std::vector<int>& protected_faces, const RemovalDomain& domain,
@@ -185,6 +199,7 @@ struct FabricationStep {
   double voids_filled = 0.0;      // mm3 of cavities closed inside the target, filled (the material stays, as on the machine)
   double own_area = 0.0;          // mm2 of its charts' surface that this step mills
   double wrong_direction_area = 0.0;  // mm2 of other charts' surface this step mills first (paper 3.5.3)
+  int kept_off_faces = 0;         // side steps: faces of other charts at chart borders whose centroids the step's H was raised over (keep_off_protected_centroids)
 };
 
 struct FabricationPlan {

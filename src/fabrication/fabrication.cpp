@@ -75,6 +75,7 @@ struct Group {
   HeightGrid heights;  // the top of `solid` sampled on the grid
   Mesh solid;          // machine frame: what the step keeps, {z <= H} in its own frame
   std::vector<char> reached;  // per part face: lies in this step's removal region and is exposed to it
+  int kept_off = 0;           // faces of other charts whose centroids keep_off_protected_centroids kept out of reach
 };
 
 std::string format_angle(double degrees) {
@@ -407,7 +408,25 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
         if (face_label[f] != g.label && seen_by_own[f] && reached_by_own_walls[f]) reached_elsewhere.push_back(f);
       cover_between_grid_points(g.field, step_part, g.faces, reached_elsewhere);
     }
-    const HeightSolid kept = height_grid_solid(removal_heights(g.field, step_part, g.domain, options), g.domain.z_bottom);
+    HeightGrid heights = removal_heights(g.field, step_part, g.domain, options);
+    if (g.kind == StepKind::side) {
+      // The centroids of the faces of other charts that their own step mills stay out of this
+      // side's reach, where the grid lets them (keep_off_protected_centroids); what the side
+      // reaches otherwise, it keeps reaching. Not the ends: they come last, and what they mill of
+      // other charts no other step would.
+      const Mat3 r = g.to_step.block<3, 3>(0, 0);
+      const FaceBitset& seen = visible[sequence[i]];
+      std::vector<Vec3> centroids(part.num_faces(), Vec3::Zero());
+      std::vector<int> protect, keep;
+      for (int f = 0; f < part.num_faces(); ++f) {
+        if (!seen.test(f)) continue;
+        centroids[f] = r * scene.centroids()[f];
+        const bool guarded = face_label[f] != g.label && seen_by_own[f] && reached_by_own_walls[f];
+        (guarded ? protect : keep).push_back(f);
+      }
+      g.kept_off = keep_off_protected_centroids(heights, step_part, centroids, protect, keep, g.domain, options);
+    }
+    const HeightSolid kept = height_grid_solid(heights, g.domain.z_bottom);
     g.field = {};
     g.heights = kept.surface;
     g.solid = transformed(kept.solid, g.to_step.inverse());
@@ -553,6 +572,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     step.direction = group_direction(g);
     step.machine_to_step = g.to_step;
     step.name = step_name(index, g.kind, step.a_deg);
+    step.kept_off_faces = g.kept_off;
     for (int f = 0; f < part.num_faces(); ++f) {
       if (!g.reached[f] || milled[f]) continue;
       milled[f] = 1;

@@ -87,6 +87,7 @@ nlohmann::ordered_json steps_json(const FabricationPlan& plan) {
                                    {"voids_filled_mm3", s.voids_filled},
                                    {"own_area_mm2", s.own_area},
                                    {"wrong_direction_area_mm2", s.wrong_direction_area},
+                                   {"kept_off_faces", s.kept_off_faces},
                                    {"setup", setup_line(s, plan.first_end)}};
     if (s.kind == StepKind::side) step["clearing_x_mm"] = {s.clearing_x_min, s.clearing_x_max};
     steps.push_back(std::move(step));

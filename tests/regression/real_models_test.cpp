@@ -117,6 +117,8 @@ void check_plan(const std::filesystem::path& path, const std::string& name, doub
   }
   EXPECT_LE(fab.waste_volume, 0.05 * fab.model_volume) << "stock left on the part";
   EXPECT_GE(fab.waste_volume, -1e-6 * fab.model_volume);
+  // Surface milled first from another chart's direction (paper 3.5.3), issue 18's bar: 0.5%.
+  EXPECT_LE(fab.wrong_direction_area, 5e-3 * fab.surface_area);
   ::testing::Test::RecordProperty("wrong_direction_percent", std::to_string(100.0 * fab.wrong_direction_area / fab.surface_area));
   ::testing::Test::RecordProperty("waste_percent", std::to_string(100.0 * fab.waste_volume / fab.model_volume));
   // Outputs are written and readable.

@@ -63,6 +63,20 @@ add_library(OpenVDB::openvdb INTERFACE IMPORTED)
 target_link_libraries(OpenVDB::openvdb INTERFACE ${OPENVDB_LIBRARY} TBB::tbb)
 target_include_directories(OpenVDB::openvdb INTERFACE ${OPENVDB_INCLUDE_DIR})
 
+# tcmalloc's allocator for the programs (rotomill, rotomill_bench): the Booleans make and free
+# many small objects; kitten's fabrication is about 5% faster than with the C library's malloc,
+# with the same output (docs/fabrication.md). Not with the sanitizers, which bring their own.
+option(ROTOMILL_TCMALLOC "Link the programs with tcmalloc_minimal (libgoogle-perftools-dev)" ON)
+set(ROTOMILL_ALLOCATOR "")
+if(ROTOMILL_TCMALLOC AND NOT ROTOMILL_SANITIZE AND NOT ROTOMILL_TSAN)
+  find_library(TCMALLOC_MINIMAL_LIBRARY tcmalloc_minimal)
+  if(TCMALLOC_MINIMAL_LIBRARY)
+    set(ROTOMILL_ALLOCATOR ${TCMALLOC_MINIMAL_LIBRARY})
+  else()
+    message(WARNING "tcmalloc_minimal not found (Debian: libgoogle-perftools-dev): the programs use the C library's malloc")
+  endif()
+endif()
+
 add_subdirectory(src)
 add_subdirectory(app)
 if(ROTOMILL_BUILD_TESTS)

@@ -13,6 +13,7 @@ packages=(
   linuxcnc-uspace  # /usr/bin/rs274, LinuxCNC's standalone G-code interpreter: post_test reads the programs with it
   libjs-three libmeshoptimizer-dev zlib1g-dev  # the report: three.js bundled into report.html, display meshes, PNG
   lib3mf-dev  # 3MF input
+  libgoogle-perftools-dev  # tcmalloc_minimal, the programs' allocator (CMakeLists.txt)
   libopenvdb-dev  # --repair: the outer envelope of self-intersecting or overlapping inputs
   chromium  # report_test opens report.html in headless Chromium
   clang libclang-rt-14-dev  # scripts/sanitize.sh and scripts/fuzz.sh: ASan, UBSan, libFuzzer

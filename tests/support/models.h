@@ -14,7 +14,8 @@ std::filesystem::path shared_models_dir();
 std::vector<std::string> shared_model_names();
 // The bundled demo model data/kitten.obj.
 std::filesystem::path bundled_kitten();
-// A fresh empty temporary directory for one test.
+// A fresh empty temporary directory for one test, removed when the test process ends (unless
+// ROTOMILL_KEEP_TEST_DIRS is set).
 std::filesystem::path fresh_temp_dir(const std::string& name);
 
 }  // namespace rotomill::test

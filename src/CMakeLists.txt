@@ -34,6 +34,7 @@ add_library(rotomill
   charts/boundary_topology.cpp
   details/detail_recovery.cpp
   details/distance_embree.cpp
+  fabrication/keep_off_centroids.cpp
   fabrication/removal_heights.cpp
   fabrication/height_solid.cpp
   fabrication/ordering.cpp

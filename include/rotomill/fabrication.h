@@ -121,20 +121,23 @@ void cover_between_grid_points(RemovalField& field, const Mesh& part, const std:
 // down into the part under the chart floors, and anything above the stock. Deterministic.
 [[nodiscard]] HeightGrid removal_heights(const RemovalField& field, const Mesh& part, const RemovalDomain& domain,
                                          const FabricationOptions& options);
-// H kept off the centroids of protected faces at chart borders. Faces are often larger than
-// the grid's cells, and a steep protected face next to the step's own floor has a footprint
-// narrower than a cell: H, interpolated between a grid point on the floor and one on the
-// face, passes below the face's centroid, and the step mills a face of the neighbouring chart
-// (the wrong-direction area, paper 3.5.3). For every face of `protect` whose centroid (`centroids`,
-// step frame, per face of the part) H leaves within options.conflict_tolerance of the removal
-// region, the corners of the grid triangle holding it are raised until H there is
-// options.protect_offset above it, at most to the face's highest vertex plus that offset. Corners
-// of triangles holding the centroid of a face of `keep` (faces the step must still reach) never
-// move. Raised points get the band +- options.surface_tolerance. Returns the number of faces
-// kept off. Deterministic (the raises are maxima, independent of the order).
-int keep_off_protected_centroids(HeightGrid& heights, const Mesh& part, const std::vector<Vec3>& centroids,
-                                 const std::vector<int>& protect, const std::vector<int>& keep,
-                                 const RemovalDomain& domain, const FabricationOptions& options);
+// H kept off the centroids of protected faces at chart borders (keep_off_centroids.cpp). Faces
+// are often larger than the grid's cells, and a steep protected face next to the step's own floor
+// has a footprint narrower than a cell: H, interpolated between a grid point on the floor and one
+// on the face, passes below the face's centroid, and the step mills a face of the neighbouring
+// chart first (the wrong-direction area, paper 3.5.3). `centroids`: per face of `part`, in the
+// step frame. For every face of `protect` whose centroid the bottoms of the bands leave within
+// options.conflict_tolerance of the removal region, the corners of the grid triangle holding it
+// are raised, one at a time (most headroom first), until the bands' bottoms there lie
+// options.protect_offset above it, each at most to the face's highest vertex plus that offset;
+// a face for which that falls short leaves the grid as it was. Headroom: every face of `keep` that
+// the step may reach (judged by the bands' bottoms) holds the corners of its grid triangle, whose
+// bands' tops at its centroid may rise only while it still counts as reached. Raised points get
+// the band +- options.surface_tolerance. Faces are taken in the order given (the result depends
+// on it, not on threads). Returns the number of faces kept off.
+[[nodiscard]] int keep_off_protected_centroids(HeightGrid& heights, const Mesh& part, const std::vector<Vec3>& centroids,
+                                               const std::vector<int>& protect, const std::vector<int>& keep,
+                                               const RemovalDomain& domain, const FabricationOptions& options);
 // Both at once.
 [[nodiscard]] HeightGrid removal_heights(const Mesh& part, const std::vector<int>& floor_faces,
                                          const std::vector<int>& protected_faces, const RemovalDomain& domain,

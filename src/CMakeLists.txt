@@ -72,6 +72,7 @@ add_library(rotomill_cgal OBJECT
   placement/convex_hull_cgal.cpp
   fabrication/boolean_cgal.cpp
   fabrication/local_boolean_cgal.cpp
+  fabrication/corefine_clusters_cgal.cpp
   fabrication/float_rounding_cgal.cpp
   details/untangle_cgal.cpp
 )

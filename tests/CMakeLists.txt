@@ -54,6 +54,8 @@ rotomill_add_test(real_models_test regression)
 rotomill_add_test(fabrication_test)
 # The stock chain's fallback is private to the stage (src/fabrication/stock_chain.h).
 target_include_directories(fabrication_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
+rotomill_add_test(booleans_test)
+target_include_directories(booleans_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 rotomill_add_test(simulation_test)
 target_link_libraries(simulation_test PRIVATE TBB::tbb)
 add_dependencies(simulation_test rotomill_cli)

@@ -189,9 +189,9 @@ ExactSolid ExactSolid::subtract(ExactSolid a, ExactSolid b, const std::string& w
 namespace {
 
 Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Operation operation, std::vector<Vec3>* mended,
-                     bool local) {
+                     bool local, CorefinementCache* cache = nullptr) {
   if (local && operation != Operation::subtract)
-    if (std::optional<Mesh> result = local_boolean(a, b, operation == Operation::unite))
+    if (std::optional<Mesh> result = local_boolean(a, b, operation == Operation::unite, cache))
       return survive_float_rounding(canonical_order(*std::move(result)), mended);
   cgal::SurfaceMesh sa, sb;
   if (!cgal::to_surface_mesh(a, sa) || !CGAL::is_closed(sa)) throw Error(what + ": the first operand is not a closed manifold surface");
@@ -202,8 +202,9 @@ Mesh rounded_boolean(const Mesh& a, const Mesh& b, const std::string& what, Oper
 
 }  // namespace
 
-Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended, bool local) {
-  return rounded_boolean(a, b, what, Operation::unite, mended, local);
+Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended, bool local,
+                   CorefinementCache* cache) {
+  return rounded_boolean(a, b, what, Operation::unite, mended, local, cache);
 }
 Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended, bool local) {
   return rounded_boolean(a, b, what, Operation::intersect, mended, local);

@@ -44,6 +44,25 @@ class ExactSolid {
   std::unique_ptr<Impl> impl_;
 };
 
+// The corefined clusters of local Booleans whose second operand is one and the same mesh (the
+// stock chain's unions with the part): a cluster met again, the same faces on both sides, is
+// not corefined again (corefine_clusters_cgal.cpp). Safe to share between threads.
+class CorefinementCache {
+ public:
+  CorefinementCache();
+  ~CorefinementCache();
+  CorefinementCache(const CorefinementCache&) = delete;
+  CorefinementCache& operator=(const CorefinementCache&) = delete;
+  [[nodiscard]] long clusters_reused() const;   // clusters taken from the cache
+  [[nodiscard]] long clusters_computed() const;  // clusters corefined
+
+  struct Impl;
+  [[nodiscard]] Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 // Booleans of double meshes with exact predicates whose new points are rounded to doubles once
 // (then edges and caps the floats of an STL would turn over are mended, as in to_mesh). Much
 // cheaper than ExactSolid. The operands must be closed and free of self-intersections; the result
@@ -55,17 +74,20 @@ class ExactSolid {
 // may differ).
 [[nodiscard]] Mesh rounded_intersection(const Mesh& a, const Mesh& b, const std::string& what,
                                         std::vector<Vec3>* mended = nullptr, bool local = true);
+// `cache` (optional, with `local`): the clusters of earlier unions with the same `b`.
 [[nodiscard]] Mesh rounded_union(const Mesh& a, const Mesh& b, const std::string& what, std::vector<Vec3>* mended = nullptr,
-                                 bool local = true);
+                                 bool local = true, CorefinementCache* cache = nullptr);
 
 // a ∪ b (`unite`) or a ∩ b of closed, self-intersection-free meshes, by corefining only the faces
-// whose boxes meet a face box of the other operand and classifying the rest by patches
+// that meet a face of the other operand and classifying the rest by patches
 // (local_boolean_cgal.cpp): the faces of the whole corefinement's result, in another order and
 // before the float mending that rounded_* add, except that a cut face with four cocircular points
 // may be split along its other diagonal (the same surface). Nothing when it cannot be sure (coplanar overlaps,
 // probes within rounding of a plane, a result that would not be manifold, a corefinement error):
 // the whole Boolean then decides, and reports.
-[[nodiscard]] std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite);
+// With `cache`, the faces that meet corefine cluster by cluster, and clusters met before (with
+// the same `b`) come from the cache (corefine_by_clusters).
+[[nodiscard]] std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite, CorefinementCache* cache = nullptr);
 
 // Whether a closed piece meets the part: one of its faces meets the part's surface, or one of
 // its vertices lies inside the part (an AABB tree of the part's faces, built once).

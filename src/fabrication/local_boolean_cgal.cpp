@@ -16,17 +16,20 @@
 // rounding of zero at every probe of a patch, coplanar overlaps, a result that would not be
 // manifold), the caller runs the whole Boolean.
 #include "fabrication/booleans.h"
+#include "fabrication/near_surface.h"
 #include "mesh/cgal_surface_mesh.h"
 #include "mesh/union_find.h"
 
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Side_of_triangle_mesh.h>
+#include <CGAL/intersections.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -72,11 +75,27 @@ BoundingBox enclosing(const std::vector<BoundingBox>& boxes) {
   return all;
 }
 
-// Marks (1) the faces of each operand whose box meets a box of the other's: the boxes of B's faces
-// go into a uniform grid over the common box (cells twice B's median face box across), and each
-// face of A looks in the cells its box covers.
-void mark_near(const std::vector<BoundingBox>& boxes_a, const std::vector<BoundingBox>& boxes_b, std::vector<char>& near_a,
-               std::vector<char>& near_b) {
+using Triangle = cgal::Kernel::Triangle_3;
+
+Triangle triangle(const Mesh& mesh, int f) {
+  const Face& t = mesh.faces[f];
+  auto point = [&](int k) {
+    const Vec3& p = mesh.vertices[t[k]];
+    return Point(p.x(), p.y(), p.z());
+  };
+  return {point(0), point(1), point(2)};
+}
+
+// Marks (1) the faces of each operand that meet a face of the other's. Candidates first: the
+// boxes of B's faces go into a uniform grid over the common box (cells twice B's median face box
+// across), and each face of A looks in the cells its box covers; then the pairs whose boxes meet
+// are tested exactly. In the stock chain only a quarter to a half of the faces whose boxes meet
+// really meet (clearance surfaces pass close by each other and by the part).
+// The pairs that meet, (face of A, face of B), go to `meeting`, sorted: all of them with
+// `all_pairs`, else enough to mark the faces.
+void mark_near(const Mesh& a, const Mesh& b, std::vector<char>& near_a, std::vector<char>& near_b,
+               std::vector<std::pair<int, int>>& meeting, bool all_pairs) {
+  const std::vector<BoundingBox> boxes_a = face_boxes(a), boxes_b = face_boxes(b);
   near_a.assign(boxes_a.size(), 0);
   near_b.assign(boxes_b.size(), 0);
   const BoundingBox ea = enclosing(boxes_a), eb = enclosing(boxes_b);
@@ -131,83 +150,51 @@ void mark_near(const std::vector<BoundingBox>& boxes_a, const std::vector<Boundi
   std::vector<int> members(start.back());
   std::vector<int> fill(start.begin(), start.end() - 1);
   for (int f : candidates_b) for_cells(boxes_b[f], [&](std::size_t c) { members[fill[c]++] = f; });
+  // Pairs whose boxes meet, each once: in the cell that holds the low corner of the boxes' common
+  // box (a pair can share several cells, which both cover).
+  auto cell_of = [&](const Vec3& p) {
+    std::size_t index = 0;
+    for (int k = 2; k >= 0; --k) {
+      const int at = std::clamp(static_cast<int>(std::floor((p[k] - common.min[k]) / cell)), 0, dims[k] - 1);
+      index = index * static_cast<std::size_t>(dims[k]) + static_cast<std::size_t>(at);
+    }
+    return index;
+  };
+  std::vector<std::pair<int, int>> pairs;
   for (int f : candidates_a) {
     const BoundingBox& box = boxes_a[f];
     for_cells(box, [&](std::size_t c) {
       for (int i = start[c]; i < start[c + 1]; ++i) {
         const int g = members[i];
-        if (boxes_meet(box, boxes_b[g])) {
-          near_a[f] = 1;
-          near_b[g] = 1;
-        }
+        if (boxes_meet(box, boxes_b[g]) && cell_of(box.min.cwiseMax(boxes_b[g].min)) == c) pairs.emplace_back(f, g);
       }
     });
   }
+  std::sort(pairs.begin(), pairs.end());
+  // Of those, the faces that really meet (exact predicates; closed triangles, so touching counts).
+  // A face whose box meets others but which meets none stays with the far faces: no intersection
+  // lies on it, so none on the edges it shares with near faces either. Without `all_pairs`, a
+  // pair of faces both known to be near already is not tested.
+  for (const auto& [f, g] : pairs) {
+    if (!all_pairs && near_a[f] && near_b[g]) continue;
+    const Triangle ta = triangle(a, f), tb = triangle(b, g);
+    if (ta.is_degenerate() || tb.is_degenerate() || CGAL::do_intersect(ta, tb)) {
+      near_a[f] = 1;
+      near_b[g] = 1;
+      meeting.emplace_back(f, g);
+    }
+  }
 }
 
-// The near faces of one operand as an open surface mesh. A vertex where near faces meet in more
-// than one fan (touching only there) gets a vertex per fan, as a halfedge mesh needs; such a
-// vertex lies on the border, so on no face of the other operand, and the fans keep its index.
-struct NearSurface {
-  SurfaceMesh mesh;
-  SurfaceMesh::Property_map<VertexIndex, int> original;  // the operand's vertex, -1 for new ones
-  SurfaceMesh::Property_map<EdgeIndex, bool> constrained;  // intersection edges (set by corefine)
-};
-
+// The near faces of one operand as an open surface (near_surface.h).
 bool build_near_surface(const Mesh& operand, const std::vector<char>& near, NearSurface& out) {
-  std::vector<int> faces;
+  std::vector<std::array<int, 3>> triangles;
   for (std::size_t f = 0; f < near.size(); ++f)
-    if (near[f]) faces.push_back(static_cast<int>(f));
-  // Pair the near faces' edges: corners of neighbouring faces at a shared vertex are one fan.
-  struct HalfEdge {
-    std::uint64_t key;  // (min, max) vertex
-    int corner;         // 3 * local face + slot of the edge's first vertex
-  };
-  std::vector<HalfEdge> edges;
-  edges.reserve(3 * faces.size());
-  for (std::size_t i = 0; i < faces.size(); ++i) {
-    const Face& t = operand.faces[faces[i]];
-    for (int k = 0; k < 3; ++k) {
-      const auto u = static_cast<std::uint64_t>(t[k]), v = static_cast<std::uint64_t>(t[(k + 1) % 3]);
-      edges.push_back({std::min(u, v) << 32 | std::max(u, v), static_cast<int>(3 * i + k)});
-    }
-  }
-  std::sort(edges.begin(), edges.end(), [](const HalfEdge& a, const HalfEdge& b) {
-    return a.key != b.key ? a.key < b.key : a.corner < b.corner;
-  });
-  const std::size_t corners = 3 * faces.size();
-  UnionFind fans(corners);
-  auto next_corner = [](int c) { return c - c % 3 + (c % 3 + 1) % 3; };
-  for (std::size_t i = 0; i < edges.size();) {
-    std::size_t j = i;
-    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
-    if (j - i > 2) return false;  // a non-manifold edge: not a solid's surface
-    if (j - i == 2) {
-      // f's edge u->v against g's v->u: f's corner at u meets g's corner after the edge, and so on.
-      const int cf = edges[i].corner, cg = edges[i + 1].corner;
-      fans.unite(cf, next_corner(cg));
-      fans.unite(next_corner(cf), cg);
-    }
-    i = j;
-  }
-  out.original = out.mesh.add_property_map<VertexIndex, int>("v:original", -1).first;
-  out.constrained = out.mesh.add_property_map<EdgeIndex, bool>("e:constrained", false).first;
-  std::vector<VertexIndex> fan_vertex(corners);
-  for (std::size_t c = 0; c < corners; ++c) {
-    const int root = fans.find(static_cast<int>(c));
-    if (root == static_cast<int>(c)) {
-      const int v = operand.faces[faces[c / 3]][c % 3];
-      const Vec3& p = operand.vertices[v];
-      fan_vertex[c] = out.mesh.add_vertex(Point(p.x(), p.y(), p.z()));
-      out.original[fan_vertex[c]] = v;
-    } else {
-      fan_vertex[c] = fan_vertex[root];  // roots are the smallest corner of their fan: seen first
-    }
-  }
-  for (std::size_t i = 0; i < faces.size(); ++i)
-    if (out.mesh.add_face(fan_vertex[3 * i], fan_vertex[3 * i + 1], fan_vertex[3 * i + 2]) == SurfaceMesh::null_face())
-      return false;
-  return true;
+    if (near[f]) triangles.push_back(operand.faces[f]);
+  return build_surface(triangles, [&](int v) {
+    const Vec3& p = operand.vertices[v];
+    return Point(p.x(), p.y(), p.z());
+  }, out);
 }
 
 struct PositionKey {
@@ -339,16 +326,75 @@ Mesh compacted(std::vector<Face> kept, const std::vector<Point>& position) {
 
 }  // namespace
 
-std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite) {
+bool build_surface(const std::vector<std::array<int, 3>>& triangles, const std::function<Point(int)>& point, NearSurface& out,
+                   std::vector<VertexIndex>* corners_out) {
+  // Pair the triangles' edges: corners of neighbouring faces at a shared vertex are one fan.
+  struct HalfEdge {
+    std::uint64_t key;  // (min, max) vertex key
+    int corner;         // 3 * triangle + slot of the edge's first vertex
+  };
+  std::vector<HalfEdge> edges;
+  edges.reserve(3 * triangles.size());
+  for (std::size_t i = 0; i < triangles.size(); ++i) {
+    const std::array<int, 3>& t = triangles[i];
+    for (int k = 0; k < 3; ++k) {
+      const auto u = static_cast<std::uint32_t>(t[k]), v = static_cast<std::uint32_t>(t[(k + 1) % 3]);
+      edges.push_back({static_cast<std::uint64_t>(std::min(u, v)) << 32 | std::max(u, v), static_cast<int>(3 * i + k)});
+    }
+  }
+  std::sort(edges.begin(), edges.end(), [](const HalfEdge& a, const HalfEdge& b) {
+    return a.key != b.key ? a.key < b.key : a.corner < b.corner;
+  });
+  const std::size_t corners = 3 * triangles.size();
+  UnionFind fans(corners);
+  auto next_corner = [](int c) { return c - c % 3 + (c % 3 + 1) % 3; };
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i;
+    while (j < edges.size() && edges[j].key == edges[i].key) ++j;
+    if (j - i > 2) return false;  // a non-manifold edge: not a solid's surface
+    if (j - i == 2) {
+      // f's edge u->v against g's v->u: f's corner at u meets g's corner after the edge, and so on.
+      const int cf = edges[i].corner, cg = edges[i + 1].corner;
+      fans.unite(cf, next_corner(cg));
+      fans.unite(next_corner(cf), cg);
+    }
+    i = j;
+  }
+  out.original = out.mesh.add_property_map<VertexIndex, int>("v:original", -1).first;
+  out.constrained = out.mesh.add_property_map<EdgeIndex, bool>("e:constrained", false).first;
+  std::vector<VertexIndex> fan_vertex(corners);
+  for (std::size_t c = 0; c < corners; ++c) {
+    const int root = fans.find(static_cast<int>(c));
+    if (root == static_cast<int>(c)) {
+      const int key = triangles[c / 3][c % 3];
+      fan_vertex[c] = out.mesh.add_vertex(point(key));
+      out.original[fan_vertex[c]] = key >= 0 ? key : -1;
+    } else {
+      fan_vertex[c] = fan_vertex[root];  // roots are the smallest corner of their fan: seen first
+    }
+  }
+  for (std::size_t i = 0; i < triangles.size(); ++i)
+    if (out.mesh.add_face(fan_vertex[3 * i], fan_vertex[3 * i + 1], fan_vertex[3 * i + 2]) == SurfaceMesh::null_face())
+      return false;
+  if (corners_out) *corners_out = std::move(fan_vertex);
+  return true;
+}
+
+std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite, CorefinementCache* cache) {
   std::vector<char> near_a, near_b;
-  mark_near(face_boxes(a), face_boxes(b), near_a, near_b);
+  std::vector<std::pair<int, int>> meeting;
+  mark_near(a, b, near_a, near_b, meeting, cache != nullptr);
   NearSurface surface_a, surface_b;
-  if (!build_near_surface(a, near_a, surface_a) || !build_near_surface(b, near_b, surface_b)) return std::nullopt;
-  try {
-    PMP::corefine(surface_a.mesh, surface_b.mesh, PMP::parameters::edge_is_constrained_map(surface_a.constrained),
-                  PMP::parameters::edge_is_constrained_map(surface_b.constrained));
-  } catch (const std::exception&) {
-    return std::nullopt;  // the whole Boolean reports it
+  if (!cache || !corefine_by_clusters(a, b, near_a, near_b, meeting, *cache, surface_a, surface_b)) {
+    surface_a = NearSurface{};
+    surface_b = NearSurface{};
+    if (!build_near_surface(a, near_a, surface_a) || !build_near_surface(b, near_b, surface_b)) return std::nullopt;
+    try {
+      PMP::corefine(surface_a.mesh, surface_b.mesh, PMP::parameters::edge_is_constrained_map(surface_a.constrained),
+                    PMP::parameters::edge_is_constrained_map(surface_b.constrained));
+    } catch (const std::exception&) {
+      return std::nullopt;  // the whole Boolean reports it
+    }
   }
 
   // Merged vertex ids: a's vertices, then b's, then the new intersection points. Points on the

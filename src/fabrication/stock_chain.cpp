@@ -39,6 +39,8 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
   std::vector<std::vector<Vec3>> mended(n);
   std::atomic<bool> broke{false};
   const PartContact contact(part);
+  // The unions share their corefined clusters: most of one union's are the one before's.
+  CorefinementCache clusters;
   // Each union task takes the oldest E_i not yet taken, whichever thread runs it: the thread that
   // finishes the chain would otherwise take the newest first (its own tasks come last in, first
   // out) and leave an older, larger union for last, on the other core.
@@ -56,7 +58,7 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
       unions.run([&] {
         const std::size_t i = next_union.fetch_add(1);
         if (!broke && !is_valid_after_rounding(envelope[i], mended[i])) broke = true;
-        if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"), nullptr, local);
+        if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"), nullptr, local, &clusters);
         envelope[i] = Mesh{};
         if (progress) progress->advance();
       });

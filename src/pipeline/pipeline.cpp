@@ -9,11 +9,14 @@
 #include "rotomill/io.h"
 #include "rotomill/visibility.h"
 
+#include <tbb/task_group.h>
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numeric>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 namespace rotomill {
@@ -100,14 +103,17 @@ void measure_boundary_saliency(const Mesh& mesh, const std::vector<std::array<in
 }
 
 // Side segmentation (paper 3.3.1), small-chart clean-up and boundary smoothing (3.3.3).
+// `segmented` is called once the segmentation is done, before the stages that use one core.
 template <class Timed>
-void segment_into_charts(PlanResult& result, const PlanOptions& options, Progress& progress, Timed&& timed) {
+void segment_into_charts(PlanResult& result, const PlanOptions& options, Progress& progress, Timed&& timed,
+                         const std::function<void()>& segmented) {
   const int side_count = options.segmentation.side_directions;
   std::unique_ptr<VisibilityScene> scene;
   timed("segmentation", [&] {
     scene = std::make_unique<VisibilityScene>(result.working);
     result.segmentation = segment(result.working, *scene, result.regions, result.face_saliency, options.segmentation, &progress);
   });
+  segmented();
   const double total_area = surface_area(result.working);
   if (!result.segmentation.unseen_faces.empty()) {
     std::ostringstream line;
@@ -334,9 +340,15 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     result.regions = result.axis.regions;
   }
   result.face_region = region_labels(result.working.num_faces(), result.regions);
-
   timed("saliency", [&] { result.face_saliency = compute_face_saliency(mesh, planning, result, options); });
-  segment_into_charts(result, options, progress, timed);
+  // How far the smoothing moved the surface is a figure of the report that nothing downstream
+  // needs: it is measured on the side, while the serial stages after the segmentation (chart
+  // clean-up, boundary smoothing, detail recovery) leave a core idle, and waited for with the
+  // distances.
+  tbb::task_group side_work;
+  segment_into_charts(result, options, progress, timed, [&] {
+    side_work.run([&] { result.smoothed_distance = surface_distance(result.working, result.model); });
+  });
   timed("detail recovery", [&] {
     if (!options.recover_details) {
       result.restored = result.charted.mesh;
@@ -394,8 +406,8 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     progress.message(summary.str());
   }
   timed("distances", [&] {
-    result.smoothed_distance = surface_distance(result.working, result.model);
     result.restored_distance = surface_distance(result.restored, result.model);
+    side_work.wait();
   });
   if (!options.segment_only) {
     // The walls leave room for the tools: they lean at least as far as the assemblies need to

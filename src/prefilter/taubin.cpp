@@ -31,7 +31,7 @@ Rings compress(const std::vector<std::vector<int>>& rings) {
 // One synchronous umbrella step: p <- p + weight * (mean of one-ring - p). Each vertex is
 // computed from the previous positions only, so the result is thread-count independent.
 void umbrella_step(const Rings& rings, double weight, const std::vector<Vec3>& in, std::vector<Vec3>& out) {
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, in.size(), 4096), [&](const auto& range) {
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, in.size(), 2048), [&](const auto& range) {
     for (std::size_t v = range.begin(); v != range.end(); ++v) {
       const int begin = rings.offsets[v], end = rings.offsets[v + 1];
       if (begin == end) {
@@ -43,7 +43,7 @@ void umbrella_step(const Rings& rings, double weight, const std::vector<Vec3>& i
       mean /= static_cast<double>(end - begin);
       out[v] = in[v] + weight * (mean - in[v]);
     }
-  });
+  }, tbb::static_partitioner());
 }
 
 Vec3 volume_centroid(const Mesh& mesh) {

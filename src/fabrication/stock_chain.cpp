@@ -3,7 +3,9 @@
 // part lies in the stock this is part ∪ E_i with E_i = stock ∩ K_0 ∩ ... ∩ K_i. The E_i chain never
 // meets the part's own faces (coplanar overlaps would make corefinement crawl), and the unions with
 // the part are independent: each starts as soon as its E_i is ready, on the other cores, while the
-// chain (sequential) goes on.
+// chain (sequential) goes on. They share a cache of corefined clusters (booleans.h): E_i keeps
+// E_(i-1)'s crossings of the part over the charts milled before, which a union need not corefine
+// again.
 #include "fabrication/stock_chain.h"
 
 #include "fabrication/booleans.h"

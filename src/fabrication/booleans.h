@@ -56,7 +56,7 @@ class CorefinementCache {
   [[nodiscard]] long clusters_reused() const;   // clusters taken from the cache
   [[nodiscard]] long clusters_computed() const;  // clusters corefined
 
-  struct Impl;
+  struct Impl;  // the clusters and their keys (corefine_clusters_cgal.cpp, the only user of impl())
   [[nodiscard]] Impl& impl() { return *impl_; }
 
  private:

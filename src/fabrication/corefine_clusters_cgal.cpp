@@ -103,11 +103,6 @@ Piece extract(const NearSurface& s) {
   return piece;
 }
 
-Point point_of(const Mesh& mesh, int v) {
-  const Vec3& p = mesh.vertices[v];
-  return {p.x(), p.y(), p.z()};
-}
-
 // Corefines one cluster on its own; nothing when the corefinement fails.
 std::shared_ptr<const ClusterResult> corefine_cluster(const Mesh& a, const Mesh& b, const Cluster& cluster) {
   NearSurface sa, sb;
@@ -129,25 +124,7 @@ std::shared_ptr<const ClusterResult> corefine_cluster(const Mesh& a, const Mesh&
   return result;
 }
 
-struct PositionKey {
-  std::array<double, 3> p;
-  bool operator==(const PositionKey& o) const { return p == o.p; }
-};
-struct PositionHash {
-  std::size_t operator()(const PositionKey& k) const {
-    std::uint64_t h = 1469598103934665603ull;
-    for (double x : k.p) {
-      std::uint64_t bits;
-      x += 0.0;
-      std::memcpy(&bits, &x, sizeof bits);
-      h = mix(h, bits);
-    }
-    return static_cast<std::size_t>(h);
-  }
-};
 using PositionIndex = std::unordered_map<PositionKey, int, PositionHash>;
-
-PositionKey key_of(const Point& p) { return {{p.x() + 0.0, p.y() + 0.0, p.z() + 0.0}}; }
 
 // The vertices of an operand's near faces by their coordinates; false when two share coordinates
 // (a cached piece could not tell them apart).

@@ -79,11 +79,7 @@ using Triangle = cgal::Kernel::Triangle_3;
 
 Triangle triangle(const Mesh& mesh, int f) {
   const Face& t = mesh.faces[f];
-  auto point = [&](int k) {
-    const Vec3& p = mesh.vertices[t[k]];
-    return Point(p.x(), p.y(), p.z());
-  };
-  return {point(0), point(1), point(2)};
+  return {point_of(mesh, t[0]), point_of(mesh, t[1]), point_of(mesh, t[2])};
 }
 
 // Marks (1) the faces of each operand that meet a face of the other's. Candidates first: the
@@ -191,30 +187,8 @@ bool build_near_surface(const Mesh& operand, const std::vector<char>& near, Near
   std::vector<std::array<int, 3>> triangles;
   for (std::size_t f = 0; f < near.size(); ++f)
     if (near[f]) triangles.push_back(operand.faces[f]);
-  return build_surface(triangles, [&](int v) {
-    const Vec3& p = operand.vertices[v];
-    return Point(p.x(), p.y(), p.z());
-  }, out);
+  return build_surface(triangles, [&](int v) { return point_of(operand, v); }, out);
 }
-
-struct PositionKey {
-  std::array<double, 3> p;
-  bool operator==(const PositionKey& o) const { return p == o.p; }
-};
-struct PositionHash {
-  std::size_t operator()(const PositionKey& k) const {
-    std::uint64_t h = 1469598103934665603ull;
-    for (double x : k.p) {
-      std::uint64_t bits;
-      x += 0.0;  // -0 and +0 alike
-      std::memcpy(&bits, &x, sizeof bits);
-      h = (h ^ bits) * 1099511628211ull;
-    }
-    return static_cast<std::size_t>(h);
-  }
-};
-
-PositionKey key_of(const Point& p) { return {{p.x() + 0.0, p.y() + 0.0, p.z() + 0.0}}; }
 
 std::uint64_t edge_key(int u, int v) { return static_cast<std::uint64_t>(u) << 32 | static_cast<std::uint32_t>(v); }
 

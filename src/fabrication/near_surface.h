@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <cstring>
 #include <functional>
 #include <utility>
 #include <vector>
@@ -23,6 +24,32 @@ struct NearSurface {
   cgal::SurfaceMesh::Property_map<cgal::SurfaceMesh::Vertex_index, int> original;  // the operand's vertex, -1 for new ones
   cgal::SurfaceMesh::Property_map<cgal::SurfaceMesh::Edge_index, bool> constrained;  // intersection edges (set by corefine)
 };
+
+// A mesh vertex as a CGAL point.
+inline cgal::Kernel::Point_3 point_of(const Mesh& mesh, int v) {
+  const Vec3& p = mesh.vertices[v];
+  return {p.x(), p.y(), p.z()};
+}
+
+// Exact coordinates as a hash key (-0 and +0 alike): the local Booleans find the operands' vertices
+// and the intersection points again by where they are.
+struct PositionKey {
+  std::array<double, 3> p;
+  bool operator==(const PositionKey& o) const { return p == o.p; }
+};
+struct PositionHash {
+  std::size_t operator()(const PositionKey& k) const {
+    std::uint64_t h = 1469598103934665603ull;  // FNV-1a over the coordinates' bits
+    for (double x : k.p) {
+      std::uint64_t bits;
+      x += 0.0;
+      std::memcpy(&bits, &x, sizeof bits);
+      h = (h ^ bits) * 1099511628211ull;
+    }
+    return static_cast<std::size_t>(h);
+  }
+};
+inline PositionKey key_of(const cgal::Kernel::Point_3& p) { return {{p.x() + 0.0, p.y() + 0.0, p.z() + 0.0}}; }
 
 // Builds `out` from triangles over vertex keys: a key >= 0 is the operand's vertex of that index,
 // a key < 0 a point of its own; `point(key)` gives the coordinates. `corners` (optional)

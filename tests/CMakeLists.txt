@@ -41,6 +41,8 @@ rotomill_add_test(saliency_test)
 target_link_libraries(saliency_test PRIVATE TBB::tbb)
 rotomill_add_test(segmentation_test)
 rotomill_add_test(charts_test)
+# The rescue's stages are private to the stage (src/charts/cleanup_detail.h).
+target_include_directories(charts_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
 rotomill_add_test(boundary_smoothing_test)
 rotomill_add_test(details_test)
 # The nearest-point queries are private to the stage (src/details/nearest_distance.h); CGAL's AABB

@@ -2,6 +2,7 @@
 // with known answers and on the shared models through the pipeline.
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "rotomill/charts.h"
+#include "charts/cleanup_detail.h"
 
 #include "rotomill/axis.h"
 #include "rotomill/errors.h"
@@ -565,6 +566,75 @@ TEST_F(HandLabelledBox, FinalRescueFindsHiddenFacesAndGivesThemASeeingLabel) {
   options.min_rescue_area = 0.0;
   EXPECT_EQ(rescue_hidden_on_final(box, scene, labels, options, kSides).faces, 0);
   EXPECT_EQ(labels, merged);
+}
+
+// Two pockets of the +Z side that its chart's direction (0) does not see, each below the rescue's
+// minimum, seen only by 60 deg (label 20), which no chart carries: the greedy cover takes neither
+// (each alone would go back), and only joining them through a corridor of +Z faces that 20 sees
+// makes one chart of 20 that holds the minimum. Hand-made visibility sets, the rescue's own stage.
+TEST_F(HandLabelledBox, SmallPiecesOfOneDirectionJoinThroughACorridor) {
+  const std::vector<int> sides = labelled(0, 35, 60, 85);
+  std::vector<int> first, second;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (normals[f].z() < 0.5) continue;
+    const Vec3& c = centroids[f];
+    if (c.y() > 0.0 && c.y() < 0.125 && c.x() > -0.375 && c.x() < -0.25) first.push_back(f);
+    if (c.y() > 0.0 && c.y() < 0.125 && c.x() > 0.25 && c.x() < 0.375) second.push_back(f);
+  }
+  ASSERT_EQ(first.size(), 2u);
+  ASSERT_EQ(second.size(), 2u);
+  std::vector<std::uint8_t> lost(box.num_faces(), 0);
+  for (const std::vector<int>* piece : {&first, &second})
+    for (const int f : *piece) lost[f] = 1;
+  // Only 20 sees the pockets; every other face as the rays see it.
+  std::vector<FaceBitset> sets(kSides, FaceBitset(box.num_faces()));
+  for (int l = 0; l < kSides; ++l)
+    for (int f = 0; f < box.num_faces(); ++f)
+      if (visibility[l].test(f) && (!lost[f] || l == 20)) sets[l].set(f);
+  const cleanup_detail::FaceData data(box, sets, kSides);
+  const cleanup_detail::Context context = data.context();
+  const double piece_area = 2.0 * (0.125 * 0.125 / 2.0);  // two triangles of a 0.125 quad
+  const double min_area = 1.5 * piece_area;                // one piece is too small, both are not
+
+  // Without joining, the pieces stay hidden: no chart of 20 would hold the minimum alone.
+  std::vector<int> alone = sides;
+  cleanup_detail::rescue_lost_faces(context, lost, alone, min_area, 1.0, false);
+  EXPECT_EQ(alone, sides);
+  // Corridors shorter than the gap (0.5 between the pieces' facing edges): nothing either.
+  std::vector<int> short_corridor = sides;
+  cleanup_detail::rescue_lost_faces(context, lost, short_corridor, min_area, 0.3, true);
+  EXPECT_EQ(short_corridor, sides);
+
+  std::vector<int> labels = sides;
+  cleanup_detail::rescue_lost_faces(context, lost, labels, min_area, 1.0, true);
+  for (const std::vector<int>* piece : {&first, &second})
+    for (const int f : *piece) EXPECT_EQ(labels[f], 20) << f;
+  // One chart of 20, every changed face seen by 20, the corridor along the gap only, and the +Z
+  // chart around it still one chart.
+  const auto adjacency = face_adjacency(box);
+  const std::vector<int> ids = chart_ids(box, adjacency, labels);
+  int changed = 0;
+  std::set<int> on_20, on_0;
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (labels[f] == 20) on_20.insert(ids[f]);
+    if (labels[f] == 0) on_0.insert(ids[f]);
+    if (labels[f] == sides[f]) continue;
+    ++changed;
+    EXPECT_EQ(labels[f], 20);
+    EXPECT_TRUE(sets[20].test(f)) << f;
+    EXPECT_EQ(sides[f], 0);
+  }
+  EXPECT_EQ(on_20.size(), 1u);
+  EXPECT_EQ(on_0.size(), 1u);
+  EXPECT_GT(changed, 4);   // the pieces and a corridor
+  EXPECT_LE(changed, 12);  // the 4 pieces' faces and a path across the 4 quads between them
+
+  // A minimum below one piece: the cover keeps each piece as a chart of its own, no corridor.
+  std::vector<int> small_minimum = sides;
+  cleanup_detail::rescue_lost_faces(context, lost, small_minimum, 0.5 * piece_area, 1.0, true);
+  int changed_small = 0;
+  for (int f = 0; f < box.num_faces(); ++f) changed_small += small_minimum[f] != sides[f];
+  EXPECT_EQ(changed_small, 4);
 }
 
 // The box [-1,1] x [-2,2] x [-0.5,0.5] (28 units of area: +-Z sides 8, +-Y sides 2, ends 4), 8 x 8

@@ -33,6 +33,7 @@ struct ChartOptions {
   double merge_max_turn_deg = 180.0; // largest turn of that neighbour's direction, degrees in [0, 180] (180: any side direction; --merge-max-turn)
   double min_rescue_area = 1e-4;     // fraction of the surface: surface the merges hid goes back to a direction that sees it, as a chart of its own when at least this large (0: no rescue; --min-rescue-area)
   double rescue_corridor = 0.10;     // fraction of the bounding-box diagonal: a rescued piece joins a standing chart of a direction that sees it through a corridor of faces that direction sees, up to this long (0: no corridors)
+  double final_rescue_corridor = 0.40;  // fraction of the bounding-box diagonal: the same on the final geometry, where small pieces one direction sees also join each other (0: no corridors)
 };
 
 // Connected components of same-label faces over shared edges: one chart id per face, ids in
@@ -121,9 +122,13 @@ RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBits
 // move faces and so what each direction sees): every side face that its own label's direction
 // does not see (ray test from its centroid with `visibility`, on `scene` built over `mesh`) and
 // some side direction does goes back to a side label that sees it, as rescue_hidden_faces does:
-// the bordering charts first, then a standing chart's direction, then new ones, each new chart at
-// least min_rescue_area of the surface. Nothing happens when options.min_rescue_area is 0.
-// `labels` is updated in place. Deterministic, whatever the thread count.
+// the bordering charts first, then a standing chart's direction (corridors up to
+// options.final_rescue_corridor of the diagonal), then new ones, each new chart at least
+// min_rescue_area of the surface. Here, where the hidden area is final, a new direction takes only
+// pieces it can keep, and small pieces that one direction sees join each other (or a chart of
+// that direction) through corridors of faces it sees until together they hold min_rescue_area.
+// Nothing happens when options.min_rescue_area is 0. `labels` is updated in place.
+// Deterministic, whatever the thread count.
 RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& scene, std::vector<int>& labels,
                                     const ChartOptions& options, int side_count, const VisibilityOptions& visibility = {});
 

@@ -121,6 +121,96 @@ class Corridors {
     }
   }
 
+  // Pieces of surface still lost (`left`) that `label` sees, each below the size of a chart of
+  // its own, joined into one chart by corridors of faces `label` sees: from the largest such piece
+  // (ties: its lowest face), a Dijkstra reaches out up to max_length from what is joined so far
+  // and takes in the nearest piece, or a chart already carrying `label`, with the corridor to it,
+  // until the pieces hold `min_area` or the chart is reached. A corridor that would cut a chart in
+  // two ends the search. Returns true and relabels when it succeeds; changes nothing otherwise.
+  bool join_pieces(const std::vector<std::uint8_t>& left, int label, double min_area) {
+    const Context& context = state_.context;
+    const FaceBitset& sees = context.visibility[label];
+    const int num = static_cast<int>(left.size());
+    // The pieces: connected lost faces `label` sees.
+    std::vector<int> piece_of(num, -1);
+    std::vector<double> piece_area;
+    std::vector<std::vector<int>> pieces;
+    for (int start = 0; start < num; ++start) {
+      if (!left[start] || piece_of[start] >= 0 || !sees.test(start)) continue;
+      const int id = static_cast<int>(pieces.size());
+      std::vector<int> faces{start};
+      piece_of[start] = id;
+      double area = 0.0;
+      for (std::size_t head = 0; head < faces.size(); ++head) {
+        area += context.areas[faces[head]];
+        for (const int g : context.adjacency[faces[head]])
+          if (g >= 0 && left[g] && piece_of[g] < 0 && sees.test(g)) piece_of[g] = id, faces.push_back(g);
+      }
+      pieces.push_back(std::move(faces));
+      piece_area.push_back(area);
+    }
+    if (pieces.empty()) return false;
+    int first = 0;
+    for (int k = 1; k < static_cast<int>(pieces.size()); ++k)
+      if (piece_area[k] > piece_area[first]) first = k;
+    std::vector<std::uint8_t> joined(num, 0);
+    std::vector<int> members;
+    using Entry = std::pair<double, int>;
+    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+    const auto take = [&](const std::vector<int>& faces) {
+      for (const int f : faces) {
+        joined[f] = 1;
+        members.push_back(f);
+        if (distance_[f] == std::numeric_limits<double>::infinity()) reached_.push_back(f);
+        distance_[f] = 0.0;
+        parent_[f] = -1;
+        queue.emplace(0.0, f);
+      }
+    };
+    take(pieces[first]);
+    double area = piece_area[first];
+    bool done = false;
+    while (!queue.empty() && !done) {
+      const auto [d, f] = queue.top();
+      queue.pop();
+      if (d > distance_[f]) continue;
+      if (!joined[f]) {
+        const bool reaches_chart = !left[f] && state_.rescued[f] == label;
+        if (piece_of[f] >= 0 || reaches_chart) {
+          std::vector<int> path;
+          for (int g = reaches_chart ? parent_[f] : f; g >= 0 && !joined[g]; g = parent_[g]) path.push_back(g);
+          std::vector<int> corridor;
+          for (const int g : path)
+            if (piece_of[g] < 0) corridor.push_back(g);
+          if (splits_a_chart(corridor)) break;
+          take(path);
+          if (reaches_chart) {
+            done = true;
+          } else {
+            take(pieces[piece_of[f]]);
+            area += piece_area[piece_of[f]];
+            done = area >= min_area;
+          }
+          continue;
+        }
+      }
+      for (const int g : context.adjacency[f]) {
+        if (g < 0 || joined[g] || !is_side_label(state_.rescued[g], context.side_count) || !sees.test(g)) continue;
+        const double e = d + (context.centroids[g] - context.centroids[f]).norm();
+        if (e > max_length_ || e >= distance_[g]) continue;
+        if (distance_[g] == std::numeric_limits<double>::infinity()) reached_.push_back(g);
+        distance_[g] = e;
+        parent_[g] = f;
+        queue.emplace(e, g);
+      }
+    }
+    for (const int f : reached_) distance_[f] = std::numeric_limits<double>::infinity(), parent_[f] = -1;
+    reached_.clear();
+    if (!done) return false;
+    for (const int f : members) state_.rescued[f] = label, state_.lost[f] = 0;
+    return true;
+  }
+
  private:
   // Dijkstra from the faces of `faces` that `label` sees, ordered by (distance, face), to the
   // first face already carrying `label`: the faces of the path before it (the piece's own start
@@ -203,6 +293,46 @@ class Corridors {
   int crossing_stamp_ = 0, visited_stamp_ = 0;
 };
 
+// The faces of `faces` (all marked in `open`) that `label` sees, in connected pieces (through
+// open faces `label` sees); a piece counts when it holds at least min_area or borders a face
+// outside `open` that already carries `label`. Returns the counted area; `taken` gets the
+// counted pieces' faces, in order. `component_of` is scratch (all -1 on entry and on return).
+double keepable_pieces(const Context& context, const std::vector<int>& faces, const std::vector<std::uint8_t>& open,
+                       const std::vector<int>& rescued, int label, double min_area, std::vector<int>& component_of,
+                       std::vector<int>& taken) {
+  taken.clear();
+  const FaceBitset& sees = context.visibility[label];
+  double counted = 0.0;
+  std::vector<int> piece;
+  for (const int start : faces) {
+    if (component_of[start] >= 0 || !sees.test(start)) continue;
+    piece.assign(1, start);
+    component_of[start] = start;
+    double area = 0.0;
+    bool borders = false;
+    for (std::size_t head = 0; head < piece.size(); ++head) {
+      const int f = piece[head];
+      area += context.areas[f];
+      for (const int g : context.adjacency[f]) {
+        if (g < 0) continue;
+        if (!open[g]) {
+          borders = borders || rescued[g] == label;
+        } else if (component_of[g] < 0 && sees.test(g)) {
+          component_of[g] = start;
+          piece.push_back(g);
+        }
+      }
+    }
+    if (area >= min_area || borders) {
+      counted += area;
+      taken.insert(taken.end(), piece.begin(), piece.end());
+    }
+  }
+  for (const int f : faces) component_of[f] = -1;
+  std::sort(taken.begin(), taken.end());
+  return counted;
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<int>& segmented,
@@ -217,10 +347,12 @@ std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<i
 }
 
 void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels, double min_area,
-                       double max_corridor) {
+                       double max_corridor, bool join_small_pieces,
+                       const std::function<void(int)>& complete_visibility) {
   const int num = static_cast<int>(labels.size());
   const int n = context.side_count;
   if (std::find(lost.begin(), lost.end(), 1) == lost.end()) return;
+  const std::vector<std::uint8_t> lost_at_start = lost;
   std::vector<int> rescued = labels;
   RescueState state{context, lost, rescued};
   grow_from_bordering_charts(state);
@@ -274,24 +406,29 @@ void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, s
   }
   // What no kept direction sees: new directions, as few as may be (greedy cover: the direction
   // that sees most of what is left, while that is at least min_area), each then taking what it
-  // sees piece by piece as above.
+  // sees. With join_small_pieces, a direction counts and takes only the pieces it can keep: those
+  // of at least min_area, or bordering a chart that carries it already. The faces a direction
+  // sees in one lost piece often fall apart into islands, and a direction counted by all it sees
+  // takes islands that are each below min_area and all go back (david's final geometry: six
+  // islands of 0.04-0.48 mm2 for one direction).
   std::sort(unseen_by_kept.begin(), unseen_by_kept.end());
-  std::vector<int> all(n);
-  for (int l = 0; l < n; ++l) all[l] = l;
+  std::vector<std::uint8_t> open(num, 0);
+  for (const int f : unseen_by_kept) open[f] = 1;
+  std::vector<int> component_of(num, -1);
+  std::vector<int> best_taken, taken;
   while (!unseen_by_kept.empty()) {
-    const int label = best_seeing_label(context, unseen_by_kept, all);
-    if (label < 0) break;
-    double seen = 0.0;
-    std::vector<int> still;
-    for (const int f : unseen_by_kept) {
-      if (context.visibility[label].test(f))
-        seen += context.areas[f];
-      else
-        still.push_back(f);
+    int best = -1;
+    double best_area = 0.0;
+    for (int label = 0; label < n; ++label) {
+      const double area = keepable_pieces(context, unseen_by_kept, open, rescued, label,
+                                          join_small_pieces ? min_area : 0.0, component_of, taken);
+      if (area > best_area) best = label, best_area = area, best_taken.swap(taken);
     }
-    if (seen < min_area) break;
+    if (best < 0 || best_area < min_area) break;
+    for (const int f : best_taken) rescued[f] = best, open[f] = 0;
+    std::vector<int> still;
     for (const int f : unseen_by_kept)
-      if (context.visibility[label].test(f)) rescued[f] = label;
+      if (open[f]) still.push_back(f);
     unseen_by_kept.swap(still);
   }
 
@@ -322,6 +459,39 @@ void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, s
     }
     if (own && area < min_area)
       for (const int f : piece) rescued[f] = labels[f];
+  }
+
+  // What is still lost: pieces each too small for a chart of its own. Several pieces one direction
+  // sees may together hold min_area, or reach a chart of that direction, through corridors.
+  if (join_small_pieces && max_corridor > 0.0) {
+    std::vector<std::uint8_t> left(num, 0), complete(n, 0);
+    std::vector<int> left_faces;
+    for (;;) {
+      left_faces.clear();
+      for (int f = 0; f < num; ++f) {
+        left[f] = lost_at_start[f] && is_side_label(rescued[f], n) && !context.visibility[rescued[f]].test(f);
+        if (left[f]) left_faces.push_back(f);
+      }
+      if (left_faces.empty()) break;
+      std::vector<std::uint8_t> carried(n, 0);
+      for (int f = 0; f < num; ++f)
+        if (is_side_label(rescued[f], n)) carried[rescued[f]] = 1;
+      // Directions that see enough of it for a chart, or carry a chart already: most seen first.
+      std::vector<std::pair<double, int>> candidates;  // (-seen area, label)
+      for (int l = 0; l < n; ++l) {
+        double seen = 0.0;
+        for (const int f : left_faces)
+          if (context.visibility[l].test(f)) seen += context.areas[f];
+        if (seen >= min_area || (seen > 0.0 && carried[l])) candidates.emplace_back(-seen, l);
+      }
+      std::sort(candidates.begin(), candidates.end());
+      bool joined = false;
+      for (const auto& [minus_seen, l] : candidates) {
+        if (complete_visibility && !complete[l]) complete_visibility(l), complete[l] = 1;
+        if ((joined = corridors.join_pieces(left, l, min_area))) break;
+      }
+      if (!joined) break;
+    }
   }
   labels.swap(rescued);
 }
@@ -440,8 +610,17 @@ RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& sce
   std::vector<std::uint8_t> lost(num, 0);
   for (const int f : hidden) lost[f] = seen[f];  // outside the floor
   const std::vector<int> before = labels;
+  // A direction no chart carries gets its full set only when the rescue looks for corridors of it.
+  std::vector<std::uint8_t> full(side_count, 0);
+  for (int l = 0; l < side_count; ++l) full[l] = !by_label[l].empty();
+  const auto complete = [&](int l) {
+    if (full[l]) return;
+    full[l] = 1;
+    const FaceBitset all = scene.visible_faces(directions[l], visibility);
+    for (std::size_t w = 0; w < all.words().size(); ++w) sets[l].words()[w] |= all.words()[w];
+  };
   cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, options.min_rescue_area * data.total_area,
-                                    options.rescue_corridor * bounding_box(mesh).diagonal());
+                                    options.final_rescue_corridor * bounding_box(mesh).diagonal(), true, complete);
   if (labels == before) return result;
   // Faces that joined a bordering chart may have cut a thin chart apart: its small pieces join the
   // neighbour that sees them best.

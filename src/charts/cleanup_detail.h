@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace rotomill::cleanup_detail {
@@ -118,11 +119,17 @@ class ScoreCache {
 // within `max_corridor` (mesh units, along the face centroids), else as a chart of its own, again
 // for the rest; what none of those sees, new directions chosen greedily (the one seeing most of
 // it, while that is at least `min_area`). A piece that so becomes a chart of its own below
-// `min_area` (mesh units squared) keeps its labels. Only the lost faces' bits of
-// context.visibility are read, and the standing labels' bits of every face when `max_corridor`
-// > 0. `labels` is updated in place. Deterministic.
+// `min_area` (mesh units squared) keeps its labels. With `join_small_pieces` (the final
+// geometry), a new direction counts only the pieces it can keep, and what is still lost at the
+// end joins up: pieces one direction sees, each too small alone, become one chart through
+// corridors once together they hold `min_area`, or join a chart of that direction. Only the lost
+// faces' bits of context.visibility are read, the standing labels' bits of every face when
+// `max_corridor` > 0, and with `join_small_pieces` those of the directions it tries, after
+// `complete_visibility(label)` (when given) has filled them in. `labels` is updated in place.
+// Deterministic.
 void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels,
-                       double min_area, double max_corridor = 0.0);
+                       double min_area, double max_corridor = 0.0, bool join_small_pieces = false,
+                       const std::function<void(int)>& complete_visibility = {});
 
 // What a rescue changed from `before` to `after` on `mesh` (`data` made from it): the faces and
 // their area, the side labels no side face carried before, and the side charts of `after` below

@@ -89,8 +89,9 @@ void check_plan(const std::filesystem::path& path, const std::string& name, doub
   for (double a : plan.chart_hidden_area) hidden += a;
   for (double a : plan.hidden_floor.chart_hidden_in_floor) in_floor += a;
   // The surface the tools reach first (issue 18): what is hidden from its chart's direction lies
-  // in the floor (seen from no direction the chart may take), up to 0.1% of the surface.
-  EXPECT_LE(hidden - in_floor, 1e-3 * surface_area(plan.restored));
+  // in the floor (seen from no direction the chart may take), up to 0.05% of the surface (david,
+  // the largest: 0.045%).
+  EXPECT_LE(hidden - in_floor, 5e-4 * surface_area(plan.restored));
   ::testing::Test::RecordProperty("charts", static_cast<int>(plan.charts.size()));
   ::testing::Test::RecordProperty("hidden_percent", std::to_string(100.0 * hidden / total_area));
   // Fabrication (paper 3.5): every step's solids are valid, each step only removes stock, one

@@ -595,18 +595,25 @@ TEST_F(HandLabelledBox, SmallPiecesOfOneDirectionJoinThroughACorridor) {
   const cleanup_detail::Context context = data.context();
   const double piece_area = 2.0 * (0.125 * 0.125 / 2.0);  // two triangles of a 0.125 quad
   const double min_area = 1.5 * piece_area;                // one piece is too small, both are not
+  const auto settings = [&](double minimum, double corridor, bool join) {
+    cleanup_detail::RescueSettings s;
+    s.min_area = minimum;
+    s.max_corridor = corridor;
+    s.join_small_pieces = join;
+    return s;
+  };
 
   // Without joining, the pieces stay hidden: no chart of 20 would hold the minimum alone.
   std::vector<int> alone = sides;
-  cleanup_detail::rescue_lost_faces(context, lost, alone, min_area, 1.0, false);
+  cleanup_detail::rescue_lost_faces(context, lost, alone, settings(min_area, 1.0, false));
   EXPECT_EQ(alone, sides);
   // Corridors shorter than the gap (0.5 between the pieces' facing edges): nothing either.
   std::vector<int> short_corridor = sides;
-  cleanup_detail::rescue_lost_faces(context, lost, short_corridor, min_area, 0.3, true);
+  cleanup_detail::rescue_lost_faces(context, lost, short_corridor, settings(min_area, 0.3, true));
   EXPECT_EQ(short_corridor, sides);
 
   std::vector<int> labels = sides;
-  cleanup_detail::rescue_lost_faces(context, lost, labels, min_area, 1.0, true);
+  cleanup_detail::rescue_lost_faces(context, lost, labels, settings(min_area, 1.0, true));
   for (const std::vector<int>* piece : {&first, &second})
     for (const int f : *piece) EXPECT_EQ(labels[f], 20) << f;
   // One chart of 20, every changed face seen by 20, the corridor along the gap only, and the +Z
@@ -629,9 +636,27 @@ TEST_F(HandLabelledBox, SmallPiecesOfOneDirectionJoinThroughACorridor) {
   EXPECT_GT(changed, 4);   // the pieces and a corridor
   EXPECT_LE(changed, 12);  // the 4 pieces' faces and a path across the 4 quads between them
 
+  // Corridors count their length three times inside a chart: across the +Z chart's interior the
+  // gap is too long for 1.3; along a border (the +Z side above y = 0.125 on 10, which sees +Z but
+  // not the pockets) it is not.
+  cleanup_detail::RescueSettings weighted = settings(min_area, 1.3, true);
+  weighted.interior_weight = 3.0;
+  std::vector<int> inside = sides;
+  cleanup_detail::rescue_lost_faces(context, lost, inside, weighted);
+  EXPECT_EQ(inside, sides);
+  std::vector<int> bordered = sides;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (normals[f].z() > 0.5 && centroids[f].y() > 0.125) bordered[f] = 10;
+  std::vector<int> along = bordered;
+  cleanup_detail::rescue_lost_faces(context, lost, along, weighted);
+  for (const std::vector<int>* piece : {&first, &second})
+    for (const int f : *piece) EXPECT_EQ(along[f], 20) << f;
+  for (int f = 0; f < box.num_faces(); ++f)
+    if (along[f] != bordered[f]) EXPECT_LT(centroids[f].y(), 0.125) << f;  // the corridor runs along the border
+
   // A minimum below one piece: the cover keeps each piece as a chart of its own, no corridor.
   std::vector<int> small_minimum = sides;
-  cleanup_detail::rescue_lost_faces(context, lost, small_minimum, 0.5 * piece_area, 1.0, true);
+  cleanup_detail::rescue_lost_faces(context, lost, small_minimum, settings(0.5 * piece_area, 1.0, true));
   int changed_small = 0;
   for (int f = 0; f < box.num_faces(); ++f) changed_small += small_minimum[f] != sides[f];
   EXPECT_EQ(changed_small, 4);

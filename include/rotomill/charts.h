@@ -33,7 +33,8 @@ struct ChartOptions {
   double merge_max_turn_deg = 180.0; // largest turn of that neighbour's direction, degrees in [0, 180] (180: any side direction; --merge-max-turn)
   double min_rescue_area = 1e-4;     // fraction of the surface: surface the merges hid goes back to a direction that sees it, as a chart of its own when at least this large (0: no rescue; --min-rescue-area)
   double rescue_corridor = 0.10;     // fraction of the bounding-box diagonal: a rescued piece joins a standing chart of a direction that sees it through a corridor of faces that direction sees, up to this long (0: no corridors)
-  double final_rescue_corridor = 0.40;  // fraction of the bounding-box diagonal: the same on the final geometry, where small pieces one direction sees also join each other (0: no corridors)
+  double final_rescue_corridor = 0.60;  // fraction of the bounding-box diagonal: the same on the final geometry, where small pieces one direction sees also join each other (0: no corridors)
+  double final_corridor_interior_weight = 3.0;  // >= 1: there a corridor's length counts this many times inside a chart, once along a chart's border (corridors follow the seams already there)
 };
 
 // Connected components of same-label faces over shared edges: one chart id per face, ids in

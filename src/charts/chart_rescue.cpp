@@ -14,6 +14,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <queue>
@@ -87,9 +88,10 @@ void grow_from_bordering_charts(RescueState& state) {
 // Corridors to standing charts, with the scratch memory the searches share.
 class Corridors {
  public:
-  Corridors(RescueState& state, double max_length)
+  Corridors(RescueState& state, double max_length, double interior_weight)
       : state_(state),
         max_length_(max_length),
+        interior_weight_(interior_weight),
         distance_(state.rescued.size(), std::numeric_limits<double>::infinity()),
         parent_(state.rescued.size(), -1),
         crossing_(state.rescued.size(), 0),
@@ -196,7 +198,7 @@ class Corridors {
       }
       for (const int g : context.adjacency[f]) {
         if (g < 0 || joined[g] || !is_side_label(state_.rescued[g], context.side_count) || !sees.test(g)) continue;
-        const double e = d + (context.centroids[g] - context.centroids[f]).norm();
+        const double e = d + step_length(f, g);
         if (e > max_length_ || e >= distance_[g]) continue;
         if (distance_[g] == std::numeric_limits<double>::infinity()) reached_.push_back(g);
         distance_[g] = e;
@@ -212,6 +214,17 @@ class Corridors {
   }
 
  private:
+  // A corridor's length from face f to its neighbour g: between their centroids, interior_weight_
+  // times that where g lies inside a chart (every neighbour on its label), so that corridors
+  // follow the borders already there rather than cut a new seam across a chart.
+  [[nodiscard]] double step_length(int f, int g) const {
+    const double length = (state_.context.centroids[g] - state_.context.centroids[f]).norm();
+    if (interior_weight_ == 1.0) return length;
+    for (const int h : state_.context.adjacency[g])
+      if (h >= 0 && state_.rescued[h] != state_.rescued[g]) return length;
+    return interior_weight_ * length;
+  }
+
   // Dijkstra from the faces of `faces` that `label` sees, ordered by (distance, face), to the
   // first face already carrying `label`: the faces of the path before it (the piece's own start
   // face last), or nothing when none lies within max_length.
@@ -237,7 +250,7 @@ class Corridors {
       }
       for (const int g : context.adjacency[f]) {
         if (g < 0 || !is_side_label(state_.rescued[g], context.side_count) || !context.visibility[label].test(g)) continue;
-        const double e = d + (context.centroids[g] - context.centroids[f]).norm();
+        const double e = d + step_length(f, g);
         if (e > max_length_ || e >= distance_[g]) continue;
         if (distance_[g] == std::numeric_limits<double>::infinity()) reached_.push_back(g);
         distance_[g] = e;
@@ -287,6 +300,7 @@ class Corridors {
 
   RescueState& state_;
   double max_length_;
+  double interior_weight_;
   std::vector<double> distance_;
   std::vector<int> parent_, reached_;
   std::vector<int> crossing_, visited_;  // stamps
@@ -346,9 +360,10 @@ std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<i
   return lost;
 }
 
-void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels, double min_area,
-                       double max_corridor, bool join_small_pieces,
-                       const std::function<void(int)>& complete_visibility) {
+void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels,
+                       const RescueSettings& settings) {
+  const double min_area = settings.min_area, max_corridor = settings.max_corridor;
+  const bool join_small_pieces = settings.join_small_pieces;
   const int num = static_cast<int>(labels.size());
   const int n = context.side_count;
   if (std::find(lost.begin(), lost.end(), 1) == lost.end()) return;
@@ -384,7 +399,7 @@ void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, s
     }
     rest.insert(rest.end(), left.begin(), left.end());
   };
-  Corridors corridors(state, max_corridor);
+  Corridors corridors(state, max_corridor, settings.interior_weight);
   for (int start = 0; start < num; ++start) {
     if (!lost[start] || done[start]) continue;
     piece.clear();
@@ -487,7 +502,7 @@ void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, s
       std::sort(candidates.begin(), candidates.end());
       bool joined = false;
       for (const auto& [minus_seen, l] : candidates) {
-        if (complete_visibility && !complete[l]) complete_visibility(l), complete[l] = 1;
+        if (settings.complete_visibility && !complete[l]) settings.complete_visibility(l), complete[l] = 1;
         if ((joined = corridors.join_pieces(left, l, min_area))) break;
       }
       if (!joined) break;
@@ -565,9 +580,10 @@ RescueResult rescue_hidden_faces(const Mesh& working, const std::vector<FaceBits
   const cleanup_detail::FaceData data(working, side_visibility, side_count);
   const cleanup_detail::Context context = data.context();
   const std::vector<int> before = labels;
-  cleanup_detail::rescue_lost_faces(context, cleanup_detail::lost_faces(context, segmented, labels), labels,
-                                    options.min_rescue_area * data.total_area,
-                                    options.rescue_corridor * bounding_box(working).diagonal());
+  cleanup_detail::RescueSettings settings;
+  settings.min_area = options.min_rescue_area * data.total_area;
+  settings.max_corridor = options.rescue_corridor * bounding_box(working).diagonal();
+  cleanup_detail::rescue_lost_faces(context, cleanup_detail::lost_faces(context, segmented, labels), labels, settings);
   return cleanup_detail::rescue_summary(working, data, before, labels, options.min_chart_area);
 }
 
@@ -576,6 +592,8 @@ RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& sce
   const int num = mesh.num_faces();
   if (static_cast<int>(labels.size()) != num || scene.num_faces() != num)
     throw Error("rescue_hidden_on_final: the labels or the scene do not match the mesh");
+  if (!(options.final_corridor_interior_weight >= 1.0) || !std::isfinite(options.final_corridor_interior_weight))
+    throw InputError("final_corridor_interior_weight must be a number of at least 1");
   RescueResult result;
   if (!(options.min_rescue_area > 0.0)) return result;
   const std::vector<Vec3> directions = label_directions(side_count);
@@ -610,17 +628,21 @@ RescueResult rescue_hidden_on_final(const Mesh& mesh, const VisibilityScene& sce
   std::vector<std::uint8_t> lost(num, 0);
   for (const int f : hidden) lost[f] = seen[f];  // outside the floor
   const std::vector<int> before = labels;
+  cleanup_detail::RescueSettings settings;
+  settings.min_area = options.min_rescue_area * data.total_area;
+  settings.max_corridor = options.final_rescue_corridor * bounding_box(mesh).diagonal();
+  settings.interior_weight = options.final_corridor_interior_weight;
+  settings.join_small_pieces = true;
   // A direction no chart carries gets its full set only when the rescue looks for corridors of it.
   std::vector<std::uint8_t> full(side_count, 0);
   for (int l = 0; l < side_count; ++l) full[l] = !by_label[l].empty();
-  const auto complete = [&](int l) {
+  settings.complete_visibility = [&](int l) {
     if (full[l]) return;
     full[l] = 1;
     const FaceBitset all = scene.visible_faces(directions[l], visibility);
     for (std::size_t w = 0; w < all.words().size(); ++w) sets[l].words()[w] |= all.words()[w];
   };
-  cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, options.min_rescue_area * data.total_area,
-                                    options.final_rescue_corridor * bounding_box(mesh).diagonal(), true, complete);
+  cleanup_detail::rescue_lost_faces(context, std::move(lost), labels, settings);
   if (labels == before) return result;
   // Faces that joined a bordering chart may have cut a thin chart apart: its small pieces join the
   // neighbour that sees them best.

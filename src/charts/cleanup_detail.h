@@ -112,24 +112,31 @@ class ScoreCache {
 [[nodiscard]] std::vector<std::uint8_t> lost_faces(const Context& context, const std::vector<int>& segmented,
                                                    const std::vector<int>& labels);
 
+// How far a rescue may go (rescue_lost_faces).
+struct RescueSettings {
+  double min_area = 0.0;          // mesh units squared: the least area of a chart the rescue makes of its own
+  double max_corridor = 0.0;      // mesh units: the longest corridor, along face centroids (0: no corridors)
+  double interior_weight = 1.0;   // a corridor's length counts this many times where it runs inside a chart rather than along a border (>= 1)
+  bool join_small_pieces = false; // a new direction counts only the pieces it can keep, and small pieces join up through corridors (the final geometry)
+  std::function<void(int)> complete_visibility;  // fills in a label's bits of every face before the joining tries it (none: the sets are complete)
+};
+
 // Gives the `lost` faces (each seen by some side direction, not by its label's) a label that
 // sees them: first the side charts around them whose direction sees them, grown in from their
 // borders; then, per connected piece of what is left, the direction of a chart still standing:
 // through a corridor of faces that direction sees to the nearest face carrying it, when one lies
-// within `max_corridor` (mesh units, along the face centroids), else as a chart of its own, again
-// for the rest; what none of those sees, new directions chosen greedily (the one seeing most of
-// it, while that is at least `min_area`). A piece that so becomes a chart of its own below
-// `min_area` (mesh units squared) keeps its labels. With `join_small_pieces` (the final
-// geometry), a new direction counts only the pieces it can keep, and what is still lost at the
-// end joins up: pieces one direction sees, each too small alone, become one chart through
-// corridors once together they hold `min_area`, or join a chart of that direction. Only the lost
-// faces' bits of context.visibility are read, the standing labels' bits of every face when
-// `max_corridor` > 0, and with `join_small_pieces` those of the directions it tries, after
-// `complete_visibility(label)` (when given) has filled them in. `labels` is updated in place.
+// within settings.max_corridor, else as a chart of its own, again for the rest; what none of those
+// sees, new directions chosen greedily (the one seeing most of it, while that is at least
+// settings.min_area). A piece that so becomes a chart of its own below min_area keeps its labels.
+// With join_small_pieces, a new direction counts only the pieces it can keep, and what is still
+// lost at the end joins up: pieces one direction sees, each too small alone, become one chart
+// through corridors once together they hold min_area, or join a chart of that direction. Only the
+// lost faces' bits of context.visibility are read, the standing labels' bits of every face when
+// max_corridor > 0, and with join_small_pieces those of the directions it tries, after
+// complete_visibility(label) (when given) has filled them in. `labels` is updated in place.
 // Deterministic.
 void rescue_lost_faces(const Context& context, std::vector<std::uint8_t> lost, std::vector<int>& labels,
-                       double min_area, double max_corridor = 0.0, bool join_small_pieces = false,
-                       const std::function<void(int)>& complete_visibility = {});
+                       const RescueSettings& settings);
 
 // What a rescue changed from `before` to `after` on `mesh` (`data` made from it): the faces and
 // their area, the side labels no side face carried before, and the side charts of `after` below

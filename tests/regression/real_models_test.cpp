@@ -90,7 +90,7 @@ void check_plan(const std::filesystem::path& path, const std::string& name, doub
   for (double a : plan.hidden_floor.chart_hidden_in_floor) in_floor += a;
   // The surface the tools reach first (issue 18): what is hidden from its chart's direction lies
   // in the floor (seen from no direction the chart may take), up to 0.05% of the surface (david,
-  // the largest: 0.045%).
+  // the largest: 0.040%).
   EXPECT_LE(hidden - in_floor, 5e-4 * surface_area(plan.restored));
   ::testing::Test::RecordProperty("charts", static_cast<int>(plan.charts.size()));
   ::testing::Test::RecordProperty("hidden_percent", std::to_string(100.0 * hidden / total_area));

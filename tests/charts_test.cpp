@@ -651,8 +651,11 @@ TEST_F(HandLabelledBox, SmallPiecesOfOneDirectionJoinThroughACorridor) {
   cleanup_detail::rescue_lost_faces(context, lost, along, weighted);
   for (const std::vector<int>* piece : {&first, &second})
     for (const int f : *piece) EXPECT_EQ(along[f], 20) << f;
-  for (int f = 0; f < box.num_faces(); ++f)
-    if (along[f] != bordered[f]) EXPECT_LT(centroids[f].y(), 0.125) << f;  // the corridor runs along the border
+  for (int f = 0; f < box.num_faces(); ++f) {
+    if (along[f] != bordered[f]) {
+      EXPECT_LT(centroids[f].y(), 0.125) << f;  // the corridor runs along the border
+    }
+  }
 
   // A minimum below one piece: the cover keeps each piece as a chart of its own, no corridor.
   std::vector<int> small_minimum = sides;

@@ -32,6 +32,8 @@ void check_options(const SegmentationOptions& options) {
     throw InputError("segmentation cycle_tolerance must be finite and >= 0, got " + std::to_string(options.cycle_tolerance));
   if (options.max_cycles < 1)
     throw InputError("segmentation max_cycles must be >= 1, got " + std::to_string(options.max_cycles));
+  if (options.revisit_rings < 0)
+    throw InputError("segmentation revisit_rings must be >= 0, got " + std::to_string(options.revisit_rings));
 }
 
 // Per-face end label (-1 for a free face) after checking that the regions fit the mesh.
@@ -159,11 +161,16 @@ SegmentationEnergy energy_of(const Costs& costs, const std::vector<int>& labels)
 // become unary terms. With `since` >= 0 only the connected components of variables that contain
 // or touch a face changed since log position `since` (the last expansion for alpha) are solved:
 // an untouched component poses the same subproblem as last time, whose optimum was "no change"
-// (see docs/segmentation.md).
+// (see docs/segmentation.md). With revisit_rings > 0, of those only the faces within that many
+// rings of a changed face: the rest of a touched component keeps its label (not exact, but the
+// later cycles' moves are small and local; docs/segmentation.md measures it).
 class MoveSolver {
  public:
-  MoveSolver(const Costs& costs, int num_faces)
-      : costs_(costs), node_of_(num_faces, -1), graph_(num_faces / 2 + 16, num_faces + 16, maxflow_error) {}
+  MoveSolver(const Costs& costs, int num_faces, int revisit_rings)
+      : costs_(costs),
+        node_of_(num_faces, -1),
+        graph_(num_faces / 2 + 16, num_faces + 16, maxflow_error),
+        revisit_rings_(revisit_rings) {}
 
   void compute(int alpha, const std::vector<int>& labels, const std::vector<int>& log, int since) {
     alpha_ = alpha;
@@ -208,6 +215,29 @@ class MoveSolver {
           bits &= bits - 1;
           if (labels[f] != alpha_) add_variable(f);
         }
+      }
+      return;
+    }
+    if (revisit_rings_ > 0) {
+      // Only the candidates within revisit_rings_ rings of a changed face (breadth-first from all
+      // the changed faces and their neighbours at once).
+      depth_.clear();
+      for (std::size_t e = static_cast<std::size_t>(since); e < log.size(); ++e) {
+        const int g = log[e];
+        for (int s = -1; s < 3; ++s) {
+          const int seed = s < 0 ? g : costs_.adjacency[g][s];
+          if (seed < 0 || node_of_[seed] >= 0 || !candidate(seed, alpha_, labels)) continue;
+          add_variable(seed);
+          depth_.push_back(0);
+        }
+      }
+      for (std::size_t head = 0; head < variables_.size(); ++head) {
+        if (depth_[head] >= revisit_rings_) continue;
+        for (int q : costs_.adjacency[variables_[head]])
+          if (q >= 0 && node_of_[q] < 0 && candidate(q, alpha_, labels)) {
+            add_variable(q);
+            depth_.push_back(depth_[head] + 1);
+          }
       }
       return;
     }
@@ -304,6 +334,8 @@ class MoveSolver {
   double delta_ = 0.0;
   int solved_ = 0;
   long variables_solved_ = 0;
+  int revisit_rings_;
+  std::vector<int> depth_;  // per variable of a revisit: its rings from the nearest changed face
 };
 
 // The expansion loop: labels in a fixed order, each move applied when it lowers the energy by
@@ -316,9 +348,10 @@ class MoveSolver {
 // meet, so the labels come out the same whatever the thread count.
 class ExpansionLoop {
  public:
-  ExpansionLoop(const Costs& costs, std::vector<int>& labels, double tolerance, bool paired)
-      : paired_(paired), costs_(costs), labels_(labels), first_(costs, static_cast<int>(labels.size())),
-        second_(costs, static_cast<int>(labels.size())), since_(costs.side_count, -1), tolerance_(tolerance) {}
+  ExpansionLoop(const Costs& costs, std::vector<int>& labels, double tolerance, bool paired, int revisit_rings)
+      : paired_(paired), costs_(costs), labels_(labels), first_(costs, static_cast<int>(labels.size()), revisit_rings),
+        second_(costs, static_cast<int>(labels.size()), revisit_rings), since_(costs.side_count, -1),
+        tolerance_(tolerance) {}
 
   // One cycle over `order`. Returns true if some move was applied.
   bool cycle(const std::vector<int>& order, Progress* progress) {
@@ -497,7 +530,8 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
               [&](int a, int b) { return reversed_bits(a, bits) < reversed_bits(b, bits); });
     // A move is applied when it lowers the energy by more than 1e-9 of the start energy: far above
     // the rounding of the summed costs, far below any change that matters.
-    ExpansionLoop loop(costs, result.labels, 1e-9 * std::max(1.0, result.initial_energy), options.paired_moves);
+    ExpansionLoop loop(costs, result.labels, 1e-9 * std::max(1.0, result.initial_energy), options.paired_moves,
+                       options.revisit_rings);
     if (progress) progress->start_bar(static_cast<long>(result.usable_labels.size()));
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
       const bool improved = loop.cycle(order, cycle == 0 ? progress : nullptr);

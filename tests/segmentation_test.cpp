@@ -324,15 +324,15 @@ TEST(Segmentation, BundledKitten) {
   // The revisits limited to rings around the changed faces: the later cycles win at least half of
   // what revisiting every touched component wins after the first cycle.
   SegmentationOptions whole_components = options.segmentation;
-  whole_components.revisit_rings = 0;
+  whole_components.revisit_radius = 0.0;
   const Segmentation exact = segment(plan.working, scene, plan.regions, plan.face_saliency, whole_components);
   ASSERT_GE(exact.cycle_energy.size(), 2u);
   const double later_gain = exact.cycle_energy[0] - exact.energy;
   ASSERT_GT(later_gain, 0.0);
   EXPECT_EQ(seg.cycle_energy[0], exact.cycle_energy[0]);  // the first cycle is the same
   EXPECT_LE(seg.energy - exact.energy, 0.5 * later_gain);  // kitten: 2.31 of 2.77
-  std::cout << "kitten: energy " << seg.energy << " with revisits within " << options.segmentation.revisit_rings
-            << " rings, " << exact.energy << " with whole components, after the first cycle " << exact.cycle_energy[0]
+  std::cout << "kitten: energy " << seg.energy << " with revisits within " << options.segmentation.revisit_radius
+            << " of the diagonal, " << exact.energy << " with whole components, after the first cycle " << exact.cycle_energy[0]
             << "\n";
   // On kitten the cycle the tolerance saves would have applied no move.
   SegmentationOptions to_the_end = options.segmentation;

@@ -39,7 +39,7 @@ struct SegmentationOptions {
   int max_cycles = 30;           // maximum expansion cycles (full passes over the labels), >= 1
   double cycle_tolerance = 2e-3; // no further cycle after one that lowered the energy by less than this fraction of it, >= 0 (0: until no move applies)
   bool paired_moves = true;      // solve two consecutive moves of the order at once (same labels as one at a time, faster)
-  int revisit_rings = 20;        // >= 0: from a label's second expansion on, only the faces within this many face rings of a face changed since are variables (0: every component they touch, exact)
+  double revisit_radius = 0.15;  // fraction of the bounding-box diagonal, >= 0: from a label's second expansion on, only the faces within about this far (as many face rings as mean edges) of a face changed since are variables (0: every component they touch, exact)
   VisibilityOptions visibility;  // the visibility test of the side directions (data term)
 };
 

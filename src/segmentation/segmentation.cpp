@@ -32,8 +32,8 @@ void check_options(const SegmentationOptions& options) {
     throw InputError("segmentation cycle_tolerance must be finite and >= 0, got " + std::to_string(options.cycle_tolerance));
   if (options.max_cycles < 1)
     throw InputError("segmentation max_cycles must be >= 1, got " + std::to_string(options.max_cycles));
-  if (options.revisit_rings < 0)
-    throw InputError("segmentation revisit_rings must be >= 0, got " + std::to_string(options.revisit_rings));
+  if (!(options.revisit_radius >= 0.0) || !std::isfinite(options.revisit_radius))
+    throw InputError("segmentation revisit_radius must be finite and >= 0, got " + std::to_string(options.revisit_radius));
 }
 
 // Per-face end label (-1 for a free face) after checking that the regions fit the mesh.
@@ -161,9 +161,10 @@ SegmentationEnergy energy_of(const Costs& costs, const std::vector<int>& labels)
 // become unary terms. With `since` >= 0 only the connected components of variables that contain
 // or touch a face changed since log position `since` (the last expansion for alpha) are solved:
 // an untouched component poses the same subproblem as last time, whose optimum was "no change"
-// (see docs/segmentation.md). With revisit_rings > 0, of those only the faces within that many
-// rings of a changed face: the rest of a touched component keeps its label (not exact, but the
-// later cycles' moves are small and local; docs/segmentation.md measures it).
+// (see docs/segmentation.md). With revisit_rings > 0 (SegmentationOptions::revisit_radius in
+// face rings), of those only the faces within that many rings of a changed face: the rest of a
+// touched component keeps its label (not exact, but the later cycles' moves are small and local;
+// docs/segmentation.md measures it).
 class MoveSolver {
  public:
   MoveSolver(const Costs& costs, int num_faces, int revisit_rings)
@@ -530,8 +531,15 @@ Segmentation segment(const Mesh& working, const VisibilityScene& scene, const En
               [&](int a, int b) { return reversed_bits(a, bits) < reversed_bits(b, bits); });
     // A move is applied when it lowers the energy by more than 1e-9 of the start energy: far above
     // the rounding of the summed costs, far below any change that matters.
+    // The revisits' reach, a length, in face rings: one ring per mean edge length.
+    int revisit_rings = 0;
+    if (options.revisit_radius > 0.0) {
+      const double mean_edge = mean_edge_length(working);
+      const double reach = options.revisit_radius * bounding_box(working).diagonal();
+      revisit_rings = mean_edge > 0.0 ? static_cast<int>(std::min(1e6, std::max(1.0, std::ceil(reach / mean_edge)))) : 0;
+    }
     ExpansionLoop loop(costs, result.labels, 1e-9 * std::max(1.0, result.initial_energy), options.paired_moves,
-                       options.revisit_rings);
+                       revisit_rings);
     if (progress) progress->start_bar(static_cast<long>(result.usable_labels.size()));
     for (int cycle = 0; cycle < options.max_cycles; ++cycle) {
       const bool improved = loop.cycle(order, cycle == 0 ? progress : nullptr);

@@ -157,8 +157,7 @@ class Corridors {
       if (piece_area[k] > piece_area[first]) first = k;
     std::vector<std::uint8_t> joined(num, 0);
     std::vector<int> members;
-    using Entry = std::pair<double, int>;
-    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+    Queue queue;
     const auto take = [&](const std::vector<int>& faces) {
       for (const int f : faces) {
         joined[f] = 1;
@@ -196,24 +195,37 @@ class Corridors {
           continue;
         }
       }
-      for (const int g : context.adjacency[f]) {
-        if (g < 0 || joined[g] || !is_side_label(state_.rescued[g], context.side_count) || !sees.test(g)) continue;
-        const double e = d + step_length(f, g);
-        if (e > max_length_ || e >= distance_[g]) continue;
-        if (distance_[g] == std::numeric_limits<double>::infinity()) reached_.push_back(g);
-        distance_[g] = e;
-        parent_[g] = f;
-        queue.emplace(e, g);
-      }
+      relax_neighbours(f, d, sees, queue);  // joined faces sit at distance 0: never relaxed again
     }
-    for (const int f : reached_) distance_[f] = std::numeric_limits<double>::infinity(), parent_[f] = -1;
-    reached_.clear();
+    reset_search();
     if (!done) return false;
     for (const int f : members) state_.rescued[f] = label, state_.lost[f] = 0;
     return true;
   }
 
  private:
+  using Entry = std::pair<double, int>;  // (corridor length so far, face)
+  using Queue = std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>>;
+
+  // One Dijkstra step of a corridor search: the side faces next to f that `sees` holds, reached
+  // from f at length d, up to max_length_.
+  void relax_neighbours(int f, double d, const FaceBitset& sees, Queue& queue) {
+    for (const int g : state_.context.adjacency[f]) {
+      if (g < 0 || !is_side_label(state_.rescued[g], state_.context.side_count) || !sees.test(g)) continue;
+      const double e = d + step_length(f, g);
+      if (e > max_length_ || e >= distance_[g]) continue;
+      if (distance_[g] == std::numeric_limits<double>::infinity()) reached_.push_back(g);
+      distance_[g] = e;
+      parent_[g] = f;
+      queue.emplace(e, g);
+    }
+  }
+  // Forgets the distances and parents of the last search.
+  void reset_search() {
+    for (const int f : reached_) distance_[f] = std::numeric_limits<double>::infinity(), parent_[f] = -1;
+    reached_.clear();
+  }
+
   // A corridor's length from face f to its neighbour g: between their centroids, interior_weight_
   // times that where g lies inside a chart (every neighbour on its label), so that corridors
   // follow the borders already there rather than cut a new seam across a chart.
@@ -230,8 +242,7 @@ class Corridors {
   // face last), or nothing when none lies within max_length.
   std::vector<int> shortest_corridor(const std::vector<int>& faces, int label) {
     const Context& context = state_.context;
-    using Entry = std::pair<double, int>;
-    std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> queue;
+    Queue queue;
     for (const int f : faces)
       if (context.visibility[label].test(f)) {
         distance_[f] = 0.0;
@@ -248,21 +259,12 @@ class Corridors {
         found = f;
         break;
       }
-      for (const int g : context.adjacency[f]) {
-        if (g < 0 || !is_side_label(state_.rescued[g], context.side_count) || !context.visibility[label].test(g)) continue;
-        const double e = d + step_length(f, g);
-        if (e > max_length_ || e >= distance_[g]) continue;
-        if (distance_[g] == std::numeric_limits<double>::infinity()) reached_.push_back(g);
-        distance_[g] = e;
-        parent_[g] = f;
-        queue.emplace(e, g);
-      }
+      relax_neighbours(f, d, context.visibility[label], queue);
     }
     std::vector<int> corridor;
     if (found >= 0)
       for (int f = parent_[found]; f >= 0; f = parent_[f]) corridor.push_back(f);
-    for (const int f : reached_) distance_[f] = std::numeric_limits<double>::infinity(), parent_[f] = -1;
-    reached_.clear();
+    reset_search();
     return corridor;
   }
 

@@ -6,6 +6,7 @@
 #include "rotomill/mesh.h"
 #include "support/shapes.h"
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -47,6 +48,17 @@ TEST(LocalBoolean, GivesTheWholeCorefinementsMeshOnCrossingShapes) {
   // Most of each operand far from the other: only a cap of the sphere is corefined.
   expect_local_matches_whole(test::make_sphere(Vec3(0, 0, 0), 10.0, 96, 48), test::make_subdivided_box(Vec3(8, -2, -2), Vec3(14, 2, 2), 6),
                              "sphere cap");
+}
+
+TEST(LocalBoolean, FindsWhereLargeSlantedFacesCrossSmallOnes) {
+  // A box of twelve triangles turned about a skew axis, through a finely tessellated sphere: the
+  // grid's cells follow the sphere's small faces, so each of the box's faces spans thousands of
+  // cells of its bounding box and passes through few of them (the cells a face is listed in are
+  // those its plane passes through, which must still hold every point where it meets a face).
+  Mesh box = test::make_box(Vec3(-3, -3, -3), Vec3(3, 3, 3));
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  for (Vec3& p : box.vertices) p = turn * p + Vec3(0.4, -0.3, 0.2);
+  expect_local_matches_whole(test::make_sphere(Vec3(0, 0, 0), 4.0, 160, 80), box, "sphere and turned box");
 }
 
 TEST(LocalBoolean, SplitsAVertexWhereNearFacesMeetInTwoFans) {

@@ -10,6 +10,7 @@
 #include "rotomill/visibility.h"
 
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
 #include <tbb/task_group.h>
 
@@ -502,10 +503,37 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   // of it by the other cores, or by the chain itself when it gets to one first.
   tbb::task_group ahead;
   for (std::size_t i = 1; i < sequence.size(); ++i) ahead.run([&solids, i] { solids.build_ahead(i); });
+  // The floats of the STL files: every mesh is rounded in the frame it is written in, and mended
+  // where the rounding turned faces over, so that what the plan holds is what the files hold.
+  // Each is rounded as soon as it exists (the chain's results as they come), on the cores the
+  // chain leaves idle.
+  const std::size_t step_count = sequence.size();
+  std::vector<FloatRounding> target_rounding(step_count), stock_rounding(step_count);
+  FloatRounding mold_rounding;
+  auto in_step_frame = [&](const Mesh& solid, std::size_t i, FloatRounding* report) {
+    return round_to_float_solid(transformed(solid, groups[sequence[i]].to_step), report);
+  };
+  std::vector<Mesh> step_stocks(step_count), step_targets(step_count);
+  ahead.run([&] { step_stocks[0] = in_step_frame(stock.mesh, 0, &stock_rounding[0]); });
   // The mold needs only the part and the first end: it is made alongside too.
   Mesh mold;
   if (first_group >= 0 && second_group >= 0)
-    ahead.run([&] { mold = mold_target(groups[first_group], groups[second_group], part, stock, options); });
+    ahead.run([&] {
+      mold = round_to_float_solid(mold_target(groups[first_group], groups[second_group], part, stock, options), &mold_rounding);
+    });
+  // One solid per step: each target keeps the shell around the part (a cavity the union with the
+  // part closes is filled: no tool could open it), and is then copied into the frames of its two
+  // files (this step's target, the next step's stock).
+  std::vector<ShellCleanup> closed_shells(step_count);
+  std::vector<double> result_volumes(step_count);
+  auto result_ready = [&](std::size_t i, Mesh& result) {
+    closed_shells[i] = keep_main_shell(result);
+    result_volumes[i] = signed_volume(result);
+    tbb::parallel_invoke([&] { step_targets[i] = in_step_frame(result, i, &target_rounding[i]); },
+                         [&] {
+                           if (i + 1 < step_count) step_stocks[i + 1] = in_step_frame(result, i + 1, &stock_rounding[i + 1]);
+                         });
+  };
 
   // The stock chain (paper 3.5.3, stock_chain.cpp): result_i = part ∪ (stock ∩ K_0 ∩ ... ∩ K_i).
   auto removal_solid = [&](std::size_t i) -> const Mesh& {
@@ -520,7 +548,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   fabrication_internal::StockChain chain;
   try {
     chain = fabrication_internal::stock_chain(stock.mesh, sequence.size(), removal_solid, part, options.exact_booleans,
-                                              options.local_booleans, step_what, progress);
+                                              options.local_booleans, step_what, progress, result_ready);
   } catch (...) {
     ahead.wait();  // no task may outlive the groups it builds
     throw;
@@ -531,24 +559,13 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   plan.timings.emplace_back("unions", chain.union_tail_seconds);
   lap(nullptr);  // the chain timed itself, split at its last intersection
   std::vector<Mesh>& results = chain.results;
-
-  // One solid per step: each target keeps the shell around the part (a cavity the union with the
-  // part closes is filled: no tool could open it). The results are independent: side by side,
-  // with their volumes, and then each in the frames of its two files (this step's target, the
-  // next step's stock).
-  std::vector<ShellCleanup> closed_shells(results.size());
-  std::vector<double> result_volumes(results.size());
-  tbb::parallel_for(std::size_t{0}, results.size(), [&](std::size_t i) {
-    closed_shells[i] = keep_main_shell(results[i]);
-    result_volumes[i] = signed_volume(results[i]);
-  });
-  std::vector<Mesh> step_stocks(results.size()), step_targets(results.size());
-  tbb::parallel_for(std::size_t{0}, 2 * results.size(), [&](std::size_t k) {
-    const std::size_t i = k / 2;
-    const Mat4& to_step = groups[sequence[i]].to_step;
-    if (k % 2 == 0) step_targets[i] = transformed(results[i], to_step);
-    else step_stocks[i] = transformed(i == 0 ? stock.mesh : results[i - 1], to_step);
-  });
+  auto add_rounding = [&plan](const FloatRounding& r) {
+    plan.float_rounding.collapsed += r.collapsed;
+    plan.float_rounding.flipped += r.flipped;
+    plan.float_rounding.defective_faces += r.defective_faces;
+  };
+  for (std::size_t i = 0; i < step_count; ++i) add_rounding(target_rounding[i]), add_rounding(stock_rounding[i]);
+  add_rounding(mold_rounding);
 
   std::vector<char> milled(part.num_faces(), 0);
   double previous_volume = signed_volume(stock.mesh);
@@ -607,25 +624,6 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
     if (!milled[f]) plan.unmilled_area += areas[f];
 
   lap("steps");
-  // The floats of the STL files: every mesh rounded in the frame it is written in, and mended
-  // where the rounding turned faces over, so that what the plan holds is what the files hold.
-  {
-    std::vector<Mesh*> written;
-    for (FabricationStep& step : plan.steps) {
-      if (!step.stock.empty()) written.push_back(&step.stock);
-      written.push_back(&step.target);
-    }
-    std::vector<FloatRounding> rounding(written.size());
-    tbb::parallel_for(std::size_t{0}, written.size(), [&](std::size_t i) {
-      *written[i] = round_to_float_solid(std::move(*written[i]), &rounding[i]);
-    });
-    for (const FloatRounding& r : rounding) {
-      plan.float_rounding.collapsed += r.collapsed;
-      plan.float_rounding.flipped += r.flipped;
-      plan.float_rounding.defective_faces += r.defective_faces;
-    }
-  }
-  lap("float rounding");
   if (!results.empty()) plan.final_part = std::move(results.back());
   plan.model_volume = signed_volume(part);
   plan.final_volume = previous_volume;

@@ -83,9 +83,9 @@ Triangle triangle(const Mesh& mesh, int f) {
 }
 
 // Marks (1) the faces of each operand that meet a face of the other's. Candidates first: the
-// boxes of B's faces go into a uniform grid over the common box (cells twice B's median face box
-// across), and each face of A looks in the cells its box covers; then the pairs whose boxes meet
-// are tested exactly. In the stock chain only a quarter to a half of the faces whose boxes meet
+// faces of B go into a uniform grid over the common box (cells twice B's median face box across),
+// each into the cells of its box that its plane passes through, and each face of A looks in its
+// own such cells; then the pairs whose boxes meet are tested exactly. In the stock chain only a quarter to a half of the faces whose boxes meet
 // really meet (clearance surfaces pass close by each other and by the part).
 // The pairs that meet, (face of A, face of B), go to `meeting`, sorted: all of them with
 // `all_pairs`, else enough to mark the faces.
@@ -131,42 +131,51 @@ void mark_near(const Mesh& a, const Mesh& b, std::vector<char>& near_a, std::vec
     };
     return std::pair<int, int>{at(b.min[k]), at(b.max[k])};
   };
-  auto for_cells = [&](const BoundingBox& b, auto&& visit) {
+  // The cells of a face's box that its plane passes through (within a cell's reach, and a
+  // margin far above the rounding of the test): a slanted face's box holds far more cells than
+  // the face, and the removal solids' walls and clearing planes span the stock. Each cell a face
+  // is listed in costs a visit of every face of the other operand's there.
+  auto for_cells = [&](const Mesh& mesh, int f, const BoundingBox& b, auto&& visit) {
+    const Face& t = mesh.faces[f];
+    const Vec3& p = mesh.vertices[t[0]];
+    const Vec3 normal = (mesh.vertices[t[1]] - p).cross(mesh.vertices[t[2]] - p);
+    const double reach = 0.5 * cell * normal.cwiseAbs().sum() * (1.0 + 1e-6) +
+                         1e-12 * normal.cwiseAbs().sum() * (common.max - common.min).cwiseAbs().maxCoeff();
     const auto [x0, x1] = cell_range(b, 0);
     const auto [y0, y1] = cell_range(b, 1);
     const auto [z0, z1] = cell_range(b, 2);
+    const auto centre = [&](int i, int k) { return common.min[k] + (i + 0.5) * cell - p[k]; };
     for (int z = z0; z <= z1; ++z)
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x) visit(static_cast<std::size_t>(x) + dims[0] * (static_cast<std::size_t>(y) + dims[1] * static_cast<std::size_t>(z)));
+      for (int y = y0; y <= y1; ++y) {
+        const double row = normal.y() * centre(y, 1) + normal.z() * centre(z, 2);
+        for (int x = x0; x <= x1; ++x)
+          if (std::abs(row + normal.x() * centre(x, 0)) <= reach)
+            visit(static_cast<std::size_t>(x) + dims[0] * (static_cast<std::size_t>(y) + dims[1] * static_cast<std::size_t>(z)));
+      }
   };
   const std::size_t cell_count = static_cast<std::size_t>(dims[0]) * dims[1] * dims[2];
   std::vector<int> start(cell_count + 1, 0);
-  for (int f : candidates_b) for_cells(boxes_b[f], [&](std::size_t c) { ++start[c + 1]; });
+  for (int f : candidates_b) for_cells(b, f, boxes_b[f], [&](std::size_t c) { ++start[c + 1]; });
   std::partial_sum(start.begin(), start.end(), start.begin());
   std::vector<int> members(start.back());
   std::vector<int> fill(start.begin(), start.end() - 1);
-  for (int f : candidates_b) for_cells(boxes_b[f], [&](std::size_t c) { members[fill[c]++] = f; });
-  // Pairs whose boxes meet, each once: in the cell that holds the low corner of the boxes' common
-  // box (a pair can share several cells, which both cover).
-  auto cell_of = [&](const Vec3& p) {
-    std::size_t index = 0;
-    for (int k = 2; k >= 0; --k) {
-      const int at = std::clamp(static_cast<int>(std::floor((p[k] - common.min[k]) / cell)), 0, dims[k] - 1);
-      index = index * static_cast<std::size_t>(dims[k]) + static_cast<std::size_t>(at);
-    }
-    return index;
-  };
+  for (int f : candidates_b) for_cells(b, f, boxes_b[f], [&](std::size_t c) { members[fill[c]++] = f; });
+  // Pairs whose boxes meet, each once: a pair that shares several cells is found in each, and
+  // `seen_by[g]` remembers the face of A that found g last.
   std::vector<std::pair<int, int>> pairs;
+  std::vector<int> seen_by(boxes_b.size(), -1);
   for (int f : candidates_a) {
     const BoundingBox& box = boxes_a[f];
-    for_cells(box, [&](std::size_t c) {
+    for_cells(a, f, box, [&](std::size_t c) {
       for (int i = start[c]; i < start[c + 1]; ++i) {
         const int g = members[i];
-        if (boxes_meet(box, boxes_b[g]) && cell_of(box.min.cwiseMax(boxes_b[g].min)) == c) pairs.emplace_back(f, g);
+        if (seen_by[g] != f && boxes_meet(box, boxes_b[g])) {
+          seen_by[g] = f;
+          pairs.emplace_back(f, g);
+        }
       }
     });
   }
-  std::sort(pairs.begin(), pairs.end());
   // Of those, the faces that really meet (exact predicates; closed triangles, so touching counts).
   // A face whose box meets others but which meets none stays with the far faces: no intersection
   // lies on it, so none on the edges it shares with near faces either. Without `all_pairs`, a
@@ -180,6 +189,7 @@ void mark_near(const Mesh& a, const Mesh& b, std::vector<char>& near_a, std::vec
       meeting.emplace_back(f, g);
     }
   }
+  std::sort(meeting.begin(), meeting.end());
 }
 
 // The near faces of one operand as an open surface (near_surface.h).

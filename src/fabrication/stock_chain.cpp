@@ -32,7 +32,7 @@ double seconds_since(Clock::time_point t) { return std::chrono::duration<double>
 // then decides.
 std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const RemovalSolids& solid, const Mesh& part,
                                         bool local, const std::function<std::string(std::size_t, const char*)>& what,
-                                        Progress* progress) {
+                                        Progress* progress, const ResultReady& ready) {
   const auto start = Clock::now();
   StockChain out;
   out.results.resize(n);
@@ -63,6 +63,7 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
         if (!broke) out.results[i] = rounded_union(envelope[i], part, what(i, "part with the remaining stock"), nullptr, local, &clusters);
         envelope[i] = Mesh{};
         if (progress) progress->advance();
+        if (!broke && ready) ready(i, out.results[i]);
       });
     }
   } catch (const Error&) {
@@ -84,7 +85,8 @@ std::optional<StockChain> rounded_chain(const Mesh& stock, std::size_t n, const 
 
 // The same on exact coordinates (the exact-constructions kernel), rounded once per result.
 StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& solid, const Mesh& part,
-                       const std::function<std::string(std::size_t, const char*)>& what, Progress* progress) {
+                       const std::function<std::string(std::size_t, const char*)>& what, Progress* progress,
+                       const ResultReady& ready) {
   const auto start = Clock::now();
   StockChain out;
   out.exact = true;
@@ -105,6 +107,7 @@ StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& so
         const std::size_t i = next_union.fetch_add(1);
         out.results[i] = ExactSolid::unite(std::move(envelope[i]), exact_part, what(i, "part with the remaining stock")).to_mesh();
         if (progress) progress->advance();
+        if (ready) ready(i, out.results[i]);
       });
     }
   } catch (...) {
@@ -121,12 +124,13 @@ StockChain exact_chain(const Mesh& stock, std::size_t n, const RemovalSolids& so
 
 StockChain stock_chain(const Mesh& stock, std::size_t count, const RemovalSolids& removal_solid, const Mesh& part,
                        bool exact_only, bool local_booleans,
-                       const std::function<std::string(std::size_t, const char*)>& what, Progress* progress) {
+                       const std::function<std::string(std::size_t, const char*)>& what, Progress* progress,
+                       const ResultReady& ready) {
   if (!exact_only) {
-    if (std::optional<StockChain> rounded = rounded_chain(stock, count, removal_solid, part, local_booleans, what, progress))
+    if (std::optional<StockChain> rounded = rounded_chain(stock, count, removal_solid, part, local_booleans, what, progress, ready))
       return *std::move(rounded);
   }
-  return exact_chain(stock, count, removal_solid, part, what, progress);
+  return exact_chain(stock, count, removal_solid, part, what, progress, ready);
 }
 
 }  // namespace rotomill::fabrication_internal

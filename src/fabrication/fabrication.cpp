@@ -526,12 +526,19 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   // files (this step's target, the next step's stock).
   std::vector<ShellCleanup> closed_shells(step_count);
   std::vector<double> result_volumes(step_count);
+  double waste_max_thickness = 0.0;
   auto result_ready = [&](std::size_t i, Mesh& result) {
     closed_shells[i] = keep_main_shell(result);
     result_volumes[i] = signed_volume(result);
     tbb::parallel_invoke([&] { step_targets[i] = in_step_frame(result, i, &target_rounding[i]); },
                          [&] {
-                           if (i + 1 < step_count) step_stocks[i + 1] = in_step_frame(result, i + 1, &stock_rounding[i + 1]);
+                           if (i + 1 < step_count) {
+                             step_stocks[i + 1] = in_step_frame(result, i + 1, &stock_rounding[i + 1]);
+                           } else if (!result.vertices.empty()) {  // the final part: how thick its waste is
+                             waste_max_thickness = 0.0;
+                             for (double d : details_internal::nearest_distances(part, result.vertices))
+                               waste_max_thickness = std::max(waste_max_thickness, d);
+                           }
                          });
   };
 
@@ -628,10 +635,7 @@ FabricationPlan plan_fabrication(const Mesh& part, const std::vector<int>& face_
   plan.model_volume = signed_volume(part);
   plan.final_volume = previous_volume;
   plan.waste_volume = plan.final_volume - plan.model_volume;
-  if (!plan.final_part.vertices.empty()) {
-    const std::vector<double> d = details_internal::nearest_distances(part, plan.final_part.vertices);
-    for (double v : d) plan.waste_max_thickness = std::max(plan.waste_max_thickness, v);
-  }
+  plan.waste_max_thickness = waste_max_thickness;
   lap("waste");
   plan.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return plan;

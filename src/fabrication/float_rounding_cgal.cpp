@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <initializer_list>
 #include <numeric>
 #include <span>
 #include <tuple>
@@ -56,25 +57,39 @@ FaceShape face_shape(const Mesh& mesh, const Face& t) {
 }
 
 // Whether two distinct faces meet anywhere but in the vertices and the edge they share, decided
-// exactly on their coordinates (CGAL's rules for neighbouring faces).
-bool faces_cross(const Mesh& mesh, const Face& f, const Face& g) {
+// exactly on their coordinates (CGAL's rules for neighbouring faces). `degenerate` says which
+// faces are flattened onto a line, decided once per face: a small face is tested against dozens of
+// neighbours, and for a sliver the exact test is the slow one.
+bool faces_cross(const Mesh& mesh, int face_f, int face_g, const std::vector<char>& degenerate) {
+  const Face& f = mesh.faces[face_f];
+  const Face& g = mesh.faces[face_g];
   using Kernel = cgal::Kernel;
   auto point = [&](int v) { return Kernel::Point_3(mesh.vertices[v].x(), mesh.vertices[v].y(), mesh.vertices[v].z()); };
   int shared = 0, kf = -1, kg = -1;  // the last shared vertex's position in each face
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b)
       if (f[a] == g[b]) ++shared, kf = a, kg = b;
-  const Kernel::Triangle_3 tf(point(f[0]), point(f[1]), point(f[2]));
-  const Kernel::Triangle_3 tg(point(g[0]), point(g[1]), point(g[2]));
   // A face flattened onto a line is a defect of its own (rounding_defects flags it as
   // degenerate); CGAL's intersection tests are undefined for it (their preconditions).
-  if (tf.is_degenerate() || tg.is_degenerate()) return false;
+  if (degenerate[face_f] || degenerate[face_g]) return false;
+  // Closed boxes of the points, exact on doubles: apart, the shapes cannot meet.
+  auto apart = [&](std::initializer_list<int> p, std::initializer_list<int> q) {
+    for (int k = 0; k < 3; ++k) {
+      double p_lo = HUGE_VAL, p_hi = -HUGE_VAL, q_lo = HUGE_VAL, q_hi = -HUGE_VAL;
+      for (int v : p) p_lo = std::min(p_lo, mesh.vertices[v][k]), p_hi = std::max(p_hi, mesh.vertices[v][k]);
+      for (int v : q) q_lo = std::min(q_lo, mesh.vertices[v][k]), q_hi = std::max(q_hi, mesh.vertices[v][k]);
+      if (p_hi < q_lo || q_hi < p_lo) return true;
+    }
+    return false;
+  };
+  const Kernel::Triangle_3 tf(point(f[0]), point(f[1]), point(f[2]));
+  const Kernel::Triangle_3 tg(point(g[0]), point(g[1]), point(g[2]));
   switch (shared) {
-    case 0: return CGAL::do_intersect(tf, tg);
+    case 0: return !apart({f[0], f[1], f[2]}, {g[0], g[1], g[2]}) && CGAL::do_intersect(tf, tg);
     case 1: {  // only the common vertex may be common: test the opposite edges against the other face
-      const Kernel::Segment_3 opposite_f(point(f[(kf + 1) % 3]), point(f[(kf + 2) % 3]));
-      const Kernel::Segment_3 opposite_g(point(g[(kg + 1) % 3]), point(g[(kg + 2) % 3]));
-      return CGAL::do_intersect(opposite_f, tg) || CGAL::do_intersect(opposite_g, tf);
+      const int f1 = f[(kf + 1) % 3], f2 = f[(kf + 2) % 3], g1 = g[(kg + 1) % 3], g2 = g[(kg + 2) % 3];
+      const bool f_edge_meets = !apart({f1, f2}, {g[0], g[1], g[2]}) && CGAL::do_intersect(Kernel::Segment_3(point(f1), point(f2)), tg);
+      return f_edge_meets || (!apart({g1, g2}, {f[0], f[1], f[2]}) && CGAL::do_intersect(Kernel::Segment_3(point(g1), point(g2)), tf));
     }
     case 2: {  // folded onto each other: coplanar, apexes on the same side of the common edge
       int apex_f = -1, apex_g = -1;
@@ -110,7 +125,7 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::ve
   std::vector<char> shared_point(mesh.num_vertices(), 0);
   for (std::size_t i = 1; i < order.size(); ++i)
     if (mesh.vertices[order[i]] == mesh.vertices[order[i - 1]]) shared_point[order[i]] = shared_point[order[i - 1]] = 1;
-  std::vector<char> risky(n, 0);
+  std::vector<char> risky(n, 0), degenerate(n, 0);
   for (int f = 0; f < n; ++f) {
     const Face& t = mesh.faces[f];
     const FaceShape s = face_shape(mesh, t);
@@ -118,9 +133,9 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::ve
     const Vec3& a = mesh.vertices[t[0]];
     const Vec3& b = mesh.vertices[t[1]];
     const Vec3& c = mesh.vertices[t[2]];
-    if (coincident || CGAL::collinear(cgal::Kernel::Point_3(a.x(), a.y(), a.z()), cgal::Kernel::Point_3(b.x(), b.y(), b.z()),
-                                      cgal::Kernel::Point_3(c.x(), c.y(), c.z())))
-      defect[f] = 1;
+    degenerate[f] = CGAL::collinear(cgal::Kernel::Point_3(a.x(), a.y(), a.z()), cgal::Kernel::Point_3(b.x(), b.y(), b.z()),
+                                    cgal::Kernel::Point_3(c.x(), c.y(), c.z()));
+    if (coincident || degenerate[f]) defect[f] = 1;
     risky[f] = defect[f] || s.shortest < small || s.altitude < small;
     for (int k = 0; k < 3 && !risky[f] && !mended.empty(); ++k)
       risky[f] = std::binary_search(mended.begin(), mended.end(), mesh.vertices[t[k]], fabrication_internal::position_before);
@@ -156,7 +171,7 @@ std::vector<char> rounding_defects(const Mesh& mesh, double small, const std::ve
           if (mark[h] != f) mark[h] = f, ring2.push_back(h);
     }
     for (int g : ring2)
-      if (faces_cross(mesh, t, mesh.faces[g])) defect[f] = defect[g] = 1;
+      if (faces_cross(mesh, f, g, degenerate)) defect[f] = defect[g] = 1;
   }
   return defect;
 }

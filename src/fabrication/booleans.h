@@ -10,6 +10,8 @@
 #include "rotomill/mesh.h"
 #include "rotomill/types.h"
 
+#include <cmath>
+#include <initializer_list>
 #include <memory>
 #include <optional>
 #include <string>
@@ -101,6 +103,23 @@ class PartContact {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// The box of some of a mesh's vertices (a face's, an edge's).
+inline BoundingBox box_of_vertices(const Mesh& mesh, std::initializer_list<int> vertices) {
+  BoundingBox box{Vec3::Constant(HUGE_VAL), Vec3::Constant(-HUGE_VAL)};
+  for (const int v : vertices) {
+    box.min = box.min.cwiseMin(mesh.vertices[v]);
+    box.max = box.max.cwiseMax(mesh.vertices[v]);
+  }
+  return box;
+}
+
+// Closed boxes, exact on doubles: shapes that only touch still count as meeting.
+inline bool boxes_meet(const BoundingBox& a, const BoundingBox& b) {
+  for (int k = 0; k < 3; ++k)
+    if (a.max[k] < b.min[k] || b.max[k] < a.min[k]) return false;
+  return true;
+}
 
 // Lexicographic order of points: the order of the `mended` lists.
 inline bool position_before(const Vec3& p, const Vec3& q) {

@@ -72,15 +72,10 @@ bool faces_cross(const Mesh& mesh, int face_f, int face_g, const std::vector<cha
   // A face flattened onto a line is a defect of its own (rounding_defects flags it as
   // degenerate); CGAL's intersection tests are undefined for it (their preconditions).
   if (degenerate[face_f] || degenerate[face_g]) return false;
-  // Closed boxes of the points, exact on doubles: apart, the shapes cannot meet.
+  // Shapes whose boxes are apart cannot meet.
   auto apart = [&](std::initializer_list<int> p, std::initializer_list<int> q) {
-    for (int k = 0; k < 3; ++k) {
-      double p_lo = HUGE_VAL, p_hi = -HUGE_VAL, q_lo = HUGE_VAL, q_hi = -HUGE_VAL;
-      for (int v : p) p_lo = std::min(p_lo, mesh.vertices[v][k]), p_hi = std::max(p_hi, mesh.vertices[v][k]);
-      for (int v : q) q_lo = std::min(q_lo, mesh.vertices[v][k]), q_hi = std::max(q_hi, mesh.vertices[v][k]);
-      if (p_hi < q_lo || q_hi < p_lo) return true;
-    }
-    return false;
+    return !fabrication_internal::boxes_meet(fabrication_internal::box_of_vertices(mesh, p),
+                                            fabrication_internal::box_of_vertices(mesh, q));
   };
   const Kernel::Triangle_3 tf(point(f[0]), point(f[1]), point(f[2]));
   const Kernel::Triangle_3 tg(point(g[0]), point(g[1]), point(g[2]));

@@ -46,19 +46,7 @@ using EdgeIndex = SurfaceMesh::Edge_index;
 using HalfedgeIndex = SurfaceMesh::Halfedge_index;
 using FaceIndex = SurfaceMesh::Face_index;
 
-BoundingBox face_box(const Mesh& mesh, const Face& f) {
-  const Vec3& p = mesh.vertices[f[0]];
-  const Vec3& q = mesh.vertices[f[1]];
-  const Vec3& r = mesh.vertices[f[2]];
-  return {p.cwiseMin(q).cwiseMin(r), p.cwiseMax(q).cwiseMax(r)};
-}
-
-// Closed boxes: faces that only touch still count as meeting.
-bool boxes_meet(const BoundingBox& a, const BoundingBox& b) {
-  for (int k = 0; k < 3; ++k)
-    if (a.max[k] < b.min[k] || b.max[k] < a.min[k]) return false;
-  return true;
-}
+BoundingBox face_box(const Mesh& mesh, const Face& f) { return box_of_vertices(mesh, {f[0], f[1], f[2]}); }
 
 std::vector<BoundingBox> face_boxes(const Mesh& mesh) {
   std::vector<BoundingBox> boxes(mesh.faces.size());

@@ -31,15 +31,25 @@ void check_faces(const fs::path& path, const Mesh& mesh, const char* writer) {
                     " refers to vertex " + std::to_string(idx) + " of " + std::to_string(nv));
 }
 
-// Little-endian byte emission independent of the host byte order.
+// Little-endian byte emission independent of the host byte order. On little-endian hosts the
+// loop folds into one store; the STL writer fills whole 50-byte records this way, since the
+// step files are large (150 MB of STL on david).
 template <typename T>
-void put_le(std::string& out, T value) {
+char* put_le_at(char* dst, T value) {
   using U = std::conditional_t<
       sizeof(T) == 1, std::uint8_t,
       std::conditional_t<sizeof(T) == 2, std::uint16_t,
                          std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>>>;
   auto bits = std::bit_cast<U>(value);
-  for (std::size_t k = 0; k < sizeof(T); ++k) out.push_back(static_cast<char>((bits >> (8 * k)) & 0xff));
+  for (std::size_t k = 0; k < sizeof(T); ++k) dst[k] = static_cast<char>((bits >> (8 * k)) & 0xff);
+  return dst + sizeof(T);
+}
+
+template <typename T>
+void put_le(std::string& out, T value) {
+  char bytes[sizeof(T)];
+  put_le_at(bytes, value);
+  out.append(bytes, sizeof(T));
 }
 
 // Shortest decimal that reads back to exactly the same double.
@@ -83,9 +93,12 @@ void write_stl(const fs::path& path, const Mesh& mesh) {
     const Vec3 cross = (b - a).cross(c - a);
     const double len = cross.norm();
     const Vec3 n = len > 0.0 ? Vec3(cross / len) : Vec3::Zero();  // zero for degenerate faces
+    char record[50];
+    char* at = record;
     for (const Vec3* p : {&n, &a, &b, &c})
-      for (int k = 0; k < 3; ++k) put_le(out, static_cast<float>((*p)[k]));
-    put_le(out, std::uint16_t{0});  // attribute byte count
+      for (int k = 0; k < 3; ++k) at = put_le_at(at, static_cast<float>((*p)[k]));
+    put_le_at(at, std::uint16_t{0});  // attribute byte count
+    out.append(record, sizeof record);
   }
   write_buffer(path, out);
 }

@@ -4,9 +4,12 @@
 #include "rotomill/errors.h"
 #include "rotomill/io.h"
 
+#include <tbb/parallel_for.h>
 
 #include <cmath>
 #include <sstream>
+#include <utility>
+#include <vector>
 
 namespace rotomill::pipeline_internal {
 namespace {
@@ -129,10 +132,14 @@ nlohmann::ordered_json fabrication_json(const FabricationPlan& plan, const Fabri
 void write_fabrication(const FabricationPlan& plan, const std::filesystem::path& directory, const std::string& sheet_appendix) {
   namespace fs = std::filesystem;
   write_directory_atomically(directory / "steps", [&](const fs::path& dir) {
+    // The files are independent and large (150 MB on david): written on all cores. A failure
+    // in one stops the others and reaches the caller, and the directory is not put in place.
+    std::vector<std::pair<fs::path, const Mesh*>> files;
     for (const FabricationStep& step : plan.steps) {
-      if (!step.stock.empty()) write_stl(dir / fs::path(step_stock_file(step)).filename(), step.stock);
-      write_stl(dir / fs::path(step_target_file(step)).filename(), step.target);
+      if (!step.stock.empty()) files.emplace_back(dir / fs::path(step_stock_file(step)).filename(), &step.stock);
+      files.emplace_back(dir / fs::path(step_target_file(step)).filename(), &step.target);
     }
+    tbb::parallel_for(std::size_t{0}, files.size(), [&](std::size_t i) { write_stl(files[i].first, *files[i].second); });
   });
   const std::string sheet = setup_sheet(plan) + sheet_appendix;
   write_file_atomically(directory / "setup.md", [&](std::ostream& out) { out << sheet; });

@@ -48,7 +48,7 @@ rotomill_add_test(details_test)
 # The nearest-point queries are private to the stage (src/details/nearest_distance.h); CGAL's AABB
 # tree is the independent reference.
 target_include_directories(details_test PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(details_test PRIVATE CGAL::CGAL)
+target_link_libraries(details_test PRIVATE CGAL::CGAL TBB::tbb)
 rotomill_add_test(cli_test)
 add_dependencies(cli_test rotomill_cli)
 # The long real-model regression (label "regression"), run by `make test` after the unit suite.

@@ -8,6 +8,7 @@
 #include "rotomill/segmentation.h"
 #include "support/models.h"
 #include "support/shapes.h"
+#include "details/coupled_blocks.h"
 #include "details/nearest_distance.h"
 
 #include <CGAL/AABB_traits.h>
@@ -16,10 +17,12 @@
 #include <CGAL/Simple_cartesian.h>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <numeric>
 #include <random>
 
 using namespace rotomill;
@@ -281,6 +284,102 @@ TEST(Details, KittenWithSideDirections) {
               r.seconds, dr.hausdorff, dr.mean);
   expect_consistent_report(r, labels, dirs);
   EXPECT_EQ(r.violating_faces, 0);
+}
+
+// A path 0-1-...-11 coupled like M = L^T L (vertices up to two apart): free vertices two apart
+// share a block, three apart do not.
+TEST(Details, CoupledBlocksFollowTheCoupling) {
+  const int n = 12;
+  Eigen::SparseMatrix<double> lap(n, n);
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int v = 0; v < n; ++v) {
+    trip.emplace_back(v, v, 1.0);
+    const std::vector<int> nb = v == 0 ? std::vector<int>{1} : v == n - 1 ? std::vector<int>{n - 2} : std::vector<int>{v - 1, v + 1};
+    for (int j : nb) trip.emplace_back(v, j, -1.0 / static_cast<double>(nb.size()));
+  }
+  lap.setFromTriplets(trip.begin(), trip.end());
+  const Eigen::SparseMatrix<double> coupling = lap.transpose() * lap;
+  auto split = [&](const std::vector<int>& region, std::vector<int>& local, std::vector<int>& block_of) {
+    local.assign(n, -1);
+    block_of.assign(n, -1);
+    for (int v : region) local[v] = 0;
+    return details_internal::coupled_blocks(coupling, region, local, block_of);
+  };
+  std::vector<int> local, block_of;
+  // 9 and 10, then 0, 1 and 3 (1 and 3 are two apart), then 6 (three from 3 and from 9).
+  const auto blocks = split({9, 0, 6, 1, 10, 3}, local, block_of);
+  ASSERT_EQ(blocks.size(), 3u);
+  auto sorted = [](std::vector<int> v) {
+    std::sort(v.begin(), v.end());
+    return v;
+  };
+  EXPECT_EQ(sorted(blocks[0]), (std::vector<int>{0, 1, 3}));  // largest first
+  EXPECT_EQ(sorted(blocks[1]), (std::vector<int>{9, 10}));     // then in the order of their first vertex
+  EXPECT_EQ(blocks[2], (std::vector<int>{6}));
+  for (std::size_t b = 0; b < blocks.size(); ++b)
+    for (std::size_t i = 0; i < blocks[b].size(); ++i) {
+      EXPECT_EQ(local[blocks[b][i]], static_cast<int>(i));
+      EXPECT_EQ(block_of[blocks[b][i]], static_cast<int>(b));
+    }
+  EXPECT_EQ(local[2], -1);
+  EXPECT_EQ(block_of[2], -1);
+  // A whole path is one block, every vertex once.
+  std::vector<int> all(n);
+  std::iota(all.begin(), all.end(), 0);
+  const auto whole = split(all, local, block_of);
+  ASSERT_EQ(whole.size(), 1u);
+  EXPECT_EQ(sorted(whole[0]), all);
+}
+
+// The free vertices fall apart into blocks solved side by side: the result must not depend on the
+// thread count, and a block must not see another. Kitten on 122 labels violates in many places.
+TEST(Details, BlocksSolveTheSameOnAnyThreadCount) {
+  const auto [model, working] = scaled_kitten();
+  const std::vector<Vec3> dirs = label_directions(120);
+  std::vector<int> labels;
+  for (const Vec3& n : face_normals(working)) {
+    int best = 0;
+    for (int k = 1; k < static_cast<int>(dirs.size()); ++k)
+      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
+    labels.push_back(best);
+  }
+  const std::vector<Vec3> targets = detail_targets(model, identity_origins(model));
+  const DetailResult all = recover_details(working, targets, labels, dirs);
+  DetailResult one;
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    one = recover_details(working, targets, labels, dirs);
+  }
+  EXPECT_GT(all.violating_faces_before, 0);
+  EXPECT_EQ(all.iterations, one.iterations);
+  EXPECT_EQ(all.unfixable_faces, one.unfixable_faces);
+  EXPECT_EQ(all.restored.vertices, one.restored.vertices);  // bit for bit
+}
+
+TEST(Details, FarApartPartsRecoverAsIfAlone) {
+  const Mesh bumpy = bumpy_sphere(10.0, 0.05);
+  const Mesh smooth = taubin_smooth(bumpy, PrefilterOptions{});
+  const std::vector<int> labels = z_labels(smooth);
+  const std::vector<Vec3> targets = detail_targets(bumpy, identity_origins(bumpy));
+  const DetailResult alone = recover_details(smooth, targets, labels, kZDirs);
+  ASSERT_GT(alone.violating_faces_before, 0);
+  // Two copies side by side, 50 mm apart: the same mesh twice, nothing in common.
+  Mesh pair = smooth;
+  std::vector<Vec3> pair_targets = targets;
+  std::vector<int> pair_labels = labels;
+  const int nv = smooth.num_vertices();
+  const Vec3 offset(50.0, 0.0, 0.0);
+  for (const Vec3& p : smooth.vertices) pair.vertices.push_back(p + offset);
+  for (const Face& f : smooth.faces) pair.faces.push_back({f[0] + nv, f[1] + nv, f[2] + nv});
+  for (const Vec3& t : targets) pair_targets.push_back(t + offset);
+  pair_labels.insert(pair_labels.end(), labels.begin(), labels.end());
+  const DetailResult both = recover_details(pair, pair_targets, pair_labels, kZDirs);
+  EXPECT_EQ(both.violating_faces_before, 2 * alone.violating_faces_before);
+  EXPECT_EQ(both.violating_faces, 2 * alone.violating_faces);
+  for (int v = 0; v < nv; ++v) {
+    EXPECT_NEAR((both.restored.vertices[v] - alone.restored.vertices[v]).norm(), 0.0, 1e-9) << v;
+    EXPECT_NEAR((both.restored.vertices[v + nv] - offset - alone.restored.vertices[v]).norm(), 0.0, 1e-9) << v;
+  }
 }
 
 TEST(Details, BumpySphereThroughBoundarySmoothing) {

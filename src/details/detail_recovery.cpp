@@ -4,15 +4,19 @@
 // every face a height field for its label direction (A. Muntoni et al., "Axis-aligned
 // height-field block decomposition of 3D shapes", 2018). See docs/details.md.
 #include "rotomill/details.h"
+#include "details/coupled_blocks.h"
 #include "details/nearest_distance.h"
 
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
 
+#include <Eigen/OrderingMethods>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
+#include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -62,7 +66,59 @@ double face_area2(const Mesh& m, const std::vector<Vec3>& x, int f) {
   return (x[fc[1]] - x[fc[0]]).cross(x[fc[2]] - x[fc[0]]).norm();
 }
 
+using SparseMatrix = Eigen::SparseMatrix<double>;
+
 }  // namespace
+
+namespace details_internal {
+
+// M = L^T L links vertices up to two rings apart and a constraint the three vertices of its face,
+// so the blocks of M's pattern are independent systems. Ordering each block's vertex graph keeps a
+// vertex's three unknowns together; ordering the 3n unknowns instead costs more and fills no less.
+std::vector<std::vector<int>> coupled_blocks(const Eigen::SparseMatrix<double>& coupling, const std::vector<int>& region,
+                                             std::vector<int>& local, std::vector<int>& block_of) {
+  std::vector<std::vector<int>> blocks;
+  for (int seed : region) {
+    if (block_of[seed] >= 0) continue;
+    const int id = static_cast<int>(blocks.size());
+    std::vector<int> members{seed};
+    block_of[seed] = id;
+    for (std::size_t i = 0; i < members.size(); ++i)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(coupling, members[i]); it; ++it) {
+        const int j = static_cast<int>(it.row());
+        if (local[j] >= 0 && block_of[j] < 0) {
+          block_of[j] = id;
+          members.push_back(j);
+        }
+      }
+    blocks.push_back(std::move(members));
+  }
+  std::stable_sort(blocks.begin(), blocks.end(), [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  for (std::size_t b = 0; b < blocks.size(); ++b) {
+    std::vector<int>& members = blocks[b];
+    const int n = static_cast<int>(members.size());
+    for (int i = 0; i < n; ++i) {
+      local[members[i]] = i;
+      block_of[members[i]] = static_cast<int>(b);
+    }
+    if (n < 3) continue;
+    std::vector<Eigen::Triplet<double>> pattern;
+    for (int i = 0; i < n; ++i)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(coupling, members[i]); it; ++it)
+        if (local[it.row()] >= 0) pattern.emplace_back(local[it.row()], i, 1.0);
+    SparseMatrix graph(n, n);
+    graph.setFromTriplets(pattern.begin(), pattern.end());
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;
+    Eigen::AMDOrdering<int>()(graph, order);  // order.indices()[k]: the k-th vertex to eliminate
+    std::vector<int> sorted(n);
+    for (int k = 0; k < n; ++k) sorted[k] = members[order.indices()[k]];
+    members = std::move(sorted);
+    for (int i = 0; i < n; ++i) local[members[i]] = i;
+  }
+  return blocks;
+}
+
+}  // namespace details_internal
 
 std::vector<Vec3> detail_targets(const Mesh& model, const std::vector<SurfacePoint>& vertex_origin) {
   std::vector<Vec3> out(vertex_origin.size());
@@ -178,7 +234,7 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
     }
     mmat.makeCompressed();
 
-    std::vector<int> local(nv, -1);
+    std::vector<int> local(nv, -1), block_of(nv, -1);
     std::vector<int> region;
     auto penalty_iterations = [&]() {
     for (int it = 0; it < options.max_iterations; ++it) {
@@ -199,7 +255,7 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
 
       // Free vertices: support_rings rings around the faces violating now (later iterations are
       // local corrections); the other vertices stay where they are.
-      for (int v : region) local[v] = -1;
+      for (int v : region) local[v] = block_of[v] = -1;
       region.clear();
       for (int f : violators)
         for (int k = 0; k < 3; ++k) {
@@ -220,55 +276,79 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
             }
         ring_begin = ring_end;
       }
-      const int nr = static_cast<int>(region.size());
-
-      // Normal equations in u = x - t over the free vertices (vertex-major, 3 per vertex).
-      std::vector<Eigen::Triplet<double>> trip;
-      trip.reserve(static_cast<std::size_t>(nr) * 3 * 20 + active.size() * 81);
-      Eigen::VectorXd rhs = Eigen::VectorXd::Zero(3 * nr);
-      for (int i = 0; i < nr; ++i) {
-        const int v = region[i];
-        for (Eigen::SparseMatrix<double>::InnerIterator itm(mmat, v); itm; ++itm) {
-          const int j = static_cast<int>(itm.row());
-          const double m = itm.value();
-          if (local[j] >= 0) {
-            for (int c = 0; c < 3; ++c) trip.emplace_back(3 * i + c, 3 * local[j] + c, m);
-          } else {
-            const Vec3 uj = x[j] - targets[j];
-            for (int c = 0; c < 3; ++c) rhs[3 * i + c] -= m * uj[c];
-          }
-        }
-      }
+      const std::vector<std::vector<int>> blocks = details_internal::coupled_blocks(mmat, region, local, block_of);
+      std::vector<std::vector<int>> block_faces(blocks.size());
       for (int f : active) {
         const Face& fc = refined.faces[f];
-        if (local[fc[0]] < 0 && local[fc[1]] < 0 && local[fc[2]] < 0) continue;
-        const FaceConstraint& con = fcs[f];
-        // Want sum_k J_k . u_new_k = s1 - h + J . u_cur; fixed vertices keep u_new = u_cur.
-        double goal = s1 - con.h;
-        for (int k = 0; k < 3; ++k)
-          if (local[fc[k]] >= 0) goal += con.grad[k].dot(x[fc[k]] - targets[fc[k]]);
-        const double w = mu[f] * edge * edge;
-        for (int a = 0; a < 3; ++a) {
-          const int ia = local[fc[a]];
-          if (ia < 0) continue;
-          for (int ca = 0; ca < 3; ++ca) {
-            const double ga = con.grad[a][ca];
-            rhs[3 * ia + ca] += w * ga * goal;
-            for (int b = 0; b < 3; ++b) {
-              const int ib = local[fc[b]];
-              if (ib < 0) continue;
-              for (int cb = 0; cb < 3; ++cb) trip.emplace_back(3 * ia + ca, 3 * ib + cb, w * ga * con.grad[b][cb]);
+        for (int v : fc)
+          if (local[v] >= 0) {
+            block_faces[block_of[v]].push_back(f);
+            break;
+          }
+      }
+
+      // Normal equations in u = x - t over each block's free vertices (3 unknowns per vertex, in
+      // the block's order), solved block by block on all cores. Blocks share no vertex and read
+      // only fixed vertices, so the result is the same whatever the thread count.
+      std::vector<Eigen::VectorXd> shift(blocks.size());
+      std::atomic<bool> failed{false};
+      tbb::parallel_for(std::size_t{0}, blocks.size(), std::size_t{1}, [&](std::size_t b) {
+        const std::vector<int>& members = blocks[b];
+        const int nr = static_cast<int>(members.size());
+        std::vector<Eigen::Triplet<double>> trip;
+        trip.reserve(static_cast<std::size_t>(nr) * 3 * 20 + block_faces[b].size() * 81);
+        Eigen::VectorXd rhs = Eigen::VectorXd::Zero(3 * nr);
+        for (int i = 0; i < nr; ++i) {
+          const int v = members[i];
+          for (SparseMatrix::InnerIterator itm(mmat, v); itm; ++itm) {
+            const int j = static_cast<int>(itm.row());
+            const double m = itm.value();
+            if (local[j] >= 0) {
+              for (int c = 0; c < 3; ++c) trip.emplace_back(3 * i + c, 3 * local[j] + c, m);
+            } else {
+              const Vec3 uj = x[j] - targets[j];
+              for (int c = 0; c < 3; ++c) rhs[3 * i + c] -= m * uj[c];
             }
           }
         }
-      }
-      Eigen::SparseMatrix<double> a(3 * nr, 3 * nr);
-      a.setFromTriplets(trip.begin(), trip.end());
-      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(a);
-      if (solver.info() != Eigen::Success) break;
-      const Eigen::VectorXd u = solver.solve(rhs);
-      if (solver.info() != Eigen::Success || !u.allFinite()) break;
-      for (int i = 0; i < nr; ++i) x[region[i]] = targets[region[i]] + Vec3(u[3 * i], u[3 * i + 1], u[3 * i + 2]);
+        for (int f : block_faces[b]) {
+          const Face& fc = refined.faces[f];
+          const FaceConstraint& con = fcs[f];
+          // Want sum_k J_k . u_new_k = s1 - h + J . u_cur; fixed vertices keep u_new = u_cur.
+          double goal = s1 - con.h;
+          for (int k = 0; k < 3; ++k)
+            if (local[fc[k]] >= 0) goal += con.grad[k].dot(x[fc[k]] - targets[fc[k]]);
+          const double w = mu[f] * edge * edge;
+          for (int a = 0; a < 3; ++a) {
+            const int ia = local[fc[a]];
+            if (ia < 0) continue;
+            for (int ca = 0; ca < 3; ++ca) {
+              const double ga = con.grad[a][ca];
+              rhs[3 * ia + ca] += w * ga * goal;
+              for (int bb = 0; bb < 3; ++bb) {
+                const int ib = local[fc[bb]];
+                if (ib < 0) continue;
+                for (int cb = 0; cb < 3; ++cb) trip.emplace_back(3 * ia + ca, 3 * ib + cb, w * ga * con.grad[bb][cb]);
+              }
+            }
+          }
+        }
+        SparseMatrix a(3 * nr, 3 * nr);
+        a.setFromTriplets(trip.begin(), trip.end());
+        Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(a);
+        if (solver.info() != Eigen::Success) {
+          failed = true;
+          return;
+        }
+        shift[b] = solver.solve(rhs);
+        if (solver.info() != Eigen::Success || !shift[b].allFinite()) failed = true;
+      });
+      if (failed) break;
+      for (std::size_t b = 0; b < blocks.size(); ++b)
+        for (std::size_t i = 0; i < blocks[b].size(); ++i) {
+          const int v = blocks[b][i];
+          x[v] = targets[v] + Vec3(shift[b][3 * i], shift[b][3 * i + 1], shift[b][3 * i + 2]);
+        }
       result.violating_faces = evaluate();
     }
     };
@@ -297,7 +377,7 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
     if (given_up > 0) {
       // What the first pass moved around the given-up faces (the moved vertices connected to them)
       // starts over from the targets; elsewhere the first pass stands.
-      for (int v : region) local[v] = -1;
+      for (int v : region) local[v] = block_of[v] = -1;
       region.clear();
       std::vector<char> reset(nv, 0);
       std::vector<int> stack;

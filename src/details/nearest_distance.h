@@ -1,5 +1,5 @@
-// Private helper shared by the stages that measure distances to a mesh (CGAL AABB tree in
-// distance_cgal.cpp).
+// Private helper shared by the stages that measure distances to a mesh (Embree point queries in
+// distance_embree.cpp).
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 

@@ -45,7 +45,7 @@ DisplayMesh simplify_for_display(const Mesh& mesh, const std::vector<int>& face_
     std::vector<unsigned int> out(indices.size());
     const std::size_t n = meshopt_simplify(out.data(), indices.data(), indices.size(), xyz.data(), source.size(),
                                            3 * sizeof(float), 3 * static_cast<std::size_t>(max_faces), 0.005f,
-                                           grouped ? meshopt_SimplifyLockBorder : 0u, nullptr);
+                                           grouped ? static_cast<unsigned int>(meshopt_SimplifyLockBorder) : 0u, nullptr);
     out.resize(n);
     kept = std::move(out);
   }

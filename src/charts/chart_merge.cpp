@@ -13,17 +13,20 @@
 
 namespace rotomill::cleanup_detail {
 
+LabelScore label_score(const Context& context, const std::vector<int>& faces, int label) {
+  const FaceBitset& visible = context.visibility[label];
+  const Vec3& d = context.directions[label];
+  LabelScore score;
+  for (int f : faces) {
+    if (context.seen[f] && !visible.test(f)) score.hidden += context.areas[f];
+    score.fidelity += context.areas[f] * context.normals[f].dot(d);
+  }
+  return score;
+}
+
 std::vector<LabelScore> label_scores(const Context& context, const std::vector<int>& faces) {
   std::vector<LabelScore> scores(context.side_count);
-  for (int l = 0; l < context.side_count; ++l) {
-    const FaceBitset& visible = context.visibility[l];
-    const Vec3& d = context.directions[l];
-    LabelScore& score = scores[l];
-    for (int f : faces) {
-      if (context.seen[f] && !visible.test(f)) score.hidden += context.areas[f];
-      score.fidelity += context.areas[f] * context.normals[f].dot(d);
-    }
-  }
+  for (int l = 0; l < context.side_count; ++l) scores[l] = label_score(context, faces, l);
   return scores;
 }
 
@@ -42,6 +45,18 @@ const std::vector<LabelScore>& ScoreCache::of(int chart) {
   std::vector<LabelScore>& scores = scores_[chart];
   if (scores.empty()) scores = label_scores(context_, charts_[chart].faces);
   return scores;
+}
+
+const LabelScore& ScoreCache::on_own_label(int chart) {
+  if (own_.empty()) {
+    own_.resize(charts_.size());
+    own_known_.assign(charts_.size(), 0);
+  }
+  if (!own_known_[chart]) {
+    own_[chart] = label_score(context_, charts_[chart].faces, charts_[chart].label);
+    own_known_[chart] = 1;
+  }
+  return own_[chart];
 }
 
 namespace {
@@ -92,7 +107,7 @@ RedirectedMerge best_redirected_merge(const Context& context, const std::vector<
     const Chart& neighbor = charts[c];
     if (neighbor.kind != ChartKind::side) continue;
     // The flood keeps the neighbour's label: its own hidden area and fidelity are the baseline.
-    const LabelScore& kept = cache.of(c)[neighbor.label];
+    const LabelScore& kept = cache.on_own_label(c);
     const double flood_hidden = flood.hidden + kept.hidden, flood_fidelity = flood.fidelity + kept.fidelity;
     const double tolerance = 1e-9 * (small.area + neighbor.area);
     std::vector<int> faces;

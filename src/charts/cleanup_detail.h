@@ -53,7 +53,9 @@ struct LabelScore {
   double fidelity = 0.0;
 };
 
-// The score of every side label (N entries) for `faces`.
+// The score of side label `label` for `faces`.
+[[nodiscard]] LabelScore label_score(const Context& context, const std::vector<int>& faces, int label);
+// The score of every side label (N entries) for `faces`: label_score of each.
 [[nodiscard]] std::vector<LabelScore> label_scores(const Context& context, const std::vector<int>& faces);
 
 // The score of `faces` under the labels they carry in `labels`.
@@ -83,16 +85,21 @@ struct RedirectedMerge {
   std::vector<std::array<int, 2>> relabel;  // (face, new label) for every face of the two charts
 };
 
-// Scores of a chart, computed once per chart and pass (label_scores of its faces).
+// Scores of a chart, computed once per chart and pass: under every side label (label_scores of its
+// faces), or under its own label only (label_score), which is all a neighbour of a small chart
+// needs: a hundredth of the work with 120 directions, and the neighbours are the large charts.
 class ScoreCache {
  public:
   ScoreCache(const Context& context, const std::vector<Chart>& charts) : context_(context), charts_(charts) {}
   const std::vector<LabelScore>& of(int chart);
+  const LabelScore& on_own_label(int chart);
 
  private:
   const Context& context_;
   const std::vector<Chart>& charts_;
   std::vector<std::vector<LabelScore>> scores_;
+  std::vector<LabelScore> own_;
+  std::vector<char> own_known_;
 };
 
 // The best redirected merge of `small` (a side chart, already flood-dissolved in `labels`) into

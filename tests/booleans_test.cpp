@@ -109,6 +109,30 @@ void expect_same_mesh(const Mesh& a, const Mesh& b) {
   EXPECT_EQ(a.faces, b.faces);
 }
 
+// Shells of `a` that meet nothing of b ask a point-in-solid test of b, which the Booleans that share
+// a cache build once: a ball inside the slab goes, a ball far above it stays, the same as the whole
+// corefinement decides, for the first union (which builds the test) and the next (which reuses it).
+TEST(LocalBoolean, SharesTheSecondOperandsPointInSolidTest) {
+  const Mesh slab = test::make_subdivided_box(Vec3(-10, -10, -4), Vec3(22, 10, 1), 16);
+  auto balls = [](const Vec3& far) {
+    return concatenated(concatenated(test::make_sphere(Vec3(0.1, 0.2, 0.7), 2.0, 32, 16),
+                                     test::make_sphere(Vec3(5.3, 0.4, -1.6), 2.0, 32, 16)),  // inside the slab
+                        test::make_sphere(far, 2.0, 32, 16));
+  };
+  fabrication_internal::CorefinementCache cache;
+  for (const Vec3& far : {Vec3(5.2, 0.3, 8.1), Vec3(-4.1, 2.2, 9.3)}) {
+    const Mesh a = balls(far);
+    const Mesh cached = fabrication_internal::rounded_union(a, slab, "balls", nullptr, true, &cache);
+    expect_same_mesh(cached, fabrication_internal::rounded_union(a, slab, "balls", nullptr, false));
+    std::string problem;
+    EXPECT_TRUE(is_valid_solid(cached, &problem)) << problem;
+    // The inside ball adds nothing; the far one all of its volume.
+    const double crossing = signed_volume(fabrication_internal::rounded_union(test::make_sphere(Vec3(0.1, 0.2, 0.7), 2.0, 32, 16),
+                                                                              slab, "ball"));
+    EXPECT_NEAR(signed_volume(cached), crossing + signed_volume(test::make_sphere(far, 2.0, 32, 16)), 1e-9 * crossing);
+  }
+}
+
 TEST(LocalBoolean, TakesClustersMetBeforeFromTheCacheAndGivesTheSameMesh) {
   const Mesh slab = test::make_subdivided_box(Vec3(-10, -10, -4), Vec3(22, 10, 1), 16);
   const Mesh before = two_balls(Vec3(0.1, 0.2, 0.7), Vec3(12.3, -0.4, 0.9));

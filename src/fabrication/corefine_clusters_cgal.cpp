@@ -19,6 +19,7 @@
 #include "mesh/union_find.h"
 
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
+#include <CGAL/Side_of_triangle_mesh.h>
 #include <tbb/parallel_for.h>
 
 #include <atomic>
@@ -185,6 +186,10 @@ struct CorefinementCache::Impl {
   std::mutex mutex;
   std::unordered_multimap<std::uint64_t, std::pair<ClusterKey, std::shared_ptr<const ClusterResult>>> entries;
   std::atomic<long> reused{0}, computed{0};
+  // The second operand's point-in-solid test, built once (side_of_second_operand).
+  std::once_flag second_once;
+  cgal::SurfaceMesh second_mesh;
+  std::unique_ptr<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>> second_inside;
 
   std::shared_ptr<const ClusterResult> find(const Cluster& cluster) {
     const auto [first, last] = entries.equal_range(cluster.hash);
@@ -193,6 +198,18 @@ struct CorefinementCache::Impl {
     return nullptr;
   }
 };
+
+std::optional<CGAL::Bounded_side> side_of_second_operand(CorefinementCache& cache, const Mesh& b,
+                                                         const cgal::Kernel::Point_3& p) {
+  CorefinementCache::Impl& impl = cache.impl();
+  std::call_once(impl.second_once, [&] {
+    if (!cgal::to_surface_mesh(b, impl.second_mesh)) return;
+    impl.second_inside = std::make_unique<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>>(impl.second_mesh);
+    (void)(*impl.second_inside)(p);  // builds the tree here, once, before any other thread queries it
+  });
+  if (!impl.second_inside) return std::nullopt;
+  return (*impl.second_inside)(p);
+}
 
 CorefinementCache::CorefinementCache() : impl_(std::make_unique<Impl>()) {}
 CorefinementCache::~CorefinementCache() = default;

@@ -490,6 +490,12 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite, Core
   std::unique_ptr<SurfaceMesh> whole[2];
   std::unique_ptr<CGAL::Side_of_triangle_mesh<SurfaceMesh, cgal::Kernel>> inside[2];
   auto decide_by_point = [&](int root, int which_other, const Point& probe) {
+    if (which_other == 1 && cache) {  // b is the same for every Boolean sharing the cache
+      const std::optional<CGAL::Bounded_side> s = side_of_second_operand(*cache, b, probe);
+      if (!s || *s == CGAL::ON_BOUNDARY) return false;
+      keep[root] = (*s == CGAL::ON_UNBOUNDED_SIDE) == unite ? 1 : 0;
+      return true;
+    }
     if (!inside[which_other]) {
       whole[which_other] = std::make_unique<SurfaceMesh>();
       if (!cgal::to_surface_mesh(which_other == 0 ? a : b, *whole[which_other])) return false;

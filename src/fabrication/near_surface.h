@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <cstring>
 #include <functional>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -70,5 +71,12 @@ bool build_surface(const std::vector<std::array<int, 3>>& triangles, const std::
 bool corefine_by_clusters(const Mesh& a, const Mesh& b, const std::vector<char>& near_a, const std::vector<char>& near_b,
                           const std::vector<std::pair<int, int>>& meeting, CorefinementCache& cache, NearSurface& surface_a,
                           NearSurface& surface_b);
+
+// Where `p` lies against `b`, the second operand of every Boolean that shares `cache` (the part,
+// in the stock chain's unions): its point-in-solid test (CGAL's Side_of_triangle_mesh, an AABB tree
+// of b's faces) is built once, by the first Boolean that asks, and then shared (thread-safe), the
+// same test each Boolean would build for itself. Nothing when b cannot be made a surface mesh.
+std::optional<CGAL::Bounded_side> side_of_second_operand(CorefinementCache& cache, const Mesh& b,
+                                                         const cgal::Kernel::Point_3& p);
 
 }  // namespace rotomill::fabrication_internal

@@ -50,6 +50,18 @@ std::vector<int> z_labels(const Mesh& m) {
 }
 const std::vector<Vec3> kZDirs = {Vec3(0, 0, 1), Vec3(0, 0, -1)};
 
+// Each face on the direction its normal is best aligned with (the lowest label on ties).
+std::vector<int> best_aligned_labels(const Mesh& m, const std::vector<Vec3>& dirs) {
+  std::vector<int> labels;
+  for (const Vec3& n : face_normals(m)) {
+    int best = 0;
+    for (int k = 1; k < static_cast<int>(dirs.size()); ++k)
+      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
+    labels.push_back(best);
+  }
+  return labels;
+}
+
 // Unit sphere-like bumps: radius * (1 + amp * sin(9 lat + 0.3) cos(7 lon)).
 Mesh bumpy_sphere(double radius, double amp) {
   Mesh m = test::make_sphere(Vec3::Zero(), radius, 96, 48);
@@ -126,13 +138,7 @@ TEST(Details, DraftAngleIsEnforced) {
 TEST(Details, OverhangIsFixedOrReported) {
   const Mesh box = test::make_subdivided_box(Vec3(0, 0, 0), Vec3(10, 10, 10), 10);
   const std::vector<Vec3> dirs = {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0), Vec3(0, 0, 1), Vec3(0, 0, -1)};
-  std::vector<int> labels;
-  for (const Vec3& n : face_normals(box)) {
-    int best = 0;
-    for (int k = 1; k < 6; ++k)
-      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
-    labels.push_back(best);
-  }
+  std::vector<int> labels = best_aligned_labels(box, dirs);
   // Targets: the top centre vertex raised and pushed sideways past its neighbours (an overhang).
   std::vector<Vec3> targets = box.vertices;
   int centre = -1;
@@ -269,13 +275,7 @@ TEST(Details, KittenWithSideDirections) {
   const auto [model, working] = scaled_kitten();
   // Each face on the best-aligned of the 120 side directions and +X / -X.
   const std::vector<Vec3> dirs = label_directions(120);
-  std::vector<int> labels;
-  for (const Vec3& n : face_normals(working)) {
-    int best = 0;
-    for (int k = 1; k < static_cast<int>(dirs.size()); ++k)
-      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
-    labels.push_back(best);
-  }
+  const std::vector<int> labels = best_aligned_labels(working, dirs);
   const DetailResult r = recover_details(working, detail_targets(model, identity_origins(model)), labels, dirs);
   const SurfaceDistance dr = surface_distance(r.restored, model, 100000);
   std::printf("kitten 122 labels: %d violating before, %d after, constrained %d, fallback %d, %d it, %.3f s, "
@@ -336,13 +336,7 @@ TEST(Details, CoupledBlocksFollowTheCoupling) {
 TEST(Details, BlocksSolveTheSameOnAnyThreadCount) {
   const auto [model, working] = scaled_kitten();
   const std::vector<Vec3> dirs = label_directions(120);
-  std::vector<int> labels;
-  for (const Vec3& n : face_normals(working)) {
-    int best = 0;
-    for (int k = 1; k < static_cast<int>(dirs.size()); ++k)
-      if (n.dot(dirs[k]) > n.dot(dirs[best])) best = k;
-    labels.push_back(best);
-  }
+  const std::vector<int> labels = best_aligned_labels(working, dirs);
   const std::vector<Vec3> targets = detail_targets(model, identity_origins(model));
   const DetailResult all = recover_details(working, targets, labels, dirs);
   DetailResult one;

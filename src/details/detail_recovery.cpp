@@ -74,7 +74,8 @@ namespace details_internal {
 
 // M = L^T L links vertices up to two rings apart and a constraint the three vertices of its face,
 // so the blocks of M's pattern are independent systems. Ordering each block's vertex graph keeps a
-// vertex's three unknowns together; ordering the 3n unknowns instead costs more and fills no less.
+// vertex's three unknowns together; AMD on the 3n unknowns fills a little less but costs more to
+// order than that saves (docs/details.md).
 std::vector<std::vector<int>> coupled_blocks(const Eigen::SparseMatrix<double>& coupling, const std::vector<int>& region,
                                              std::vector<int>& local, std::vector<int>& block_of) {
   std::vector<std::vector<int>> blocks;

@@ -87,7 +87,7 @@ struct RedirectedMerge {
 
 // Scores of a chart, computed once per chart and pass: under every side label (label_scores of its
 // faces), or under its own label only (label_score), which is all a neighbour of a small chart
-// needs: a hundredth of the work with 120 directions, and the neighbours are the large charts.
+// needs: a 120th of the work with 120 directions, and the neighbours are the large charts.
 class ScoreCache {
  public:
   ScoreCache(const Context& context, const std::vector<Chart>& charts) : context_(context), charts_(charts) {}

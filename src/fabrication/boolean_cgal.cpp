@@ -8,6 +8,7 @@
 //    caller checks the results and falls back to the exact kernel (stock_chain.cpp).
 // Kept in its own translation unit: CGAL's Polygon Mesh Processing headers compile slowly.
 #include "fabrication/booleans.h"
+#include "mesh/cgal_solid_side.h"
 #include "mesh/cgal_surface_mesh.h"
 #include "rotomill/errors.h"
 #include "rotomill/fabrication.h"
@@ -20,7 +21,6 @@
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
 #include <CGAL/Polygon_mesh_processing/orientation.h>
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
-#include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/boost/graph/helpers.h>
 
 #include <algorithm>
@@ -235,8 +235,7 @@ struct PartContact::Impl {
   using Tree = CGAL::AABB_tree<CGAL::AABB_traits<cgal::Kernel, CGAL::AABB_triangle_primitive<cgal::Kernel, Iterator>>>;
   std::vector<Triangle> triangles;
   Tree tree;
-  cgal::SurfaceMesh surface;
-  std::unique_ptr<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>> side;
+  std::unique_ptr<cgal::SolidSide> side;
 };
 
 PartContact::PartContact(const Mesh& part) : impl_(std::make_unique<Impl>()) {
@@ -247,9 +246,9 @@ PartContact::PartContact(const Mesh& part) : impl_(std::make_unique<Impl>()) {
   }
   impl_->tree.insert(impl_->triangles.cbegin(), impl_->triangles.cend());
   impl_->tree.build();
-  if (!cgal::to_surface_mesh(part, impl_->surface) || !CGAL::is_closed(impl_->surface))
+  impl_->side = std::make_unique<cgal::SolidSide>(part);
+  if (!impl_->side->valid() || !CGAL::is_closed(impl_->side->surface()))
     throw Error("fabrication: the part is not a closed surface");
-  impl_->side = std::make_unique<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>>(impl_->surface);
 }
 
 PartContact::~PartContact() = default;
@@ -268,9 +267,8 @@ bool PartContact::meets(const Mesh& piece) const {
 }  // namespace fabrication_internal
 
 std::vector<char> points_inside(const Mesh& solid, const std::vector<Vec3>& points) {
-  cgal::SurfaceMesh sm;
-  if (!cgal::to_surface_mesh(solid, sm) || !CGAL::is_closed(sm)) throw Error("points_inside: not a closed surface");
-  const CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel> side(sm);
+  const cgal::SolidSide side(solid);
+  if (!side.valid() || !CGAL::is_closed(side.surface())) throw Error("points_inside: not a closed surface");
   std::vector<char> inside(points.size(), 0);
   for (std::size_t i = 0; i < points.size(); ++i)
     inside[i] = side(cgal::Kernel::Point_3(points[i].x(), points[i].y(), points[i].z())) != CGAL::ON_UNBOUNDED_SIDE;

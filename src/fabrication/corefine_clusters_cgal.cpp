@@ -16,10 +16,10 @@
 // their vertices' coordinates), so a cluster taken from the cache is the one that would have been
 // computed, whatever the threads did first.
 #include "fabrication/near_surface.h"
+#include "mesh/cgal_solid_side.h"
 #include "mesh/union_find.h"
 
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
-#include <CGAL/Side_of_triangle_mesh.h>
 #include <tbb/parallel_for.h>
 
 #include <atomic>
@@ -186,10 +186,9 @@ struct CorefinementCache::Impl {
   std::mutex mutex;
   std::unordered_multimap<std::uint64_t, std::pair<ClusterKey, std::shared_ptr<const ClusterResult>>> entries;
   std::atomic<long> reused{0}, computed{0};
-  // The second operand's point-in-solid test, built once (side_of_second_operand).
+  // The second operand's point-in-solid test, built once (second_operand_side).
   std::once_flag second_once;
-  cgal::SurfaceMesh second_mesh;
-  std::unique_ptr<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>> second_inside;
+  std::unique_ptr<cgal::SolidSide> second_side;
 
   std::shared_ptr<const ClusterResult> find(const Cluster& cluster) {
     const auto [first, last] = entries.equal_range(cluster.hash);
@@ -199,16 +198,13 @@ struct CorefinementCache::Impl {
   }
 };
 
-std::optional<CGAL::Bounded_side> side_of_second_operand(CorefinementCache& cache, const Mesh& b,
-                                                         const cgal::Kernel::Point_3& p) {
+const cgal::SolidSide* second_operand_side(CorefinementCache& cache, const Mesh& b, const cgal::Kernel::Point_3& p) {
   CorefinementCache::Impl& impl = cache.impl();
   std::call_once(impl.second_once, [&] {
-    if (!cgal::to_surface_mesh(b, impl.second_mesh)) return;
-    impl.second_inside = std::make_unique<CGAL::Side_of_triangle_mesh<cgal::SurfaceMesh, cgal::Kernel>>(impl.second_mesh);
-    (void)(*impl.second_inside)(p);  // builds the tree here, once, before any other thread queries it
+    impl.second_side = std::make_unique<cgal::SolidSide>(b);
+    if (impl.second_side->valid()) (void)(*impl.second_side)(p);  // builds the tree here, before any other thread asks
   });
-  if (!impl.second_inside) return std::nullopt;
-  return (*impl.second_inside)(p);
+  return impl.second_side->valid() ? impl.second_side.get() : nullptr;
 }
 
 CorefinementCache::CorefinementCache() : impl_(std::make_unique<Impl>()) {}

@@ -17,11 +17,11 @@
 // manifold), the caller runs the whole Boolean.
 #include "fabrication/booleans.h"
 #include "fabrication/near_surface.h"
+#include "mesh/cgal_solid_side.h"
 #include "mesh/cgal_surface_mesh.h"
 #include "mesh/union_find.h"
 
 #include <CGAL/Polygon_mesh_processing/corefinement.h>
-#include <CGAL/Side_of_triangle_mesh.h>
 #include <CGAL/intersections.h>
 
 #include <algorithm>
@@ -487,21 +487,17 @@ std::optional<Mesh> local_boolean(const Mesh& a, const Mesh& b, bool unite, Core
     if (vote[n] == 3) return std::nullopt;
     if (vote[n] != 0) keep[n] = (vote[n] == 2) == unite ? 1 : 0;
   }
-  std::unique_ptr<SurfaceMesh> whole[2];
-  std::unique_ptr<CGAL::Side_of_triangle_mesh<SurfaceMesh, cgal::Kernel>> inside[2];
+  std::unique_ptr<cgal::SolidSide> own_side[2];  // this Boolean's own tests of a and b, made when asked
   auto decide_by_point = [&](int root, int which_other, const Point& probe) {
-    if (which_other == 1 && cache) {  // b is the same for every Boolean sharing the cache
-      const std::optional<CGAL::Bounded_side> s = side_of_second_operand(*cache, b, probe);
-      if (!s || *s == CGAL::ON_BOUNDARY) return false;
-      keep[root] = (*s == CGAL::ON_UNBOUNDED_SIDE) == unite ? 1 : 0;
-      return true;
+    const cgal::SolidSide* side = nullptr;
+    if (which_other == 1 && cache) {
+      side = second_operand_side(*cache, b, probe);  // b is the same for every Boolean sharing the cache
+    } else {
+      if (!own_side[which_other]) own_side[which_other] = std::make_unique<cgal::SolidSide>(which_other == 0 ? a : b);
+      if (own_side[which_other]->valid()) side = own_side[which_other].get();
     }
-    if (!inside[which_other]) {
-      whole[which_other] = std::make_unique<SurfaceMesh>();
-      if (!cgal::to_surface_mesh(which_other == 0 ? a : b, *whole[which_other])) return false;
-      inside[which_other] = std::make_unique<CGAL::Side_of_triangle_mesh<SurfaceMesh, cgal::Kernel>>(*whole[which_other]);
-    }
-    const CGAL::Bounded_side s = (*inside[which_other])(probe);
+    if (!side) return false;
+    const CGAL::Bounded_side s = (*side)(probe);
     if (s == CGAL::ON_BOUNDARY) return false;
     keep[root] = (s == CGAL::ON_UNBOUNDED_SIDE) == unite ? 1 : 0;
     return true;

@@ -5,13 +5,13 @@
 #pragma once
 
 #include "fabrication/booleans.h"
+#include "mesh/cgal_solid_side.h"
 #include "mesh/cgal_surface_mesh.h"
 
 #include <array>
 #include <cstdint>
 #include <cstring>
 #include <functional>
-#include <optional>
 #include <utility>
 #include <vector>
 
@@ -72,11 +72,10 @@ bool corefine_by_clusters(const Mesh& a, const Mesh& b, const std::vector<char>&
                           const std::vector<std::pair<int, int>>& meeting, CorefinementCache& cache, NearSurface& surface_a,
                           NearSurface& surface_b);
 
-// Where `p` lies against `b`, the second operand of every Boolean that shares `cache` (the part,
-// in the stock chain's unions): its point-in-solid test (CGAL's Side_of_triangle_mesh, an AABB tree
-// of b's faces) is built once, by the first Boolean that asks, and then shared (thread-safe), the
-// same test each Boolean would build for itself. Nothing when b cannot be made a surface mesh.
-std::optional<CGAL::Bounded_side> side_of_second_operand(CorefinementCache& cache, const Mesh& b,
-                                                         const cgal::Kernel::Point_3& p);
+// The point-in-solid test of `b`, the second operand of every Boolean that shares `cache` (the
+// part, in the stock chain's unions): built once, by the first Boolean that asks (its tree at its
+// probe `p`), then shared between threads, the same test each Boolean would build for itself.
+// Null when b is not an oriented manifold surface.
+const cgal::SolidSide* second_operand_side(CorefinementCache& cache, const Mesh& b, const cgal::Kernel::Point_3& p);
 
 }  // namespace rotomill::fabrication_internal

@@ -66,16 +66,18 @@ target_include_directories(OpenVDB::openvdb INTERFACE ${OPENVDB_INCLUDE_DIR})
 # tcmalloc's allocator for the programs (rotomill, rotomill_bench): the Booleans make and free
 # many small objects; kitten's fabrication is about 5% faster than with the C library's malloc,
 # with the same output (docs/fabrication.md). Not with the sanitizers, which bring their own.
+# The programs link rotomill_heap (src/heap), which sets the heap's policy (rotomill/heap.h).
 option(ROTOMILL_TCMALLOC "Link the programs with tcmalloc_minimal (libgoogle-perftools-dev)" ON)
-set(ROTOMILL_ALLOCATOR "")
+set(TCMALLOC_MINIMAL_LIBRARY_FOUND OFF)
 if(ROTOMILL_TCMALLOC AND NOT ROTOMILL_SANITIZE AND NOT ROTOMILL_TSAN)
   find_library(TCMALLOC_MINIMAL_LIBRARY tcmalloc_minimal)
   if(TCMALLOC_MINIMAL_LIBRARY)
-    set(ROTOMILL_ALLOCATOR ${TCMALLOC_MINIMAL_LIBRARY})
+    set(TCMALLOC_MINIMAL_LIBRARY_FOUND ON)
   else()
     message(WARNING "tcmalloc_minimal not found (Debian: libgoogle-perftools-dev): the programs use the C library's malloc")
   endif()
 endif()
+set(ROTOMILL_ALLOCATOR rotomill_heap)
 
 add_subdirectory(src)
 add_subdirectory(app)

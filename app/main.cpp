@@ -405,7 +405,7 @@ int run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  rotomill::keep_freed_memory();
+  rotomill::configure_heap();
   rotomill::cli::install_interrupt_handlers();
   try {
     return run(argc, argv);

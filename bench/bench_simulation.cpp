@@ -141,7 +141,7 @@ Workload synthetic(const std::filesystem::path& path, int sides) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  rotomill::keep_freed_memory();
+  rotomill::configure_heap();
   int runs = 3, sides = 8;
   SimulationOptions options;
   Tool tool;

@@ -276,7 +276,7 @@ void scaling_table(const std::filesystem::path& path, int runs, bool paper_sizes
 }  // namespace
 
 int main(int argc, char** argv) {
-  rotomill::keep_freed_memory();
+  rotomill::configure_heap();
   int runs = 3;
   bool brute_force = false;
   bool pipeline = false;

@@ -33,6 +33,7 @@ add_library(rotomill
   charts/boundary_cut.cpp
   charts/boundary_topology.cpp
   details/detail_recovery.cpp
+  details/sparse_ldlt.cpp
   details/distance_embree.cpp
   fabrication/keep_off_centroids.cpp
   fabrication/removal_heights.cpp
@@ -95,3 +96,12 @@ target_link_libraries(rotomill
   PRIVATE CGAL::CGAL TBB::tbb embree PkgConfig::MAXFLOW lib3mf::lib3mf nlohmann_json::nlohmann_json OpenVDB::openvdb)
 target_compile_options(rotomill PRIVATE -Wall -Wextra -Wpedantic)
 include(${CMAKE_CURRENT_SOURCE_DIR}/report/report.cmake)
+
+# The programs' heap policy (rotomill/heap.h), linked by the CLI and the benchmarks only.
+add_library(rotomill_heap STATIC heap/heap.cpp)
+target_include_directories(rotomill_heap PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_compile_options(rotomill_heap PRIVATE -Wall -Wextra -Wpedantic)
+if(TCMALLOC_MINIMAL_LIBRARY_FOUND)
+  target_compile_definitions(rotomill_heap PRIVATE ROTOMILL_WITH_TCMALLOC)
+  target_link_libraries(rotomill_heap PUBLIC ${TCMALLOC_MINIMAL_LIBRARY})
+endif()

@@ -10,14 +10,18 @@
 #include "support/shapes.h"
 #include "details/coupled_blocks.h"
 #include "details/nearest_distance.h"
+#include "details/sparse_ldlt.h"
 
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
 
+#include <Eigen/OrderingMethods>
+#include <Eigen/SparseCholesky>
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
+#include <tbb/task_arena.h>
 
 #include <chrono>
 #include <cmath>
@@ -374,6 +378,128 @@ TEST(Details, FarApartPartsRecoverAsIfAlone) {
     EXPECT_NEAR((both.restored.vertices[v] - alone.restored.vertices[v]).norm(), 0.0, 1e-9) << v;
     EXPECT_NEAR((both.restored.vertices[v + nv] - offset - alone.restored.vertices[v]).norm(), 0.0, 1e-9) << v;
   }
+}
+
+namespace {
+
+// A system shaped like detail recovery's: M = L^T L + w^2 I of a g x g grid's uniform Laplacian,
+// three unknowns per vertex, plus a rank-one penalty on the nine unknowns of some triangles; the
+// vertices in AMD order, as coupled_blocks gives them. `parts` copies side by side (no coupling).
+Eigen::SparseMatrix<double> grid_system(int g, int parts) {
+  const int nv = g * g;
+  std::vector<Eigen::Triplet<double>> lap;
+  for (int v = 0; v < nv; ++v) {
+    const int r = v / g, c = v % g;
+    std::vector<int> nb;
+    if (r > 0) nb.push_back(v - g);
+    if (r + 1 < g) nb.push_back(v + g);
+    if (c > 0) nb.push_back(v - 1);
+    if (c + 1 < g) nb.push_back(v + 1);
+    if (r > 0 && c + 1 < g) nb.push_back(v - g + 1);  // the grid's triangulation diagonals
+    if (r + 1 < g && c > 0) nb.push_back(v + g - 1);
+    lap.emplace_back(v, v, 1.0);
+    for (int j : nb) lap.emplace_back(v, j, -1.0 / static_cast<double>(nb.size()));
+  }
+  Eigen::SparseMatrix<double> l(nv, nv);
+  l.setFromTriplets(lap.begin(), lap.end());
+  Eigen::SparseMatrix<double> m = l.transpose() * l;
+  for (int v = 0; v < nv; ++v) m.coeffRef(v, v) += 0.01;
+  m.makeCompressed();
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> order;
+  Eigen::AMDOrdering<int>()(m, order);
+  std::vector<int> position(nv);
+  for (int k = 0; k < nv; ++k) position[order.indices()[k]] = k;
+
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  const int n = 3 * nv;
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int part = 0; part < parts; ++part) {
+    const int base = part * n;
+    for (int v = 0; v < nv; ++v)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(m, v); it; ++it)
+        for (int c = 0; c < 3; ++c)
+          trip.emplace_back(base + 3 * position[it.row()] + c, base + 3 * position[v] + c, it.value());
+    for (int v = 0; v + g + 1 < nv; v += 5) {  // a penalty w g g^T on triangle (v, v+1, v+g)
+      const int corner[3] = {v, v + 1, v + g};
+      double grad[9];
+      for (double& x : grad) x = uni(rng);
+      for (int a = 0; a < 9; ++a)
+        for (int b = 0; b < 9; ++b)
+          trip.emplace_back(base + 3 * position[corner[a / 3]] + a % 3, base + 3 * position[corner[b / 3]] + b % 3,
+                            0.5 * grad[a] * grad[b]);
+    }
+  }
+  Eigen::SparseMatrix<double> a(parts * n, parts * n);
+  a.setFromTriplets(trip.begin(), trip.end());
+  return a;
+}
+
+Eigen::VectorXd random_vector(int n) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) b[i] = uni(rng);
+  return b;
+}
+
+}  // namespace
+
+TEST(SparseLdlt, SolvesLikeEigensLdlt) {
+  const Eigen::SparseMatrix<double> a = grid_system(40, 2);
+  const Eigen::VectorXd b = random_vector(static_cast<int>(a.rows()));
+  details_internal::SparseLdlt ldlt;
+  tbb::task_arena two(2);
+  bool factored = false;
+  two.execute([&] { factored = ldlt.factorize(a); });
+  ASSERT_TRUE(factored);
+  EXPECT_GT(ldlt.parallel_subtrees(), 1);  // the parallel path ran
+  const Eigen::VectorXd x = ldlt.solve(b);
+  EXPECT_LT((a * x - b).norm(), 1e-9 * b.norm());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> eigen(a);
+  ASSERT_EQ(eigen.info(), Eigen::Success);
+  EXPECT_EQ(ldlt.factor_nonzeros(), eigen.matrixL().nestedExpression().nonZeros());
+  EXPECT_LT((x - eigen.solve(b)).norm(), 1e-10 * x.norm());
+}
+
+TEST(SparseLdlt, SameFactorOnAnyThreadCount) {
+  const Eigen::SparseMatrix<double> a = grid_system(50, 3);
+  const Eigen::VectorXd b = random_vector(static_cast<int>(a.rows()));
+  std::vector<Eigen::VectorXd> solutions;
+  std::vector<int> subtrees;
+  for (int threads : {1, 2, 3, 8}) {
+    tbb::task_arena arena(threads);
+    arena.execute([&] {
+      details_internal::SparseLdlt ldlt;
+      ASSERT_TRUE(ldlt.factorize(a));
+      subtrees.push_back(ldlt.parallel_subtrees());
+      solutions.push_back(ldlt.solve(b));
+    });
+  }
+  ASSERT_EQ(solutions.size(), 4u);
+  EXPECT_EQ(subtrees[0], 0);  // one thread: one sequence
+  EXPECT_GT(subtrees[1], 1);  // two threads: the three parts at least, side by side
+  for (std::size_t i = 1; i < solutions.size(); ++i)
+    for (int k = 0; k < solutions[0].size(); ++k) ASSERT_EQ(solutions[i][k], solutions[0][k]) << "threads case " << i;
+}
+
+TEST(SparseLdlt, RefusesASingularMatrix) {
+  // Two equal rows: the second pivot is exactly zero.
+  std::vector<Eigen::Triplet<double>> trip = {{0, 0, 2.0}, {0, 1, 2.0}, {1, 0, 2.0}, {1, 1, 2.0}, {2, 2, 1.0}};
+  Eigen::SparseMatrix<double> a(3, 3);
+  a.setFromTriplets(trip.begin(), trip.end());
+  details_internal::SparseLdlt ldlt;
+  EXPECT_FALSE(ldlt.factorize(a));
+  EXPECT_EQ(ldlt.size(), 0);
+  // A diagonal matrix solves exactly.
+  Eigen::SparseMatrix<double> d(3, 3);
+  d.insert(0, 0) = 2.0;
+  d.insert(1, 1) = 4.0;
+  d.insert(2, 2) = 8.0;
+  d.makeCompressed();
+  ASSERT_TRUE(ldlt.factorize(d));
+  const Eigen::VectorXd x = ldlt.solve(Eigen::Vector3d(2.0, 2.0, 2.0));
+  EXPECT_EQ(x, Eigen::Vector3d(1.0, 0.5, 0.25));
 }
 
 TEST(Details, BumpySphereThroughBoundarySmoothing) {

@@ -1,18 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// The heap's policy for the programs (the CLI and the benchmarks): the planning makes and frees
-// height maps and voxel grids of 5-60 MB many times over. glibc gives allocations above its
-// mmap threshold (at most 32 MB) fresh pages from the kernel and returns them on free, and a
-// page fault per 4 KiB page costs 0.2-0.3 s per plan on a virtual machine. Keeping freed memory
-// for reuse removes most of them, for a few percent more peak memory.
+// The heap's policy for the programs (the CLI and the benchmarks). The planning makes and frees
+// height maps, voxel grids, meshes and factorisations of 5-60 MB many times over, and on a
+// virtual machine a page fault costs several microseconds: first touching 4 KiB pages costs
+// about 2 ms per MB, a whole plan's 0.2-0.4 s. So freed memory is kept for reuse, and with
+// tcmalloc (the programs' allocator) the heap grows in reservations the kernel may back with
+// 2 MiB transparent huge pages (docs/scaling.md).
 #pragma once
-
-#include <malloc.h>
 
 namespace rotomill {
 
-inline void keep_freed_memory() {
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);   // bytes: larger blocks only come straight from the kernel
-  mallopt(M_TRIM_THRESHOLD, 1024 << 20);  // bytes of free heap top kept before any is returned
-}
+// Call first thing in main, before the threads start. Only the programs call it: a library
+// must not change its host's heap.
+void configure_heap();
 
 }  // namespace rotomill

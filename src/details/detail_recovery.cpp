@@ -6,12 +6,12 @@
 #include "rotomill/details.h"
 #include "details/coupled_blocks.h"
 #include "details/nearest_distance.h"
+#include "details/sparse_ldlt.h"
 
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
 
 #include <Eigen/OrderingMethods>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <tbb/parallel_for.h>
 
@@ -336,13 +336,14 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
         }
         SparseMatrix a(3 * nr, 3 * nr);
         a.setFromTriplets(trip.begin(), trip.end());
-        Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> solver(a);
-        if (solver.info() != Eigen::Success) {
+        details_internal::SparseLdlt solver;
+        const bool factored = solver.factorize(a);
+        if (!factored) {
           failed = true;
           return;
         }
         shift[b] = solver.solve(rhs);
-        if (solver.info() != Eigen::Success || !shift[b].allFinite()) failed = true;
+        if (!shift[b].allFinite()) failed = true;
       });
       if (failed) break;
       for (std::size_t b = 0; b < blocks.size(); ++b)

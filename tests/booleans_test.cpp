@@ -162,6 +162,29 @@ TEST(LocalBoolean, TakesClustersMetBeforeFromTheCacheAndGivesTheSameMesh) {
   EXPECT_NEAR(both, signed_volume(after) + signed_volume(slab), 1e-9 * signed_volume(slab));
 }
 
+TEST(LocalBoolean, FindsFacesThatOnlyTouchOrBarelyCross) {
+  // A four-sided pyramid standing in a slab, its apex on the slab's top face, then 1 um through
+  // it, then 1 um below it: the faces about the apex touch or cross the top face's triangles, or
+  // come within 1 um of them, where the cheap plane test must leave the decision to the exact one.
+  const Mesh slab = test::make_subdivided_box(Vec3(-4, -4, -2), Vec3(4, 4, 1), 8);
+  for (const double apex_z : {1.0, 1.0 + 1e-6, 1.0 - 1e-6}) {
+    Mesh pyramid;
+    pyramid.vertices = {Vec3(-1.3, -1.1, -1), Vec3(1.2, -1.3, -1), Vec3(1.1, 1.2, -1), Vec3(-1.2, 1.3, -1), Vec3(0.1, 0.05, apex_z)};
+    pyramid.faces = {{0, 2, 1}, {0, 3, 2}, {0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+    std::string problem;
+    ASSERT_TRUE(is_valid_solid(pyramid, &problem)) << problem;
+    SCOPED_TRACE("apex at z = " + std::to_string(apex_z));
+    for (const bool unite : {true, false}) {
+      const Mesh local = unite ? fabrication_internal::rounded_union(slab, pyramid, "slab and pyramid", nullptr, true)
+                               : fabrication_internal::rounded_intersection(slab, pyramid, "slab and pyramid", nullptr, true);
+      const Mesh whole = unite ? fabrication_internal::rounded_union(slab, pyramid, "slab and pyramid", nullptr, false)
+                               : fabrication_internal::rounded_intersection(slab, pyramid, "slab and pyramid", nullptr, false);
+      EXPECT_EQ(local.vertices, whole.vertices);
+      EXPECT_EQ(local.faces, whole.faces);
+    }
+  }
+}
+
 TEST(LocalBoolean, DecidesFacesWhoseBoxesMeetButThatMeetNothingAsFarFaces) {
   // Two balls 0.05 mm apart along a diagonal: the boxes of the faces facing each other meet, the
   // faces do not. No cluster is corefined; the union is both balls, the intersection nothing.

@@ -70,6 +70,32 @@ Triangle triangle(const Mesh& mesh, int f) {
   return {point_of(mesh, t[0]), point_of(mesh, t[1]), point_of(mesh, t[2])};
 }
 
+// True when the three corners `s` lie surely on one side of the plane of triangle `t` (none on
+// it): then the triangles do not meet. The sides are evaluated in floating point and trusted only
+// beyond 1e-12 of the terms' magnitude (Shewchuk's error bound for this evaluation of orient3d is
+// below 1e-15 of it), so a rejection is what the exact predicates would decide.
+bool surely_one_side(const std::array<Vec3, 3>& t, const std::array<Vec3, 3>& s) {
+  const Vec3 u = t[1] - t[0], v = t[2] - t[0];
+  const Vec3 n = u.cross(v);
+  const Vec3 magnitude(std::abs(u.y() * v.z()) + std::abs(u.z() * v.y()), std::abs(u.z() * v.x()) + std::abs(u.x() * v.z()),
+                       std::abs(u.x() * v.y()) + std::abs(u.y() * v.x()));
+  int side = 0;
+  for (const Vec3& p : s) {
+    const Vec3 w = p - t[0];
+    const double det = n.dot(w);
+    if (!(std::abs(det) > 1e-12 * magnitude.dot(w.cwiseAbs()))) return false;  // on the plane, or not sure
+    const int sign = det > 0.0 ? 1 : -1;
+    if (side != 0 && sign != side) return false;
+    side = sign;
+  }
+  return true;
+}
+
+std::array<Vec3, 3> corners(const Mesh& mesh, int f) {
+  const Face& t = mesh.faces[f];
+  return {mesh.vertices[t[0]], mesh.vertices[t[1]], mesh.vertices[t[2]]};
+}
+
 // Marks (1) the faces of each operand that meet a face of the other's. Candidates first: the
 // faces of B go into a uniform grid over the common box (cells twice B's median face box across),
 // each into the cells of its box that its plane passes through, and each face of A looks in its
@@ -168,10 +194,22 @@ void mark_near(const Mesh& a, const Mesh& b, std::vector<char>& near_a, std::vec
   // A face whose box meets others but which meets none stays with the far faces: no intersection
   // lies on it, so none on the edges it shares with near faces either. Without `all_pairs`, a
   // pair of faces both known to be near already is not tested.
+  // A degenerate face counts as meeting every face its box meets. Most pairs whose boxes meet are
+  // apart, which one plane shows, cheaply (surely_one_side).
+  std::vector<signed char> degenerate_a(boxes_a.size(), -1), degenerate_b(boxes_b.size(), -1);
+  auto degenerate = [](const Mesh& mesh, int f, std::vector<signed char>& known) {
+    if (known[f] < 0) known[f] = triangle(mesh, f).is_degenerate() ? 1 : 0;
+    return known[f] == 1;
+  };
   for (const auto& [f, g] : pairs) {
     if (!all_pairs && near_a[f] && near_b[g]) continue;
-    const Triangle ta = triangle(a, f), tb = triangle(b, g);
-    if (ta.is_degenerate() || tb.is_degenerate() || CGAL::do_intersect(ta, tb)) {
+    bool meet = degenerate(a, f, degenerate_a) || degenerate(b, g, degenerate_b);
+    if (!meet) {
+      const std::array<Vec3, 3> corners_a = corners(a, f), corners_b = corners(b, g);
+      meet = !surely_one_side(corners_a, corners_b) && !surely_one_side(corners_b, corners_a) &&
+             CGAL::do_intersect(triangle(a, f), triangle(b, g));
+    }
+    if (meet) {
       near_a[f] = 1;
       near_b[g] = 1;
       meeting.emplace_back(f, g);

@@ -458,7 +458,6 @@ TEST(SparseLdlt, SolvesLikeEigensLdlt) {
   EXPECT_LT((a * x - b).norm(), 1e-9 * b.norm());
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::NaturalOrdering<int>> eigen(a);
   ASSERT_EQ(eigen.info(), Eigen::Success);
-  EXPECT_EQ(ldlt.factor_nonzeros(), eigen.matrixL().nestedExpression().nonZeros());
   EXPECT_LT((x - eigen.solve(b)).norm(), 1e-10 * x.norm());
 }
 
@@ -484,22 +483,26 @@ TEST(SparseLdlt, SameFactorOnAnyThreadCount) {
 }
 
 TEST(SparseLdlt, RefusesASingularMatrix) {
-  // Two equal rows: the second pivot is exactly zero.
-  std::vector<Eigen::Triplet<double>> trip = {{0, 0, 2.0}, {0, 1, 2.0}, {1, 0, 2.0}, {1, 1, 2.0}, {2, 2, 1.0}};
-  Eigen::SparseMatrix<double> a(3, 3);
+  // Two vertices with the same block B in every place: the second pivot block, B - B B^-1 B, is 0.
+  const Eigen::Matrix3d b = (Eigen::Matrix3d() << 4, 1, 0, 1, 3, 1, 0, 1, 2).finished();
+  std::vector<Eigen::Triplet<double>> trip;
+  for (int bi = 0; bi < 2; ++bi)
+    for (int bj = 0; bj < 2; ++bj)
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) trip.emplace_back(3 * bi + r, 3 * bj + c, b(r, c));
+  Eigen::SparseMatrix<double> a(6, 6);
   a.setFromTriplets(trip.begin(), trip.end());
   details_internal::SparseLdlt ldlt;
   EXPECT_FALSE(ldlt.factorize(a));
   EXPECT_EQ(ldlt.size(), 0);
-  // A diagonal matrix solves exactly.
-  Eigen::SparseMatrix<double> d(3, 3);
-  d.insert(0, 0) = 2.0;
-  d.insert(1, 1) = 4.0;
-  d.insert(2, 2) = 8.0;
-  d.makeCompressed();
-  ASSERT_TRUE(ldlt.factorize(d));
-  const Eigen::VectorXd x = ldlt.solve(Eigen::Vector3d(2.0, 2.0, 2.0));
-  EXPECT_EQ(x, Eigen::Vector3d(1.0, 0.5, 0.25));
+  // Made definite (2 B in the second diagonal block), it factors and solves.
+  for (auto& t : trip)
+    if (t.row() >= 3 && t.col() >= 3) t = Eigen::Triplet<double>(t.row(), t.col(), 2.0 * t.value());
+  a.setFromTriplets(trip.begin(), trip.end());
+  ASSERT_TRUE(ldlt.factorize(a));
+  EXPECT_EQ(ldlt.factor_blocks(), 1);
+  const Eigen::VectorXd rhs = random_vector(6);
+  EXPECT_LT((a * ldlt.solve(rhs) - rhs).norm(), 1e-13 * rhs.norm());
 }
 
 TEST(Details, BumpySphereThroughBoundarySmoothing) {

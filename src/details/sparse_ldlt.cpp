@@ -14,28 +14,66 @@ namespace rotomill::details_internal {
 
 namespace {
 
-// The elimination tree, the number of entries of each column of L, and the work of each row: the
-// multiply-adds its triangular solve does (the entries already in the columns it reads).
+// The blocks on and above the diagonal of a matrix of 3x3 blocks, by block column: for column K,
+// the blocks (I, K), I < K, then the diagonal block.
+struct BlockColumns {
+  std::vector<int> start;  // size n + 1
+  std::vector<int> row;    // block row of each block above the diagonal
+  std::vector<Eigen::Matrix3d> block;
+  std::vector<Eigen::Matrix3d> diagonal;
+};
+
+BlockColumns block_columns(const Eigen::SparseMatrix<double>& a) {
+  const int n = static_cast<int>(a.cols()) / 3;
+  BlockColumns out;
+  out.start.assign(n + 1, 0);
+  out.diagonal.assign(n, Eigen::Matrix3d::Zero());
+  std::vector<int> slot(n, -1);  // block row -> its place in column K's blocks, while K is read
+  const int* outer = a.outerIndexPtr();
+  const int* inner = a.innerIndexPtr();
+  const double* value = a.valuePtr();
+  for (int k = 0; k < n; ++k) {
+    const int first = static_cast<int>(out.row.size());
+    for (int c = 0; c < 3; ++c)
+      for (int p = outer[3 * k + c]; p < outer[3 * k + c + 1]; ++p) {
+        const int i = inner[p], bi = i / 3;
+        if (bi > k) break;  // rows are sorted
+        if (bi == k) {
+          out.diagonal[k](i % 3, c) = value[p];
+          continue;
+        }
+        if (slot[bi] < first || slot[bi] >= static_cast<int>(out.row.size()) || out.row[slot[bi]] != bi) {
+          slot[bi] = static_cast<int>(out.row.size());
+          out.row.push_back(bi);
+          out.block.push_back(Eigen::Matrix3d::Zero());
+        }
+        out.block[slot[bi]](i % 3, c) = value[p];
+      }
+    out.start[k + 1] = static_cast<int>(out.row.size());
+  }
+  return out;
+}
+
+// The elimination tree, the number of blocks of each column of L, and the work of each row: the
+// block products its triangular solve does (the blocks already in the columns it reads).
 struct Symbolic {
   std::vector<int> parent;
   std::vector<int> column_count;
   std::vector<double> row_work;
 };
 
-Symbolic analyse(const Eigen::SparseMatrix<double>& a) {
-  const int n = static_cast<int>(a.cols());
+Symbolic analyse(const BlockColumns& a) {
+  const int n = static_cast<int>(a.diagonal.size());
   Symbolic s;
   s.parent.assign(n, -1);
   s.column_count.assign(n, 0);
   s.row_work.assign(n, 1.0);
   std::vector<int> flag(n, -1);
-  const int* outer = a.outerIndexPtr();
-  const int* inner = a.innerIndexPtr();
   for (int k = 0; k < n; ++k) {
     flag[k] = k;
-    for (int p = outer[k]; p < outer[k + 1]; ++p) {
-      // Row k's pattern: every node on the tree path from an entry A(i, k), i < k, up to k.
-      for (int i = inner[p]; i < k && flag[i] != k; i = s.parent[i]) {
+    for (int p = a.start[k]; p < a.start[k + 1]; ++p) {
+      // Row k's pattern: every node on the tree path from a block (i, k), i < k, up to k.
+      for (int i = a.row[p]; flag[i] != k; i = s.parent[i]) {
         if (s.parent[i] < 0) s.parent[i] = k;
         s.row_work[k] += 1.0 + s.column_count[i];
         ++s.column_count[i];
@@ -120,60 +158,60 @@ std::vector<int> split_tree(const Symbolic& s, int threads, int& count) {
 }  // namespace
 
 bool SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
-  assert(a.rows() == a.cols() && a.isCompressed());
-  const int n = static_cast<int>(a.cols());
+  assert(a.rows() == a.cols() && a.cols() % 3 == 0 && a.isCompressed());
+  const int n = static_cast<int>(a.cols()) / 3;
   parallel_subtrees_ = 0;
-  const Symbolic s = analyse(a);
+  const BlockColumns input = block_columns(a);
+  const Symbolic s = analyse(input);
   column_start_.assign(n + 1, 0);
   for (int j = 0; j < n; ++j) column_start_[j + 1] = column_start_[j] + s.column_count[j];
-  row_index_.assign(column_start_[n], 0);
-  values_.assign(column_start_[n], 0.0);
-  diagonal_.assign(n, 0.0);
+  row_of_.assign(column_start_[n], 0);
+  blocks_.assign(column_start_[n], Eigen::Matrix3d::Zero());
+  pivots_.assign(n, Eigen::LLT<Eigen::Matrix3d>());
 
-  // Work space shared by all rows: a row touches only its own subtree's entries.
-  std::vector<double> y(n, 0.0);
+  // Work space shared by all rows: a row touches only its own subtree's blocks.
+  std::vector<Eigen::Matrix3d> y(n, Eigen::Matrix3d::Zero());
   std::vector<int> flag(n, -1), filled(n, 0);
-  const int* outer = a.outerIndexPtr();
-  const int* inner = a.innerIndexPtr();
-  const double* value = a.valuePtr();
-  // Row k of L and D(k); `stack` has room for k's pattern. False for a bad pivot.
+  // Block row k of L and D(k); `stack` has room for k's pattern. False for a pivot block that is
+  // not positive definite.
   auto factor_row = [&](int k, std::vector<int>& stack) {
     int top = static_cast<int>(stack.size());
     flag[k] = k;
-    for (int p = outer[k]; p < outer[k + 1]; ++p) {
-      int i = inner[p];
-      if (i > k) continue;
-      y[i] += value[p];
+    for (int p = input.start[k]; p < input.start[k + 1]; ++p) {
+      int i = input.row[p];
+      y[i] += input.block[p];  // A(i, k)
       int len = 0;
       int* path = stack.data();  // the path is built below the pattern, then moved on top of it
-      for (; i < k && flag[i] != k; i = s.parent[i]) {
+      for (; flag[i] != k; i = s.parent[i]) {
         path[len++] = i;
         flag[i] = k;
       }
       while (len > 0) stack[--top] = path[--len];
     }
-    double d = y[k];
-    y[k] = 0.0;
+    // With y(j) = D(j) L(k, j)^T once all of j's descendants are subtracted:
+    // L(k, j) = y(j)^T D(j)^-1 and D(k) = A(k, k) - sum_j L(k, j) y(j).
+    Eigen::Matrix3d d = input.diagonal[k];
     for (int t = top; t < static_cast<int>(stack.size()); ++t) {
       const int j = stack[t];
-      const double yj = y[j];
-      y[j] = 0.0;
+      const Eigen::Matrix3d yj = y[j];
+      y[j].setZero();
       const int begin = column_start_[j], end = begin + filled[j];
-      for (int p = begin; p < end; ++p) y[row_index_[p]] -= values_[p] * yj;
-      const double l = yj / diagonal_[j];
-      d -= l * yj;
-      row_index_[end] = k;
-      values_[end] = l;
+      for (int p = begin; p < end; ++p) y[row_of_[p]].noalias() -= blocks_[p] * yj;
+      const Eigen::Matrix3d l = pivots_[j].solve(yj).transpose();
+      d.noalias() -= l * yj;
+      row_of_[end] = k;
+      blocks_[end] = l;
       ++filled[j];
     }
-    diagonal_[k] = d;
-    return d != 0.0 && std::isfinite(d);
+    const Eigen::Matrix3d symmetric = 0.5 * (d + d.transpose());
+    pivots_[k].compute(symmetric);
+    return pivots_[k].info() == Eigen::Success && symmetric.allFinite();
   };
 
   const int threads = n > 0 ? tbb::this_task_arena::max_concurrency() : 1;
   int subtrees = 0;
   std::vector<int> subtree_of = threads > 1 ? split_tree(s, threads, subtrees) : std::vector<int>(n, 0);
-  if (threads <= 1) subtrees = 1;
+  if (threads <= 1) subtrees = n > 0 ? 1 : 0;
   std::vector<std::vector<int>> rows(subtrees);
   std::vector<int> above;
   for (int v = 0; v < n; ++v) (subtree_of[v] < 0 ? above : rows[subtree_of[v]]).push_back(v);
@@ -209,22 +247,24 @@ bool SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
   parallel_subtrees_ = subtrees > 1 ? subtrees : 0;
   if (!ok) {
     column_start_.clear();
-    row_index_.clear();
-    values_.clear();
-    diagonal_.clear();
+    row_of_.clear();
+    blocks_.clear();
+    pivots_.clear();
   }
   return ok;
 }
 
 Eigen::VectorXd SparseLdlt::solve(const Eigen::VectorXd& b) const {
-  const int n = size();
-  assert(b.size() == n);
+  const int n = static_cast<int>(pivots_.size());
+  assert(b.size() == 3 * n);
   Eigen::VectorXd x = b;
+  auto part = [&x](int j) { return x.segment<3>(3 * j); };
   for (int j = 0; j < n; ++j)  // L z = b
-    for (int p = column_start_[j]; p < column_start_[j + 1]; ++p) x[row_index_[p]] -= values_[p] * x[j];
-  for (int j = 0; j < n; ++j) x[j] /= diagonal_[j];
+    for (int p = column_start_[j]; p < column_start_[j + 1]; ++p) part(row_of_[p]) -= blocks_[p] * x.segment<3>(3 * j);
+  for (int j = 0; j < n; ++j) part(j) = pivots_[j].solve(Eigen::Vector3d(x.segment<3>(3 * j)));
   for (int j = n - 1; j >= 0; --j)  // L^T x = D^-1 z
-    for (int p = column_start_[j]; p < column_start_[j + 1]; ++p) x[j] -= values_[p] * x[row_index_[p]];
+    for (int p = column_start_[j]; p < column_start_[j + 1]; ++p)
+      part(j) -= blocks_[p].transpose() * x.segment<3>(3 * row_of_[p]);
   return x;
 }
 

@@ -14,11 +14,13 @@
 #include <Eigen/OrderingMethods>
 #include <Eigen/SparseCore>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <random>
@@ -201,12 +203,16 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
   std::vector<double> mu(nf, 0.0);
   std::vector<FaceConstraint> fcs(nf);
   auto evaluate = [&]() {
-    int count = 0;
-    for (int f = 0; f < nf; ++f) {
-      fcs[f] = constraint(f);
-      if (violating(fcs[f])) ++count;
-    }
-    return count;
+    return tbb::parallel_reduce(
+        tbb::blocked_range<int>(0, nf, 4096), 0,
+        [&](const tbb::blocked_range<int>& range, int count) {
+          for (int f = range.begin(); f < range.end(); ++f) {
+            fcs[f] = constraint(f);
+            if (violating(fcs[f])) ++count;
+          }
+          return count;
+        },
+        std::plus<>());
   };
   result.violating_faces_before = evaluate();
 

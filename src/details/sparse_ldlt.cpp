@@ -167,7 +167,7 @@ bool SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
   for (int j = 0; j < n; ++j) column_start_[j + 1] = column_start_[j] + s.column_count[j];
   row_of_.assign(column_start_[n], 0);
   blocks_.assign(column_start_[n], Eigen::Matrix3d::Zero());
-  pivots_.assign(n, Eigen::LLT<Eigen::Matrix3d>());
+  pivots_.assign(n, Eigen::Matrix3d::Zero());
 
   // Work space shared by all rows: a row touches only its own subtree's blocks.
   std::vector<Eigen::Matrix3d> y(n, Eigen::Matrix3d::Zero());
@@ -197,15 +197,19 @@ bool SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
       y[j].setZero();
       const int begin = column_start_[j], end = begin + filled[j];
       for (int p = begin; p < end; ++p) y[row_of_[p]].noalias() -= blocks_[p] * yj;
-      const Eigen::Matrix3d l = pivots_[j].solve(yj).transpose();
+      // D(j)^-1 = C^-T C^-1 with D(j) = C C^T, so L(k, j) = (C^-1 y(j))^T C^-1.
+      const Eigen::Matrix3d z = pivots_[j] * yj;
+      const Eigen::Matrix3d l = z.transpose() * pivots_[j];
       d.noalias() -= l * yj;
       row_of_[end] = k;
       blocks_[end] = l;
       ++filled[j];
     }
     const Eigen::Matrix3d symmetric = 0.5 * (d + d.transpose());
-    pivots_[k].compute(symmetric);
-    return pivots_[k].info() == Eigen::Success && symmetric.allFinite();
+    const Eigen::LLT<Eigen::Matrix3d> cholesky(symmetric);
+    if (cholesky.info() != Eigen::Success || !symmetric.allFinite()) return false;
+    pivots_[k] = cholesky.matrixL().solve(Eigen::Matrix3d::Identity());
+    return pivots_[k].allFinite();
   };
 
   const int threads = n > 0 ? tbb::this_task_arena::max_concurrency() : 1;
@@ -261,7 +265,7 @@ Eigen::VectorXd SparseLdlt::solve(const Eigen::VectorXd& b) const {
   auto part = [&x](int j) { return x.segment<3>(3 * j); };
   for (int j = 0; j < n; ++j)  // L z = b
     for (int p = column_start_[j]; p < column_start_[j + 1]; ++p) part(row_of_[p]) -= blocks_[p] * x.segment<3>(3 * j);
-  for (int j = 0; j < n; ++j) part(j) = pivots_[j].solve(Eigen::Vector3d(x.segment<3>(3 * j)));
+  for (int j = 0; j < n; ++j) part(j) = pivots_[j].transpose() * (pivots_[j] * x.segment<3>(3 * j));
   for (int j = n - 1; j >= 0; --j)  // L^T x = D^-1 z
     for (int p = column_start_[j]; p < column_start_[j + 1]; ++p)
       part(j) -= blocks_[p].transpose() * x.segment<3>(3 * row_of_[p]);

@@ -8,7 +8,8 @@
 // system whose pattern is the set of K's descendants in the elimination tree of the vertex graph
 // (up-looking LDL^T, Davis, "Direct Methods for Sparse Linear Systems", 2006, ch. 4, here on 3x3
 // blocks: a third of the tree to walk and a ninth of the indices of the scalar method, for the
-// same arithmetic). Rows of disjoint subtrees read and write disjoint blocks, so they are computed
+// same arithmetic; D's blocks are kept as the inverses of their Cholesky factors, so that every
+// block operation is a fixed-size 3x3 product). Rows of disjoint subtrees read and write disjoint blocks, so they are computed
 // side by side; the rows above them (the separators at the top of the tree) follow in order.
 // Every block is computed by the same operations in the same order as by one thread: the factor
 // does not depend on the thread count.
@@ -43,7 +44,7 @@ class SparseLdlt {
   std::vector<int> column_start_;        // size n + 1: block column J of L starts here
   std::vector<int> row_of_;              // block row of each stored block of L
   std::vector<Eigen::Matrix3d> blocks_;  // the blocks of L
-  std::vector<Eigen::LLT<Eigen::Matrix3d>> pivots_;  // Cholesky factor of each block of D
+  std::vector<Eigen::Matrix3d> pivots_;  // C^-1 for each block of D = C C^T (C lower triangular)
   int parallel_subtrees_ = 0;
 };
 

@@ -373,6 +373,10 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
     }
     result.restored = d.restored;
   });
+  // How far the restored part strays from the model (the fabrication's stock margin needs it)
+  // does not depend on the charts: it is measured beside the chart check, whose visibility
+  // queries leave a core idle at times, and waited for in the distances stage.
+  side_work.run([&] { result.restored_distance = surface_distance(result.restored, result.model); });
   // Charts measured on the final geometry: areas, and the area each chart's direction cannot see.
   timed("chart check", [&] {
     const VisibilityScene final_scene(result.restored);
@@ -405,10 +409,7 @@ PlanResult run_plan(const std::filesystem::path& input, const PlanOptions& optio
             << 100.0 * hidden / surface_area(result.restored) << "%)";
     progress.message(summary.str());
   }
-  timed("distances", [&] {
-    result.restored_distance = surface_distance(result.restored, result.model);
-    side_work.wait();
-  });
+  timed("distances", [&] { side_work.wait(); });
   if (!options.segment_only) {
     // The walls leave room for the tools: they lean at least as far as the assemblies need to
     // reach a chart's border with the holder clear of the wall (the paper's 25 deg is one case).

@@ -42,7 +42,7 @@ BlockColumns block_columns(const Eigen::SparseMatrix<double>& a) {
           out.diagonal[k](i % 3, c) = value[p];
           continue;
         }
-        if (slot[bi] < first || slot[bi] >= static_cast<int>(out.row.size()) || out.row[slot[bi]] != bi) {
+        if (slot[bi] < first) {  // not yet met in this column
           slot[bi] = static_cast<int>(out.row.size());
           out.row.push_back(bi);
           out.block.push_back(Eigen::Matrix3d::Zero());
@@ -86,9 +86,10 @@ Symbolic analyse(const BlockColumns& a) {
 
 // Splits the tree into the subtrees to factor side by side and the rows above them, factored
 // after them in order. Starting from the roots, the heaviest subtree is opened up (its root moves
-// to the rows above, its children become subtrees) as long as that shortens the estimated time:
-// the work above plus a lower bound on the subtrees spread over the cores. Returns each tree node's subtree, -1 for the rows
-// above; `count` receives the number of subtrees.
+// to the rows above, its children become subtrees) while that can still shorten the estimated
+// time, the work above plus a lower bound on the subtrees spread over the cores; the best split
+// seen is kept. Returns each tree node's subtree, -1 for the rows above; `count` receives the
+// number of subtrees.
 std::vector<int> split_tree(const Symbolic& s, int threads, int& count) {
   const int n = static_cast<int>(s.parent.size());
   std::vector<double> subtree_work(s.row_work);

@@ -26,8 +26,8 @@ namespace rotomill::details_internal {
 class SparseLdlt {
  public:
   // Factors `a` in the order given. `a` holds the whole symmetric matrix, column-major and
-  // compressed, its unknowns vertex-major (3 v + c); only the entries on and above the diagonal
-  // are read. Returns false, and keeps no factor, when a pivot block is not positive definite
+  // compressed with sorted rows (as setFromTriplets leaves it), its unknowns vertex-major
+  // (3 v + c); only the entries on and above the diagonal are read. Returns false, and keeps no factor, when a pivot block is not positive definite
   // (or not finite): `a` is not positive definite.
   bool factorize(const Eigen::SparseMatrix<double>& a);
 

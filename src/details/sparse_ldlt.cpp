@@ -166,9 +166,11 @@ bool SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
   const Symbolic s = analyse(input);
   column_start_.assign(n + 1, 0);
   for (int j = 0; j < n; ++j) column_start_[j + 1] = column_start_[j] + s.column_count[j];
-  row_of_.assign(column_start_[n], 0);
-  blocks_.assign(column_start_[n], Eigen::Matrix3d::Zero());
-  pivots_.assign(n, Eigen::Matrix3d::Zero());
+  // Every stored block and pivot is written before it is read: sized, not filled, so that the
+  // pages are first touched by the rows that write them, on all cores.
+  row_of_.resize(column_start_[n]);
+  blocks_.resize(column_start_[n]);
+  pivots_.resize(n);
 
   // Work space shared by all rows: a row touches only its own subtree's blocks.
   std::vector<Eigen::Matrix3d> y(n, Eigen::Matrix3d::Zero());

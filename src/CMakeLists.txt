@@ -33,7 +33,7 @@ add_library(rotomill
   charts/boundary_cut.cpp
   charts/boundary_topology.cpp
   details/detail_recovery.cpp
-  details/sparse_ldlt.cpp
+  details/block_ldlt.cpp
   details/distance_embree.cpp
   fabrication/keep_off_centroids.cpp
   fabrication/removal_heights.cpp

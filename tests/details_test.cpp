@@ -8,9 +8,9 @@
 #include "rotomill/segmentation.h"
 #include "support/models.h"
 #include "support/shapes.h"
+#include "details/block_ldlt.h"
 #include "details/coupled_blocks.h"
 #include "details/nearest_distance.h"
-#include "details/sparse_ldlt.h"
 
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
@@ -445,10 +445,10 @@ Eigen::VectorXd random_vector(int n) {
 
 }  // namespace
 
-TEST(SparseLdlt, SolvesLikeEigensLdlt) {
+TEST(BlockLdlt, SolvesLikeEigensLdlt) {
   const Eigen::SparseMatrix<double> a = grid_system(40, 2);
   const Eigen::VectorXd b = random_vector(static_cast<int>(a.rows()));
-  details_internal::SparseLdlt ldlt;
+  details_internal::BlockLdlt ldlt;
   tbb::task_arena two(2);
   bool factored = false;
   two.execute([&] { factored = ldlt.factorize(a); });
@@ -461,7 +461,7 @@ TEST(SparseLdlt, SolvesLikeEigensLdlt) {
   EXPECT_LT((x - eigen.solve(b)).norm(), 1e-10 * x.norm());
 }
 
-TEST(SparseLdlt, SameFactorOnAnyThreadCount) {
+TEST(BlockLdlt, SameFactorOnAnyThreadCount) {
   const Eigen::SparseMatrix<double> a = grid_system(50, 3);
   const Eigen::VectorXd b = random_vector(static_cast<int>(a.rows()));
   std::vector<Eigen::VectorXd> solutions;
@@ -469,7 +469,7 @@ TEST(SparseLdlt, SameFactorOnAnyThreadCount) {
   for (int threads : {1, 2, 3, 8}) {
     tbb::task_arena arena(threads);
     arena.execute([&] {
-      details_internal::SparseLdlt ldlt;
+      details_internal::BlockLdlt ldlt;
       ASSERT_TRUE(ldlt.factorize(a));
       subtrees.push_back(ldlt.parallel_subtrees());
       solutions.push_back(ldlt.solve(b));
@@ -482,7 +482,7 @@ TEST(SparseLdlt, SameFactorOnAnyThreadCount) {
     for (int k = 0; k < solutions[0].size(); ++k) ASSERT_EQ(solutions[i][k], solutions[0][k]) << "threads case " << i;
 }
 
-TEST(SparseLdlt, RefusesASingularMatrix) {
+TEST(BlockLdlt, RefusesASingularMatrix) {
   // Two vertices with the same block B in every place: the second pivot block, B - B B^-1 B, is 0.
   const Eigen::Matrix3d b = (Eigen::Matrix3d() << 4, 1, 0, 1, 3, 1, 0, 1, 2).finished();
   std::vector<Eigen::Triplet<double>> trip;
@@ -492,7 +492,7 @@ TEST(SparseLdlt, RefusesASingularMatrix) {
         for (int c = 0; c < 3; ++c) trip.emplace_back(3 * bi + r, 3 * bj + c, b(r, c));
   Eigen::SparseMatrix<double> a(6, 6);
   a.setFromTriplets(trip.begin(), trip.end());
-  details_internal::SparseLdlt ldlt;
+  details_internal::BlockLdlt ldlt;
   EXPECT_FALSE(ldlt.factorize(a));
   EXPECT_EQ(ldlt.size(), 0);
   // Made definite (2 B in the second diagonal block), it factors and solves.

@@ -4,9 +4,9 @@
 // every face a height field for its label direction (A. Muntoni et al., "Axis-aligned
 // height-field block decomposition of 3D shapes", 2018). See docs/details.md.
 #include "rotomill/details.h"
+#include "details/block_ldlt.h"
 #include "details/coupled_blocks.h"
 #include "details/nearest_distance.h"
-#include "details/sparse_ldlt.h"
 
 #include "rotomill/errors.h"
 #include "rotomill/mesh.h"
@@ -342,7 +342,7 @@ DetailResult recover_details(const Mesh& refined, const std::vector<Vec3>& targe
         }
         SparseMatrix a(3 * nr, 3 * nr);
         a.setFromTriplets(trip.begin(), trip.end());
-        details_internal::SparseLdlt solver;
+        details_internal::BlockLdlt solver;
         const bool factored = solver.factorize(a);
         if (!factored) {
           failed = true;

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-#include "details/sparse_ldlt.h"
+#include "details/block_ldlt.h"
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -158,7 +158,7 @@ std::vector<int> split_tree(const Symbolic& s, int threads, int& count) {
 
 }  // namespace
 
-bool SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
+bool BlockLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
   assert(a.rows() == a.cols() && a.cols() % 3 == 0 && a.isCompressed());
   const int n = static_cast<int>(a.cols()) / 3;
   parallel_subtrees_ = 0;
@@ -261,7 +261,7 @@ bool SparseLdlt::factorize(const Eigen::SparseMatrix<double>& a) {
   return ok;
 }
 
-Eigen::VectorXd SparseLdlt::solve(const Eigen::VectorXd& b) const {
+Eigen::VectorXd BlockLdlt::solve(const Eigen::VectorXd& b) const {
   const int n = static_cast<int>(pivots_.size());
   assert(b.size() == 3 * n);
   Eigen::VectorXd x = b;

@@ -23,7 +23,7 @@
 
 namespace rotomill::details_internal {
 
-class SparseLdlt {
+class BlockLdlt {
  public:
   // Factors `a` in the order given. `a` holds the whole symmetric matrix, column-major and
   // compressed with sorted rows (as setFromTriplets leaves it), its unknowns vertex-major
